@@ -1,0 +1,19 @@
+#pragma once
+// The surfrec subcommands. Each registers its options on the CLI11 app and returns the
+// function that runs it (exit code).
+
+#include <functional>
+
+#include <CLI/CLI.hpp>
+
+namespace surfrec::cli {
+
+using Run = std::function<int()>;
+
+Run add_info_command(CLI::App& app);
+Run add_frame_command(CLI::App& app);
+
+/// Registers the optional format adapters (VTK) with the library's registries.
+void register_optional_formats();
+
+}  // namespace surfrec::cli

@@ -1,0 +1,52 @@
+// surfrec: command-line front end. Parses arguments, calls the library, prints results.
+#include <cstdio>
+#include <iostream>
+#include <map>
+
+#include "commands.hpp"
+#include "surfrec/core/error.hpp"
+
+#if SURFREC_HAVE_VTK
+#include "surfrec/io/vtk_formats.hpp"
+#endif
+
+namespace surfrec::cli {
+
+void register_optional_formats() {
+#if SURFREC_HAVE_VTK
+  io::register_vtk_formats(io::particle_formats(), io::mesh_formats());
+#endif
+}
+
+}  // namespace surfrec::cli
+
+int main(int argc, char** argv) {
+  CLI::App app{"surfrec: surface meshes from SPH particle simulations"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "surfrec 0.1.0");
+  std::map<std::string, surfrec::cli::Run> runs;
+  runs["info"] = surfrec::cli::add_info_command(app);
+  runs["frame"] = surfrec::cli::add_frame_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    surfrec::cli::register_optional_formats();
+    for (auto* sub : app.get_subcommands()) return runs.at(sub->get_name())();
+  } catch (const surfrec::Cancelled&) {
+    std::cerr << "surfrec: cancelled\n";
+    return 130;
+  } catch (const surfrec::Error& e) {
+    std::cerr << "surfrec: error: " << e.what() << '\n';
+    return 1;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "surfrec: error: out of memory\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "surfrec: internal error: " << e.what() << '\n';
+    return 2;
+  }
+  return 0;
+}

@@ -1,0 +1,44 @@
+# surfrec_core: everything that computes. Needs only the standard library, OpenMP, zlib, nlohmann-json.
+add_library(surfrec_core
+  src/core/error.cpp
+  src/core/context.cpp
+  src/core/attribute.cpp
+  src/core/triangle_mesh.cpp
+  src/core/platform.cpp
+  src/io/file_util.cpp
+  src/io/particle_io.cpp
+  src/io/mesh_io.cpp
+  src/io/bgeo_format.cpp
+  src/io/ply_format.cpp
+  src/io/xyz_format.cpp
+  src/io/vtk_legacy_writer.cpp
+  src/io/register_builtin_formats.cpp
+  src/io/frame_sequence.cpp
+  src/config/param_reader.cpp
+  src/config/config.cpp
+  src/kernels/kernels.cpp
+  src/neighbors/spatial_hash_search.cpp
+  src/neighbors/sorted_grid_search.cpp
+  src/neighbors/brute_force_search.cpp
+  src/levelset/density.cpp
+  src/levelset/sparse_grid.cpp
+  src/levelset/particle_blocks.cpp
+  src/levelset/sph_level_set.cpp
+  src/levelset/zhu_bridson_level_set.cpp
+  src/recon/mc_table.cpp
+  src/recon/marching_cubes.cpp
+  src/recon/marching_tetrahedra.cpp
+  src/recon/reconstruct.cpp
+  src/register_builtins.cpp
+)
+add_library(surfrec::core ALIAS surfrec_core)
+target_include_directories(surfrec_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(surfrec_core PUBLIC OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json PRIVATE ZLIB::ZLIB)
+if(WIN32)
+  target_link_libraries(surfrec_core PRIVATE psapi)
+endif()
+
+# surfrec_vtk: reading .vtk/.vtu/.vtp through the VTK library; the only target that sees VTK.
+if(SURFREC_WITH_VTK)
+  add_subdirectory(vtk)
+endif()

@@ -1,0 +1,57 @@
+#pragma once
+/// \file
+/// \brief The JSON configuration shared by the CLI and the viewer: loading, overrides,
+/// validation, and building the pipeline from it.
+///
+/// Top-level keys (lengths in multiples of the particle radius, like splashsurf):
+/// `particle_radius` (absolute r), `smoothing_length` (l: h = l·r, kernel support 2h),
+/// `cube_size` (grid spacing in r), `iso_value` (c of eq. 12), `memory_budget_mb`, then one
+/// `{"type", "params"}` block each for `kernel`, `neighbor_search`, `level_set`, `extractor`,
+/// a list `postprocess`, and `output` settings.
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "surfrec/recon/reconstruct.hpp"
+
+namespace surfrec::config {
+
+/// \brief How and where meshes are written.
+struct OutputSettings {
+  std::string format = "vtk";  ///< file extension without the dot: "vtk" or "ply" (or any registered mesh format)
+  bool binary = true;          ///< binary (true) or ASCII files
+};
+
+/// \brief A validated configuration: the effective JSON (all defaults filled in) and what it builds.
+/// \ingroup config
+struct Settings {
+  nlohmann::json effective;
+  recon::Pipeline pipeline;
+  OutputSettings output;
+};
+
+/// \brief The built-in defaults as JSON (what `configs/default.json` holds).
+nlohmann::json default_config();
+
+/// \brief Reads a JSON file.
+/// \throw IoError naming the file and the line/column of a syntax error.
+nlohmann::json load_json_file(const std::filesystem::path& path);
+
+/// \brief Applies an override `dotted.path=value` (e.g. `kernel.type=wendland_c2`); the value is
+/// parsed as JSON when it is valid JSON, otherwise taken as a string.
+/// \throw ConfigError if the assignment is malformed or the path does not exist in the defaults.
+void apply_override(nlohmann::json& config, const std::string& assignment);
+
+/// \brief Validates `config` (unknown keys, types, ranges) and builds the pipeline, before any
+/// large allocation.
+/// \throw ConfigError naming the JSON pointer of the first problem.
+Settings build_settings(const nlohmann::json& config);
+
+/// \brief Eight hex digits identifying everything in the effective config that changes the mesh
+/// (not `output`, not `cluster`); used in output file names.
+std::string config_hash(const nlohmann::json& effective);
+
+}  // namespace surfrec::config

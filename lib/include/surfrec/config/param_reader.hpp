@@ -1,0 +1,57 @@
+#pragma once
+/// \file
+/// \brief Reading a component's `"params"` object with defaults, ranges and unknown-key errors.
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace surfrec::config {
+
+/// \brief What a component parameter is, for documentation and the viewer's editors.
+struct ParamInfo {
+  std::string key;
+  std::string kind;  ///< "number", "integer", "boolean" or "choice"
+  nlohmann::json default_value;
+  double min = 0, max = 0;           ///< allowed range for numbers and integers
+  std::vector<std::string> choices;  ///< allowed values for "choice"
+  std::string description;
+};
+
+/// \brief Reads parameters from a JSON object; every read names its default and range.
+///
+/// Values outside their range or of the wrong type throw ConfigError with the JSON pointer of the
+/// key. finish() throws if the object holds a key that was never read (a typo), listing the valid
+/// keys. All reads also record a ParamInfo, so a factory called with `{}` describes itself.
+/// \ingroup config
+class ParamReader {
+ public:
+  /// \param params  the `"params"` object (null is treated as empty)
+  /// \param pointer JSON pointer of that object, used in messages (e.g. "/kernel/params")
+  ParamReader(const nlohmann::json& params, std::string pointer);
+
+  /// \brief A number in [min, max] (`min_exclusive`: in (min, max]).
+  double number(const std::string& key, double default_value, double min, double max, const std::string& description,
+                bool min_exclusive = false);
+  /// \brief An integer in [min, max].
+  long long integer(const std::string& key, long long default_value, long long min, long long max,
+                    const std::string& description);
+  bool boolean(const std::string& key, bool default_value, const std::string& description);
+  /// \brief One of `choices`.
+  std::string choice(const std::string& key, const std::string& default_value, const std::vector<std::string>& choices,
+                     const std::string& description);
+  /// \throw ConfigError for keys that were not read.
+  void finish() const;
+  const std::vector<ParamInfo>& infos() const { return infos_; }
+  /// \brief Every parameter read so far with its given or default value.
+  nlohmann::json effective() const;
+
+ private:
+  const nlohmann::json* find(const std::string& key);
+  nlohmann::json params_;
+  std::string pointer_;
+  std::vector<ParamInfo> infos_;
+};
+
+}  // namespace surfrec::config

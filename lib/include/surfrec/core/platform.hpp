@@ -1,0 +1,21 @@
+#pragma once
+/// \file
+/// \brief The only place where operating-system specific calls live.
+
+#include <cstdint>
+#include <filesystem>
+
+namespace surfrec::platform {
+
+/// \brief Peak resident memory of this process so far, in bytes (0 if unknown).
+std::uint64_t peak_rss_bytes();
+/// \brief Current resident memory of this process, in bytes (0 if unknown).
+std::uint64_t current_rss_bytes();
+/// \brief Physical memory of the machine, in bytes (0 if unknown).
+std::uint64_t physical_memory_bytes();
+/// \brief True if standard output is an interactive terminal.
+bool stdout_is_terminal();
+/// \brief True if standard error is an interactive terminal.
+bool stderr_is_terminal();
+
+}  // namespace surfrec::platform

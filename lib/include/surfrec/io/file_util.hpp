@@ -1,0 +1,96 @@
+#pragma once
+/// \file
+/// \brief Helpers shared by the format implementations: whole-file reads, gzip, atomic writes,
+/// bounds-checked big/little-endian decoding.
+
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "surfrec/core/error.hpp"
+
+namespace surfrec::io {
+
+/// \brief Reads a whole file into memory.
+/// \throw IoError if it is missing, a directory or unreadable.
+std::vector<std::uint8_t> read_file_bytes(const std::filesystem::path& path);
+
+/// \brief The first `max_bytes` bytes of a file (fewer if it is shorter).
+std::string read_file_head(const std::filesystem::path& path, std::size_t max_bytes);
+
+/// \brief True if the data starts with the gzip magic bytes.
+bool is_gzip(std::string_view head);
+
+/// \brief Decompresses a gzip stream; output is capped at `max_output` bytes.
+/// \throw IoError (naming `path`) if the stream is corrupt, truncated or exceeds the cap.
+std::vector<std::uint8_t> gunzip(const std::vector<std::uint8_t>& compressed, const std::filesystem::path& path,
+                                 std::uint64_t max_output);
+
+/// \brief Writes a file through `write_to(temp_path)` then renames it over `path`.
+/// The temporary lives in the same folder; it is removed if `write_to` throws.
+/// \throw IoError naming `path`.
+void write_atomically(const std::filesystem::path& path,
+                      const std::function<void(const std::filesystem::path& temp_path)>& write_to);
+
+/// \brief Bounds-checked cursor over bytes; every read names the file and offset on failure.
+class ByteReader {
+ public:
+  ByteReader(const std::uint8_t* data, std::size_t size, std::filesystem::path path)
+      : data_(data), size_(size), path_(std::move(path)) {}
+
+  std::size_t offset() const { return pos_; }
+  std::size_t remaining() const { return size_ - pos_; }
+  const std::filesystem::path& path() const { return path_; }
+  /// \brief Throws an IoError "<what>: needs N bytes, file ends after M" unless `n` bytes remain.
+  void require(std::size_t n, std::string_view what) const;
+  const std::uint8_t* take(std::size_t n, std::string_view what) {
+    require(n, what);
+    const std::uint8_t* p = data_ + pos_;
+    pos_ += n;
+    return p;
+  }
+  std::uint8_t u8(std::string_view what) { return *take(1, what); }
+  std::uint16_t be_u16(std::string_view what);
+  std::uint32_t be_u32(std::string_view what);
+  std::int32_t be_i32(std::string_view what) { return static_cast<std::int32_t>(be_u32(what)); }
+  float be_f32(std::string_view what);
+  /// \brief An error at the current offset.
+  [[noreturn]] void fail(const std::string& problem) const { throw IoError(path_, problem, pos_); }
+
+ private:
+  const std::uint8_t* data_;
+  std::size_t size_;
+  std::size_t pos_ = 0;
+  std::filesystem::path path_;
+};
+
+inline std::uint32_t load_be_u32(const std::uint8_t* p) {
+  return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) | std::uint32_t{p[3]};
+}
+inline float load_be_f32(const std::uint8_t* p) {
+  const std::uint32_t u = load_be_u32(p);
+  float f;
+  std::memcpy(&f, &u, 4);
+  return f;
+}
+inline std::uint32_t load_le_u32(const std::uint8_t* p) {
+  return std::uint32_t{p[0]} | (std::uint32_t{p[1]} << 8) | (std::uint32_t{p[2]} << 16) | (std::uint32_t{p[3]} << 24);
+}
+inline float load_le_f32(const std::uint8_t* p) {
+  const std::uint32_t u = load_le_u32(p);
+  float f;
+  std::memcpy(&f, &u, 4);
+  return f;
+}
+
+/// \brief Lower-cased extension including compound ones such as ".bgeo.gz".
+std::string lower_extension(const std::filesystem::path& path);
+
+/// \brief A path as UTF-8 text for messages (works with wide paths on Windows).
+std::string display(const std::filesystem::path& path);
+
+}  // namespace surfrec::io

@@ -1,0 +1,57 @@
+#pragma once
+/// \file
+/// \brief Reading particle files; formats are looked up in a registry by content and extension.
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "surfrec/core/particle_set.hpp"
+
+namespace surfrec::io {
+
+/// \brief A particle file format. Implementations are stateless and thread-safe.
+/// \ingroup io
+class ParticleFormat {
+ public:
+  virtual ~ParticleFormat() = default;
+  /// \brief Registry name, e.g. "bgeo".
+  virtual std::string name() const = 0;
+  /// \brief Lower-case extensions including the dot, e.g. {".bgeo", ".bgeo.gz"}.
+  virtual std::vector<std::string> extensions() const = 0;
+  /// \brief True if the first bytes of a file (at most 512, possibly fewer) look like this format.
+  /// Only used when the extension does not decide.
+  virtual bool sniff(std::string_view head) const = 0;
+  /// \brief False for formats without a signature (raw `.xyz`): then only the extension selects them.
+  virtual bool has_signature() const { return true; }
+  /// \brief Reads the whole file.
+  /// \throw IoError naming the file and the offset or line of the problem.
+  virtual ParticleSet read(const std::filesystem::path& path) const = 0;
+};
+
+/// \brief The registered particle formats (the built-ins are added by register_builtin_particle_formats()).
+/// \ingroup io
+class ParticleFormatRegistry {
+ public:
+  void add(std::unique_ptr<ParticleFormat> format);
+  /// \brief Format for `path`: first one whose extension matches and whose sniff accepts the
+  /// content, else the first whose sniff accepts the content.
+  /// \throw IoError if the file cannot be opened or no format recognises it.
+  const ParticleFormat& detect(const std::filesystem::path& path) const;
+  const ParticleFormat* find(std::string_view name) const;
+  std::vector<std::string> names() const;
+
+ private:
+  std::vector<std::unique_ptr<ParticleFormat>> formats_;
+};
+
+/// \brief The process-wide particle format registry, with the built-in formats registered.
+ParticleFormatRegistry& particle_formats();
+
+/// \brief Reads a particle file, detecting the format; checks for NaN/Inf positions and zero particles.
+/// \throw IoError on any problem, naming the file.
+ParticleSet read_particles(const std::filesystem::path& path);
+
+}  // namespace surfrec::io

@@ -1,0 +1,76 @@
+#pragma once
+/// \file
+/// \brief The whole pipeline for one frame: particles → densities → level set → mesh.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "surfrec/core/context.hpp"
+#include "surfrec/core/particle_set.hpp"
+#include "surfrec/core/triangle_mesh.hpp"
+#include "surfrec/kernels/kernel.hpp"
+#include "surfrec/levelset/level_set.hpp"
+#include "surfrec/neighbors/neighbor_search.hpp"
+#include "surfrec/recon/surface_extractor.hpp"
+
+namespace surfrec::recon {
+
+/// \brief Reconstruction parameters in absolute units (the config layer converts from multiples
+/// of the particle radius).
+/// \ingroup recon
+struct ReconstructionParams {
+  float particle_radius = 0.025f;  ///< r, world units
+  float smoothing_length = 0.05f;  ///< h, world units; kernel support is 2h
+  float cube_size = 0.025f;        ///< lattice spacing of the level-set grid, world units
+  float iso_value = 0.6f;          ///< c of eq. 12, in (0, 1)
+  std::uint64_t memory_budget_bytes = std::uint64_t{4} << 30;  ///< largest grid allowed
+};
+
+/// \brief The exchangeable components of a pipeline.
+/// \ingroup recon
+struct Pipeline {
+  ReconstructionParams params;
+  std::unique_ptr<kernels::Kernel> kernel;
+  std::unique_ptr<neighbors::NeighborSearch> neighbor_search;
+  std::unique_ptr<levelset::LevelSet> level_set;
+  std::unique_ptr<SurfaceExtractor> extractor;
+};
+
+/// \brief Wall time of one stage.
+struct StageTime {
+  std::string name;
+  double seconds = 0;
+};
+
+/// \brief Metrics of one reconstruction.
+/// \ingroup recon
+struct ReconstructionStats {
+  std::size_t particles = 0, vertices = 0, triangles = 0;
+  std::vector<StageTime> stages;  ///< in pipeline order
+  double seconds = 0;             ///< total wall time
+  std::uint64_t peak_rss_bytes = 0;
+  std::size_t grid_blocks = 0;       ///< stored level-set blocks
+  std::uint64_t grid_bytes = 0;      ///< memory of the stored level-set samples
+  std::vector<std::string> warnings;
+};
+
+/// \brief Result of reconstruct_surface().
+struct Reconstruction {
+  TriangleMesh mesh;
+  ReconstructionStats stats;
+  std::vector<float> densities;  ///< per particle (empty if the level set computes none)
+};
+
+/// \brief Reconstructs the surface of one frame.
+///
+/// Stages: neighbour search (if the level set needs it), level set (densities, eq. 14, and Φ,
+/// eq. 12, splatted onto the sparse grid), surface extraction (with vertex normals).
+/// \pre particles not empty, parameters positive and finite, 0 < iso_value < 1
+/// \throw InvalidInput for impossible parameters or a grid over the memory budget;
+///        Cancelled if ctx is cancelled.
+/// \ingroup recon
+Reconstruction reconstruct_surface(const ParticleSet& particles, const Pipeline& pipeline, Context& ctx = null_context());
+
+}  // namespace surfrec::recon

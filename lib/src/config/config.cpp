@@ -1,0 +1,216 @@
+#include "surfrec/config/config.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "surfrec/config/param_reader.hpp"
+#include "surfrec/core/error.hpp"
+#include "surfrec/core/registry.hpp"
+#include "surfrec/io/file_util.hpp"
+#include "surfrec/io/mesh_io.hpp"
+
+namespace surfrec::config {
+
+using nlohmann::json;
+
+json default_config() {
+  return json{
+      {"particle_radius", 0.025},
+      {"smoothing_length", 2.0},
+      {"cube_size", 1.0},
+      {"iso_value", 0.6},
+      {"memory_budget_mb", 4096},
+      {"kernel", {{"type", "cubic_spline"}, {"params", json::object()}}},
+      {"neighbor_search", {{"type", "sorted_grid"}, {"params", json::object()}}},
+      {"level_set", {{"type", "sph"}, {"params", json::object()}}},
+      {"extractor", {{"type", "marching_cubes"}, {"params", json::object()}}},
+      {"postprocess", json::array()},
+      {"output", {{"format", "vtk"}, {"binary", true}}},
+  };
+}
+
+json load_json_file(const std::filesystem::path& path) {
+  const std::vector<std::uint8_t> bytes = io::read_file_bytes(path);
+  const std::string text(bytes.begin(), bytes.end());
+  try {
+    // Depth and size are bounded by the file itself; nlohmann's recursive parser is guarded here.
+    int depth = 0, max_depth = 0;
+    for (char ch : text) {
+      if (ch == '{' || ch == '[') max_depth = std::max(max_depth, ++depth);
+      else if (ch == '}' || ch == ']') --depth;
+    }
+    if (max_depth > 64) throw IoError(path, "JSON is nested " + std::to_string(max_depth) + " levels deep (at most 64)");
+    return json::parse(text);
+  } catch (const json::parse_error& e) {
+    // Turn the byte position into a line and column.
+    const std::size_t at = std::min<std::size_t>(e.byte, text.size());
+    std::size_t line = 1, column = 1;
+    for (std::size_t i = 0; i + 1 < at; ++i) {
+      if (text[i] == '\n') ++line, column = 1;
+      else ++column;
+    }
+    std::string what = e.what();
+    const auto colon = what.find("syntax error");
+    throw IoError::at_line(path, "invalid JSON at column " + std::to_string(column) + ": " +
+                                     (colon == std::string::npos ? what : what.substr(colon)),
+                           line);
+  }
+}
+
+void apply_override(json& config, const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw ConfigError("", "override \"" + assignment + "\" is not of the form path=value (e.g. kernel.type=poly6)");
+  const std::string path = assignment.substr(0, eq), text = assignment.substr(eq + 1);
+  json value;
+  try {
+    value = json::parse(text);
+  } catch (const json::parse_error&) {
+    value = text;
+  }
+  std::string pointer;
+  std::stringstream parts(path);
+  std::string part;
+  json* node = &config;
+  std::vector<std::string> segments;
+  while (std::getline(parts, part, '.')) segments.push_back(part);
+  for (std::size_t s = 0; s < segments.size(); ++s) {
+    pointer += "/" + segments[s];
+    if (node->is_array()) {
+      std::size_t index = 0;
+      try {
+        index = std::stoul(segments[s]);
+      } catch (...) {
+        throw ConfigError(pointer, "is a list; use a number to pick an element");
+      }
+      if (index >= node->size()) throw ConfigError(pointer, "no such list element");
+      node = &(*node)[index];
+      continue;
+    }
+    if (!node->is_object()) throw ConfigError(pointer, "cannot set a key inside a non-object value");
+    node = &(*node)[segments[s]];
+  }
+  *node = value;
+}
+
+namespace {
+
+// Copies `config` over the defaults, reporting unknown top-level keys.
+json merged_with_defaults(const json& config) {
+  if (!config.is_object()) throw ConfigError("", "the configuration must be a JSON object");
+  json out = default_config();
+  std::vector<std::string> valid;
+  for (auto it = out.begin(); it != out.end(); ++it) valid.push_back(it.key());
+  for (auto it = config.begin(); it != config.end(); ++it) {
+    if (it.key() == "cluster" || it.key() == "$schema" || it.key() == "comment") {
+      out[it.key()] = it.value();
+      continue;
+    }
+    if (!out.contains(it.key())) throw ConfigError("/" + it.key(), "unknown key; valid: " + join_names(valid));
+    out[it.key()] = it.value();
+  }
+  return out;
+}
+
+double number(const json& config, const std::string& key, double min, double max, bool min_exclusive,
+              bool max_exclusive, const std::string& meaning) {
+  const json& v = config.at(key);
+  if (!v.is_number()) throw ConfigError("/" + key, "must be a number (" + meaning + "), got " + v.dump());
+  const double x = v.get<double>();
+  const bool ok = std::isfinite(x) && (min_exclusive ? x > min : x >= min) && (max_exclusive ? x < max : x <= max);
+  if (!ok) {
+    std::ostringstream range;
+    range << (min_exclusive ? "(" : "[") << min << ", " << max << (max_exclusive ? ")" : "]");
+    throw ConfigError("/" + key, "value " + v.dump() + " is outside " + range.str() + " (" + meaning + ")");
+  }
+  return x;
+}
+
+template <class I>
+std::unique_ptr<I> build_component(const Registry<I>& registry, json& block, const std::string& key) {
+  const std::string pointer = "/" + key;
+  if (block.is_string()) block = json{{"type", block}, {"params", json::object()}};
+  if (!block.is_object()) throw ConfigError(pointer, "must be an object {\"type\": ..., \"params\": {...}}");
+  for (auto it = block.begin(); it != block.end(); ++it)
+    if (it.key() != "type" && it.key() != "params")
+      throw ConfigError(pointer + "/" + it.key(), "unknown key; valid: type, params");
+  if (!block.contains("type") || !block["type"].is_string())
+    throw ConfigError(pointer + "/type", "missing; one of " + join_names(registry.names()));
+  const std::string type = block["type"].get<std::string>();
+  const auto* entry = registry.find(type);
+  if (!entry) throw ConfigError(pointer + "/type", "unknown type \"" + type + "\"; valid: " + join_names(registry.names()));
+  ParamReader reader(block.value("params", json::object()), pointer + "/params");
+  auto component = entry->factory(reader);
+  reader.finish();
+  block["params"] = reader.effective();
+  return component;
+}
+
+}  // namespace
+
+Settings build_settings(const json& config) {
+  Settings s;
+  s.effective = merged_with_defaults(config);
+  json& e = s.effective;
+  const double r = number(e, "particle_radius", 0, 1e30, true, false, "absolute particle radius");
+  const double l = number(e, "smoothing_length", 0, 100, true, false, "in multiples of the particle radius; h = l*r");
+  const double cube = number(e, "cube_size", 0, 100, true, false, "grid spacing in multiples of the particle radius");
+  const double iso = number(e, "iso_value", 0, 1, true, true, "c of eq. 12");
+  const double budget = number(e, "memory_budget_mb", 1, 1e9, false, false, "largest level-set grid in MB");
+  if (cube * r / (l * r) < 1.0 / 64)
+    throw ConfigError("/cube_size", "cube_size " + e["cube_size"].dump() + " is too small for smoothing_length " +
+                                        e["smoothing_length"].dump() + " (the kernel support may span at most 64 cubes)");
+
+  recon::Pipeline& p = s.pipeline;
+  p.params.particle_radius = static_cast<float>(r);
+  p.params.smoothing_length = static_cast<float>(l * r);
+  p.params.cube_size = static_cast<float>(cube * r);
+  p.params.iso_value = static_cast<float>(iso);
+  p.params.memory_budget_bytes = static_cast<std::uint64_t>(budget * 1024.0 * 1024.0);
+  p.kernel = build_component(kernels::kernel_registry(), e["kernel"], "kernel");
+  p.neighbor_search = build_component(neighbors::neighbor_search_registry(), e["neighbor_search"], "neighbor_search");
+  p.level_set = build_component(levelset::level_set_registry(), e["level_set"], "level_set");
+  p.extractor = build_component(recon::extractor_registry(), e["extractor"], "extractor");
+
+  if (!e["postprocess"].is_array()) throw ConfigError("/postprocess", "must be a list of {\"type\", \"params\"} steps");
+  if (!e["postprocess"].empty())
+    throw ConfigError("/postprocess/0/type", "unknown post-processing step; none are available in this build");
+
+  json& out = e["output"];
+  if (!out.is_object()) throw ConfigError("/output", "must be an object");
+  for (auto it = out.begin(); it != out.end(); ++it)
+    if (it.key() != "format" && it.key() != "binary") throw ConfigError("/output/" + it.key(), "unknown key; valid: format, binary");
+  if (out.contains("format")) {
+    if (!out["format"].is_string()) throw ConfigError("/output/format", "must be a string such as \"vtk\" or \"ply\"");
+    s.output.format = out["format"].get<std::string>();
+    if (!s.output.format.empty() && s.output.format[0] == '.') s.output.format.erase(0, 1);
+    const auto writable = io::mesh_formats().writable_extensions();
+    bool known = false;
+    for (const auto& w : writable) known = known || w == "." + s.output.format;
+    if (!known) throw ConfigError("/output/format", "cannot write \"" + s.output.format + "\"; valid: " + join_names(writable));
+  }
+  if (out.contains("binary")) {
+    if (!out["binary"].is_boolean()) throw ConfigError("/output/binary", "must be true or false");
+    s.output.binary = out["binary"].get<bool>();
+  }
+  out = {{"format", s.output.format}, {"binary", s.output.binary}};
+  return s;
+}
+
+std::string config_hash(const json& effective) {
+  json relevant = effective;
+  relevant.erase("output");
+  relevant.erase("cluster");
+  relevant.erase("comment");
+  relevant.erase("memory_budget_mb");
+  const std::string text = relevant.dump();
+  std::uint64_t h = 1469598103934665603ull;  // FNV-1a
+  for (unsigned char ch : text) h = (h ^ ch) * 1099511628211ull;
+  char buffer[17];
+  std::snprintf(buffer, sizeof buffer, "%08x", static_cast<unsigned>((h >> 32) ^ h));
+  return buffer;
+}
+
+}  // namespace surfrec::config

@@ -1,0 +1,96 @@
+#include "surfrec/config/param_reader.hpp"
+
+#include <cmath>
+
+#include "surfrec/core/error.hpp"
+#include "surfrec/core/registry.hpp"
+
+namespace surfrec::config {
+
+namespace {
+std::string format_number(double v) {
+  std::string s = nlohmann::json(v).dump();
+  return s;
+}
+}  // namespace
+
+ParamReader::ParamReader(const nlohmann::json& params, std::string pointer)
+    : params_(params.is_null() ? nlohmann::json::object() : params), pointer_(std::move(pointer)) {
+  if (!params_.is_object()) throw ConfigError(pointer_, "must be an object, got " + params_.dump());
+}
+
+const nlohmann::json* ParamReader::find(const std::string& key) {
+  auto it = params_.find(key);
+  return it == params_.end() ? nullptr : &*it;
+}
+
+double ParamReader::number(const std::string& key, double default_value, double min, double max,
+                           const std::string& description, bool min_exclusive) {
+  infos_.push_back({key, "number", default_value, min, max, {}, description});
+  const nlohmann::json* v = find(key);
+  if (!v) return default_value;
+  if (!v->is_number()) throw ConfigError(pointer_ + "/" + key, "must be a number, got " + v->dump());
+  const double x = v->get<double>();
+  const bool low = min_exclusive ? !(x > min) : !(x >= min);
+  if (!std::isfinite(x) || low || x > max)
+    throw ConfigError(pointer_ + "/" + key, "value " + format_number(x) + " is outside " +
+                                                (min_exclusive ? "(" : "[") + format_number(min) + ", " +
+                                                format_number(max) + "]");
+  return x;
+}
+
+long long ParamReader::integer(const std::string& key, long long default_value, long long min, long long max,
+                               const std::string& description) {
+  infos_.push_back({key, "integer", default_value, static_cast<double>(min), static_cast<double>(max), {}, description});
+  const nlohmann::json* v = find(key);
+  if (!v) return default_value;
+  if (!v->is_number_integer()) throw ConfigError(pointer_ + "/" + key, "must be an integer, got " + v->dump());
+  const long long x = v->get<long long>();
+  if (x < min || x > max)
+    throw ConfigError(pointer_ + "/" + key,
+                      "value " + std::to_string(x) + " is outside [" + std::to_string(min) + ", " + std::to_string(max) + "]");
+  return x;
+}
+
+bool ParamReader::boolean(const std::string& key, bool default_value, const std::string& description) {
+  infos_.push_back({key, "boolean", default_value, 0, 1, {}, description});
+  const nlohmann::json* v = find(key);
+  if (!v) return default_value;
+  if (!v->is_boolean()) throw ConfigError(pointer_ + "/" + key, "must be true or false, got " + v->dump());
+  return v->get<bool>();
+}
+
+std::string ParamReader::choice(const std::string& key, const std::string& default_value,
+                                const std::vector<std::string>& choices, const std::string& description) {
+  infos_.push_back({key, "choice", default_value, 0, 0, choices, description});
+  const nlohmann::json* v = find(key);
+  if (!v) return default_value;
+  if (v->is_string())
+    for (const auto& c : choices)
+      if (c == v->get<std::string>()) return c;
+  throw ConfigError(pointer_ + "/" + key, "must be one of " + join_names(choices) + ", got " + v->dump());
+}
+
+nlohmann::json ParamReader::effective() const {
+  nlohmann::json out = nlohmann::json::object();
+  for (const auto& info : infos_) {
+    auto it = params_.find(info.key);
+    out[info.key] = it == params_.end() ? info.default_value : *it;
+  }
+  return out;
+}
+
+void ParamReader::finish() const {
+  for (auto it = params_.begin(); it != params_.end(); ++it) {
+    bool known = false;
+    for (const auto& info : infos_) known = known || info.key == it.key();
+    if (!known) {
+      std::vector<std::string> valid;
+      for (const auto& info : infos_) valid.push_back(info.key);
+      throw ConfigError(pointer_ + "/" + it.key(),
+                        "unknown parameter; valid: " + (valid.empty() ? std::string("none") : join_names(valid)));
+    }
+  }
+}
+
+}  // namespace surfrec::config

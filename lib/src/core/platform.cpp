@@ -1,0 +1,72 @@
+// The one file with operating-system specific code (memory queries, terminal detection).
+#include "surfrec/core/platform.hpp"
+
+#include <cstdio>
+
+#if defined(_WIN32)
+#define NOMINMAX
+#include <io.h>
+#include <windows.h>
+// psapi.h needs windows.h first.
+#include <psapi.h>
+#else
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <string>
+#endif
+
+namespace surfrec::platform {
+
+#if defined(_WIN32)
+
+std::uint64_t peak_rss_bytes() {
+  PROCESS_MEMORY_COUNTERS counters{};
+  if (GetProcessMemoryInfo(GetCurrentProcess(), &counters, sizeof(counters))) return counters.PeakWorkingSetSize;
+  return 0;
+}
+std::uint64_t current_rss_bytes() {
+  PROCESS_MEMORY_COUNTERS counters{};
+  if (GetProcessMemoryInfo(GetCurrentProcess(), &counters, sizeof(counters))) return counters.WorkingSetSize;
+  return 0;
+}
+std::uint64_t physical_memory_bytes() {
+  MEMORYSTATUSEX status{};
+  status.dwLength = sizeof(status);
+  if (GlobalMemoryStatusEx(&status)) return status.ullTotalPhys;
+  return 0;
+}
+bool stdout_is_terminal() { return _isatty(_fileno(stdout)) != 0; }
+bool stderr_is_terminal() { return _isatty(_fileno(stderr)) != 0; }
+
+#else
+
+namespace {
+std::uint64_t status_field_kb(const char* field) {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  const std::string prefix = std::string(field) + ":";
+  while (std::getline(in, line))
+    if (line.rfind(prefix, 0) == 0) return std::stoull(line.substr(prefix.size()));
+  return 0;
+}
+}  // namespace
+
+std::uint64_t peak_rss_bytes() {
+  if (const std::uint64_t kb = status_field_kb("VmHWM")) return kb * 1024;
+  rusage usage{};
+  if (getrusage(RUSAGE_SELF, &usage) == 0) return static_cast<std::uint64_t>(usage.ru_maxrss) * 1024;
+  return 0;
+}
+std::uint64_t current_rss_bytes() { return status_field_kb("VmRSS") * 1024; }
+std::uint64_t physical_memory_bytes() {
+  const long pages = sysconf(_SC_PHYS_PAGES), page_size = sysconf(_SC_PAGESIZE);
+  return pages > 0 && page_size > 0 ? static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(page_size) : 0;
+}
+bool stdout_is_terminal() { return isatty(fileno(stdout)) != 0; }
+bool stderr_is_terminal() { return isatty(fileno(stderr)) != 0; }
+
+#endif
+
+}  // namespace surfrec::platform

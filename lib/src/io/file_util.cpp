@@ -1,0 +1,151 @@
+#include "surfrec/io/file_util.hpp"
+
+#include <zlib.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <fstream>
+#include <random>
+
+namespace surfrec::io {
+
+namespace fs = std::filesystem;
+
+std::string display(const fs::path& path) {
+  const auto u8 = path.u8string();
+  return std::string(u8.begin(), u8.end());
+}
+
+std::string lower_extension(const fs::path& path) {
+  std::string name = display(path.filename());
+  std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  const auto last = name.rfind('.');
+  if (last == std::string::npos || last == 0) return "";
+  if (name.compare(last, std::string::npos, ".gz") == 0) {
+    const auto prev = name.rfind('.', last - 1);
+    if (prev != std::string::npos && prev != 0) return name.substr(prev);
+  }
+  return name.substr(last);
+}
+
+namespace {
+void check_regular_file(const fs::path& path) {
+  std::error_code ec;
+  const auto status = fs::status(path, ec);
+  if (ec || !fs::exists(status)) throw IoError(path, "file does not exist");
+  if (fs::is_directory(status)) throw IoError(path, "is a directory, expected a file");
+  if (!fs::is_regular_file(status)) throw IoError(path, "is not a regular file");
+}
+}  // namespace
+
+std::vector<std::uint8_t> read_file_bytes(const fs::path& path) {
+  check_regular_file(path);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError(path, "cannot be opened for reading");
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  if (size < 0) throw IoError(path, "cannot determine the file size");
+  in.seekg(0, std::ios::beg);
+  std::vector<std::uint8_t> data(static_cast<std::size_t>(size));
+  if (size > 0 && !in.read(reinterpret_cast<char*>(data.data()), size))
+    throw IoError(path, "read failed after " + std::to_string(in.gcount()) + " bytes");
+  return data;
+}
+
+std::string read_file_head(const fs::path& path, std::size_t max_bytes) {
+  check_regular_file(path);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError(path, "cannot be opened for reading");
+  std::string head(max_bytes, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(max_bytes));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  return head;
+}
+
+bool is_gzip(std::string_view head) {
+  return head.size() >= 2 && static_cast<unsigned char>(head[0]) == 0x1f && static_cast<unsigned char>(head[1]) == 0x8b;
+}
+
+std::vector<std::uint8_t> gunzip(const std::vector<std::uint8_t>& compressed, const fs::path& path,
+                                 std::uint64_t max_output) {
+  z_stream zs{};
+  if (inflateInit2(&zs, 15 + 32) != Z_OK) throw IoError(path, "cannot initialise gzip decompression");
+  std::vector<std::uint8_t> out;
+  out.resize(std::min<std::uint64_t>(max_output, std::max<std::size_t>(compressed.size() * 4, 1 << 16)));
+  zs.next_in = const_cast<Bytef*>(compressed.data());
+  std::size_t in_left = compressed.size();
+  std::size_t produced = 0;
+  int rc = Z_OK;
+  while (true) {
+    if (produced == out.size()) {
+      if (out.size() >= max_output) {
+        inflateEnd(&zs);
+        throw IoError(path, "decompressed data exceeds the limit of " + std::to_string(max_output) + " bytes");
+      }
+      out.resize(static_cast<std::size_t>(std::min<std::uint64_t>(max_output, out.size() * 2)));
+    }
+    const auto in_chunk = static_cast<uInt>(std::min<std::size_t>(in_left, 1u << 30));
+    const auto out_chunk = static_cast<uInt>(std::min<std::size_t>(out.size() - produced, 1u << 30));
+    zs.avail_in = in_chunk;
+    zs.next_out = out.data() + produced;
+    zs.avail_out = out_chunk;
+    rc = inflate(&zs, Z_NO_FLUSH);
+    in_left -= in_chunk - zs.avail_in;
+    produced += out_chunk - zs.avail_out;
+    if (rc == Z_STREAM_END) break;
+    if (rc == Z_BUF_ERROR && in_left == 0 && zs.avail_in == 0) {
+      inflateEnd(&zs);
+      throw IoError(path, "gzip stream is truncated (ends after " + std::to_string(compressed.size()) +
+                              " compressed bytes, " + std::to_string(produced) + " decompressed)");
+    }
+    if (rc != Z_OK && rc != Z_BUF_ERROR) {
+      const std::string reason = zs.msg ? zs.msg : "unknown error";
+      const std::uint64_t at = compressed.size() - in_left;
+      inflateEnd(&zs);
+      throw IoError(path, "gzip stream is corrupt: " + reason, at);
+    }
+  }
+  inflateEnd(&zs);
+  out.resize(produced);
+  return out;
+}
+
+void write_atomically(const fs::path& path, const std::function<void(const fs::path& temp_path)>& write_to) {
+  static std::atomic<std::uint64_t> counter{0};
+  const fs::path folder = path.has_parent_path() ? path.parent_path() : fs::path(".");
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec)) throw IoError(path, "output folder does not exist");
+  const auto stamp = static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count());
+  const fs::path temp = folder / (path.filename().u8string() + u8".tmp-" +
+                                  fs::path(std::to_string(stamp ^ (counter++ * 0x9E3779B97F4A7C15ull))).u8string());
+  try {
+    write_to(temp);
+  } catch (...) {
+    fs::remove(temp, ec);
+    throw;
+  }
+  fs::rename(temp, path, ec);
+  if (ec) {
+    std::error_code ignored;
+    fs::remove(temp, ignored);
+    throw IoError(path, "cannot rename the temporary file into place: " + ec.message());
+  }
+}
+
+void ByteReader::require(std::size_t n, std::string_view what) const {
+  if (n > size_ - pos_)
+    throw IoError(path_,
+                  "file ends early: " + std::string(what) + " needs " + std::to_string(n) + " bytes, only " +
+                      std::to_string(size_ - pos_) + " left",
+                  pos_);
+}
+
+std::uint16_t ByteReader::be_u16(std::string_view what) {
+  const std::uint8_t* p = take(2, what);
+  return static_cast<std::uint16_t>((p[0] << 8) | p[1]);
+}
+std::uint32_t ByteReader::be_u32(std::string_view what) { return load_be_u32(take(4, what)); }
+float ByteReader::be_f32(std::string_view what) { return load_be_f32(take(4, what)); }
+
+}  // namespace surfrec::io

@@ -1,0 +1,57 @@
+#include "surfrec/io/particle_io.hpp"
+
+#include "surfrec/core/registry.hpp"
+#include "surfrec/io/file_util.hpp"
+
+namespace surfrec::io {
+
+void ParticleFormatRegistry::add(std::unique_ptr<ParticleFormat> format) {
+  for (auto& existing : formats_)
+    if (existing->name() == format->name()) {
+      existing = std::move(format);
+      return;
+    }
+  formats_.push_back(std::move(format));
+}
+
+const ParticleFormat* ParticleFormatRegistry::find(std::string_view name) const {
+  for (const auto& f : formats_)
+    if (f->name() == name) return f.get();
+  return nullptr;
+}
+
+std::vector<std::string> ParticleFormatRegistry::names() const {
+  std::vector<std::string> out;
+  for (const auto& f : formats_) out.push_back(f->name());
+  return out;
+}
+
+const ParticleFormat& ParticleFormatRegistry::detect(const std::filesystem::path& path) const {
+  const std::string head = read_file_head(path, 512);
+  const std::string ext = lower_extension(path);
+  for (const auto& f : formats_)
+    for (const auto& e : f->extensions())
+      if (e == ext && f->sniff(head)) return *f;
+  for (const auto& f : formats_)
+    if (f->has_signature() && f->sniff(head)) return *f;
+  std::vector<std::string> known;
+  for (const auto& f : formats_)
+    for (const auto& e : f->extensions()) known.push_back(e);
+  if (head.empty()) throw IoError(path, "file is empty");
+  throw IoError(path, "not a recognised particle file (by content); supported: " + join_names(known), 0);
+}
+
+ParticleSet read_particles(const std::filesystem::path& path) {
+  ParticleSet set = particle_formats().detect(path).read(path);
+  if (set.positions.empty()) throw IoError(path, "contains no particles");
+  for (std::size_t i = 0; i < set.positions.size(); ++i)
+    if (!is_finite(set.positions[i]))
+      throw IoError(path, "particle " + std::to_string(i) + " has a non-finite position (NaN or Inf)");
+  for (const auto& a : set.attributes)
+    if (a.size() != set.positions.size())
+      throw IoError(path, "attribute \"" + a.name + "\" has " + std::to_string(a.size()) + " values for " +
+                              std::to_string(set.positions.size()) + " particles");
+  return set;
+}
+
+}  // namespace surfrec::io

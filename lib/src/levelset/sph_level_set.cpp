@@ -1,0 +1,61 @@
+// The SPH level set of spec eq. 12: Φ(x) = Σ_j W(x − x_j; h)/ρ_j − c, splatted particle → grid.
+#include <algorithm>
+
+#include "../builtins.hpp"
+#include "particle_blocks.hpp"
+#include "splat_blocks.hpp"
+#include "surfrec/config/param_reader.hpp"
+#include "surfrec/core/error.hpp"
+#include "surfrec/levelset/density.hpp"
+
+namespace surfrec::levelset {
+namespace {
+
+class SphLevelSet final : public LevelSet {
+ public:
+  std::string name() const override { return "sph"; }
+  bool needs_neighbor_search() const override { return true; }
+
+  LevelSetResult evaluate(const LevelSetInput& input, Context& ctx) const override {
+    if (!input.kernel || !input.search) throw InvalidInput("sph level set: kernel and neighbour search required");
+    const kernels::KernelTable& kernel = *input.kernel;
+    const float c = input.iso_value;
+    LevelSetResult result;
+    result.densities = compute_densities(input.positions, *input.search, kernel, ctx);
+
+    const int B = detail::block_size_for(kernel.support(), input.cube_size);
+    const detail::ParticleBlocks blocks(input.positions, input.cube_size, kernel.support(), B,
+                                        input.memory_budget_bytes, sizeof(float), ctx);
+    std::vector<float> volumes(blocks.order().size());
+    for (std::size_t s = 0; s < volumes.size(); ++s) volumes[s] = 1.0f / result.densities[blocks.order()[s]];
+    const auto& x = blocks.sorted_positions();
+
+    auto made = detail::splat_blocks(blocks, "level set", ctx, [&](const BlockCoord& coord, std::vector<float>& values) {
+      std::fill(values.begin(), values.end(), 0.0f);
+      bool reached = false;
+      blocks.for_each_source_range(coord, [&](std::uint32_t first, std::uint32_t last) {
+        for (std::uint32_t p = first; p < last; ++p) {
+          const float v = volumes[p];
+          blocks.for_each_point_in_support(coord, x[p], [&](int index, float r2) {
+            values[static_cast<std::size_t>(index)] += v * kernel.value(r2);
+            reached = true;
+          });
+        }
+      });
+      for (float& value : values) value -= c;
+      return reached;
+    });
+    result.grid = SparseGrid(input.cube_size, B, -c);
+    result.grid.set_blocks(std::move(made));
+    return result;
+  }
+};
+
+}  // namespace
+}  // namespace surfrec::levelset
+
+namespace surfrec::detail {
+std::unique_ptr<levelset::LevelSet> make_sph_level_set(config::ParamReader&) {
+  return std::make_unique<levelset::SphLevelSet>();
+}
+}  // namespace surfrec::detail

@@ -1,0 +1,89 @@
+// Zhu & Bridson 2005, "Animating sand as a fluid": Φ(x) = r̄(x) − |x − x̄(x)| with the weighted
+// averages x̄ = Σ w_i x_i / Σ w_i and r̄ = Σ w_i r_i / Σ w_i, w_i = k(|x − x_i| / R),
+// k(s) = max(0, 1 − s²)³, R = the kernel support. Positive inside, like every surfrec level set.
+#include <algorithm>
+#include <cmath>
+
+#include "../builtins.hpp"
+#include "particle_blocks.hpp"
+#include "splat_blocks.hpp"
+#include "surfrec/config/param_reader.hpp"
+#include "surfrec/core/error.hpp"
+
+namespace surfrec::levelset {
+namespace {
+
+class ZhuBridsonLevelSet final : public LevelSet {
+ public:
+  explicit ZhuBridsonLevelSet(double radius_factor) : radius_factor_(radius_factor) {}
+  std::string name() const override { return "zhu_bridson"; }
+  bool needs_neighbor_search() const override { return false; }
+
+  LevelSetResult evaluate(const LevelSetInput& input, Context& ctx) const override {
+    if (!input.kernel) throw InvalidInput("zhu_bridson level set: kernel (for its support radius) required");
+    const float R = input.kernel->support();
+    const float inv_R2 = 1.0f / (R * R);
+    const auto r_particle = static_cast<float>(input.particle_radius * radius_factor_);
+    const int B = detail::block_size_for(R, input.cube_size);
+    const detail::ParticleBlocks blocks(input.positions, input.cube_size, R, B, input.memory_budget_bytes,
+                                        6 * sizeof(float), ctx);
+    const auto& x = blocks.sorted_positions();
+    const std::size_t points = static_cast<std::size_t>(B) * B * B;
+    const double c = input.cube_size;
+
+    auto made = detail::splat_blocks(blocks, "level set", ctx, [&](const BlockCoord& coord, std::vector<float>& values) {
+      std::vector<float> sum_w(points, 0.0f), sum_x(points * 3, 0.0f);
+      bool reached = false;
+      blocks.for_each_source_range(coord, [&](std::uint32_t first, std::uint32_t last) {
+        for (std::uint32_t p = first; p < last; ++p) {
+          const Vec3f xp = x[p];
+          blocks.for_each_point_in_support(coord, xp, [&](int index, float r2) {
+            const float s = 1.0f - r2 * inv_R2;
+            const float w = s * s * s;
+            const auto i = static_cast<std::size_t>(index);
+            sum_w[i] += w;
+            sum_x[3 * i] += w * xp.x;
+            sum_x[3 * i + 1] += w * xp.y;
+            sum_x[3 * i + 2] += w * xp.z;
+            reached = true;
+          });
+        }
+      });
+      for (int lz = 0; lz < B; ++lz)
+        for (int ly = 0; ly < B; ++ly)
+          for (int lx = 0; lx < B; ++lx) {
+            const auto i = static_cast<std::size_t>((lz * B + ly) * B + lx);
+            if (!(sum_w[i] > 0)) {
+              values[i] = -R;
+              continue;
+            }
+            const double inv = 1.0 / sum_w[i];
+            const double px = (static_cast<double>(coord[0]) * B + lx) * c, py = (static_cast<double>(coord[1]) * B + ly) * c,
+                         pz = (static_cast<double>(coord[2]) * B + lz) * c;
+            const double ex = px - sum_x[3 * i] * inv, ey = py - sum_x[3 * i + 1] * inv, ez = pz - sum_x[3 * i + 2] * inv;
+            // r̄ = r for equal radii; clamp to the background so far points stay outside.
+            values[i] = std::max(static_cast<float>(r_particle - std::sqrt(ex * ex + ey * ey + ez * ez)), -R);
+          }
+      return reached;
+    });
+    LevelSetResult result;
+    result.grid = SparseGrid(input.cube_size, B, -R);
+    result.grid.set_blocks(std::move(made));
+    return result;
+  }
+
+ private:
+  double radius_factor_;
+};
+
+}  // namespace
+}  // namespace surfrec::levelset
+
+namespace surfrec::detail {
+std::unique_ptr<levelset::LevelSet> make_zhu_bridson_level_set(config::ParamReader& reader) {
+  const double factor = reader.number("radius_factor", 2.0, 0.0, 100.0,
+                                      "particle radius r_i used in the averaged radius, in multiples of particle_radius",
+                                      true);
+  return std::make_unique<levelset::ZhuBridsonLevelSet>(factor);
+}
+}  // namespace surfrec::detail

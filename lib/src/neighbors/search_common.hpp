@@ -1,0 +1,147 @@
+#pragma once
+// Pieces shared by the neighbour searches: input checks, the distance test every search must
+// apply identically, cell coordinates, and the parallel assembly of a NeighborList.
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <exception>
+#include <limits>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "surfrec/core/error.hpp"
+#include "surfrec/core/types.hpp"
+#include "surfrec/neighbors/neighbor_search.hpp"
+
+namespace surfrec::neighbors::detail {
+
+/// The distance test of every search: |a − b|² computed in float in this exact order, so all
+/// searches (and the brute-force oracle) agree bit for bit on borderline pairs.
+inline float squared_distance(Vec3f a, Vec3f b) {
+  const float dx = a.x - b.x;
+  const float dy = a.y - b.y;
+  const float dz = a.z - b.z;
+  return dx * dx + dy * dy + dz * dz;
+}
+
+/// Grid cells are this much larger than the radius. A pair passing the float test
+/// `|a − b|² < r²` has an exact per-axis separation below r·(1 + 1e-7); the margin guarantees that
+/// such a pair lies in the same or adjacent cells despite rounding in the cell computation.
+inline constexpr double cell_margin = 1.0 + 1e-5;
+
+/// Cell coordinates must stay well inside int64 so that c ± 1 cannot overflow.
+inline constexpr double max_cell_coordinate = 4.6e18;  // < 2^62
+
+/// Checks the radius and the positions of a build(); returns 1 / cell size.
+/// \param need_cells also check that every coordinate / cell size fits the cell coordinate range
+inline double validate_build(std::span<const Vec3f> positions, float radius, const char* search_name,
+                             bool need_cells) {
+  const std::string who = std::string(search_name) + " neighbour search: ";
+  if (!(radius > 0.0f) || !std::isfinite(radius))
+    throw InvalidInput(who + "the radius must be positive and finite, got " + std::to_string(radius));
+  const float r2 = radius * radius;
+  if (!(r2 > 0.0f) || !std::isfinite(r2))
+    throw InvalidInput(who + "the radius " + std::to_string(radius) + " squared is not representable as a float");
+  if (positions.size() > std::numeric_limits<std::uint32_t>::max())
+    throw InvalidInput(who + "at most 2^32 − 1 particles are supported, got " + std::to_string(positions.size()));
+  const double inverse_cell = 1.0 / (static_cast<double>(radius) * cell_margin);
+  for (std::size_t i = 0; i < positions.size(); ++i) {
+    const Vec3f p = positions[i];
+    if (!is_finite(p)) throw InvalidInput(who + "particle " + std::to_string(i) + " has a non-finite position");
+    if (need_cells) {
+      const double m = std::max({std::abs(static_cast<double>(p.x)), std::abs(static_cast<double>(p.y)),
+                                 std::abs(static_cast<double>(p.z))});
+      if (m * inverse_cell >= max_cell_coordinate)
+        throw InvalidInput(who + "particle " + std::to_string(i) + " lies too far from the origin (" +
+                           std::to_string(m) + ") for grid cells of size " + std::to_string(radius));
+    }
+  }
+  return inverse_cell;
+}
+
+/// Integer cell coordinates of a point (floor of coordinate / cell size).
+struct Cell {
+  std::int64_t x = 0, y = 0, z = 0;
+  friend bool operator==(const Cell&, const Cell&) = default;
+};
+
+inline Cell cell_of(Vec3f p, double inverse_cell) {
+  return {static_cast<std::int64_t>(std::floor(static_cast<double>(p.x) * inverse_cell)),
+          static_cast<std::int64_t>(std::floor(static_cast<double>(p.y) * inverse_cell)),
+          static_cast<std::int64_t>(std::floor(static_cast<double>(p.z) * inverse_cell))};
+}
+
+/// A good 64-bit mixer (the finaliser of splitmix64).
+inline std::uint64_t mix64(std::uint64_t x) {
+  x ^= x >> 30;
+  x *= 0xbf58476d1ce4e5b9ULL;
+  x ^= x >> 27;
+  x *= 0x94d049bb133111ebULL;
+  x ^= x >> 31;
+  return x;
+}
+
+inline std::uint64_t hash_cell(const Cell& c) {
+  std::uint64_t h = mix64(static_cast<std::uint64_t>(c.x) + 0x9e3779b97f4a7c15ULL);
+  h = mix64(h ^ static_cast<std::uint64_t>(c.y));
+  return mix64(h ^ (static_cast<std::uint64_t>(c.z) + 0x632be59bd9b4e019ULL));
+}
+
+inline void check_query_range(std::size_t first, std::size_t last, std::size_t size, const char* search_name) {
+  if (first > last || last > size)
+    throw InvalidInput(std::string(search_name) + " neighbour search: query range [" + std::to_string(first) + ", " +
+                       std::to_string(last) + ") is not within the " + std::to_string(size) + " indexed particles");
+}
+
+/// Fills `out` with the neighbours of queries first … last−1 in parallel.
+/// `visit(i, buffer)` appends the neighbours of particle i to `buffer` (a plain template call, so
+/// the per-pair loop inside it is inlined). Queries are processed in chunks with dynamic
+/// scheduling; each chunk writes its own buffer, which are then concatenated.
+template <class Visit>
+void fill_neighbor_list(std::size_t first, std::size_t last, NeighborList& out, const Visit& visit) {
+  const std::size_t count = last - first;
+  out.offsets.assign(count + 1, 0);
+  out.indices.clear();
+  if (count == 0) return;
+
+  constexpr std::size_t chunk_size = 512;
+  const std::size_t chunks = (count + chunk_size - 1) / chunk_size;
+  std::vector<std::vector<std::uint32_t>> buffers(chunks);
+  std::exception_ptr error;
+
+#pragma omp parallel for schedule(dynamic, 1)
+  for (std::ptrdiff_t c = 0; c < static_cast<std::ptrdiff_t>(chunks); ++c) {
+    try {
+      auto& buffer = buffers[static_cast<std::size_t>(c)];
+      const std::size_t begin = static_cast<std::size_t>(c) * chunk_size;
+      const std::size_t end = std::min(count, begin + chunk_size);
+      for (std::size_t q = begin; q < end; ++q) {
+        visit(first + q, buffer);
+        out.offsets[q + 1] = buffer.size();  // relative to the chunk for now
+      }
+    } catch (...) {
+#pragma omp critical(surfrec_neighbor_error)
+      if (!error) error = std::current_exception();
+    }
+  }
+  if (error) std::rethrow_exception(error);
+
+  std::vector<std::uint64_t> base(chunks + 1, 0);
+  for (std::size_t c = 0; c < chunks; ++c) base[c + 1] = base[c] + buffers[c].size();
+  out.indices.resize(base[chunks]);
+
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t c = 0; c < static_cast<std::ptrdiff_t>(chunks); ++c) {
+    const auto cc = static_cast<std::size_t>(c);
+    std::copy(buffers[cc].begin(), buffers[cc].end(), out.indices.begin() + static_cast<std::ptrdiff_t>(base[cc]));
+    std::vector<std::uint32_t>().swap(buffers[cc]);
+    const std::size_t begin = cc * chunk_size;
+    const std::size_t end = std::min(count, begin + chunk_size);
+    for (std::size_t q = begin; q < end; ++q) out.offsets[q + 1] += base[cc];
+  }
+}
+
+}  // namespace surfrec::neighbors::detail

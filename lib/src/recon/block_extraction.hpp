@@ -1,0 +1,220 @@
+#pragma once
+// Surface extraction over a SparseGrid, block by block, in parallel. A cell polygonizer says,
+// for one cell's 8 corner values, which lattice edges form triangles; this file creates one
+// vertex per crossing edge (shared by every cell around it) and stitches block borders.
+// Private to the library.
+//
+// Polygonizer concept:
+//   static constexpr int kDirections;                      // lattice edge directions used
+//   static constexpr std::array<std::array<int,3>, kDirections> kOffsets;  // non-negative steps
+//   template <class Out> void triangles(const float (&v)[8], Out&& emit) const;
+//     calls emit(a, b, c) per triangle, each an EdgeRef{corner 0–7, direction}, counter-clockwise
+//     seen from outside (Φ < 0).
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <unordered_map>
+#include <vector>
+
+#include "surfrec/core/context.hpp"
+#include "surfrec/core/triangle_mesh.hpp"
+#include "surfrec/levelset/sparse_grid.hpp"
+
+namespace surfrec::recon::detail {
+
+struct EdgeRef {
+  std::uint8_t corner;  // cube corner of the edge's origin, bits x | y << 1 | z << 2
+  std::uint8_t direction;
+};
+
+/// Extraction statistics for the result's metrics.
+struct ExtractionStats {
+  std::size_t cell_blocks = 0, surface_blocks = 0;
+};
+
+template <class Polygonizer>
+TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer& polygonizer, Context& ctx,
+                            ExtractionStats* stats = nullptr) {
+  using levelset::BlockCoord;
+  using levelset::SparseGrid;
+  constexpr int D = Polygonizer::kDirections;
+  const int B = grid.block_size();
+  const int G = B + 3;  // gathered samples per axis: local −1 … B+1
+  const double c = grid.cube_size();
+  const float background = grid.background();
+
+  // Cells with a sign change have a corner in a stored block; their origin block is that block or
+  // one of its 7 lower neighbours.
+  std::vector<std::uint64_t> keys;
+  keys.reserve(grid.blocks().size() * 8);
+  for (const auto& b : grid.blocks())
+    for (int d = 0; d < 8; ++d)
+      keys.push_back(SparseGrid::key({b.coord[0] - (d & 1), b.coord[1] - ((d >> 1) & 1), b.coord[2] - ((d >> 2) & 1)}));
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  const auto n_blocks = static_cast<std::int64_t>(keys.size());
+  std::unordered_map<std::uint64_t, std::uint32_t> block_index;
+  block_index.reserve(keys.size() * 2);
+  for (std::uint32_t i = 0; i < keys.size(); ++i) block_index.emplace(keys[i], i);
+
+  struct Work {
+    std::vector<float> samples;          // G³, only while the block is processed
+    std::vector<std::int32_t> edge_vertex;  // B³·D local vertex id or −1
+    std::vector<Vec3f> positions, normals;
+    std::vector<std::array<std::uint32_t, 3>> triangles;
+    std::uint32_t first_vertex = 0;
+  };
+  std::vector<Work> work(keys.size());
+
+  auto gather = [&](const BlockCoord& coord, std::vector<float>& s) {
+    s.assign(static_cast<std::size_t>(G) * G * G, background);
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const auto* nb = grid.find_block({coord[0] + dx, coord[1] + dy, coord[2] + dz});
+          if (!nb) continue;
+          // Local range of this neighbour inside −1 … B+1.
+          const int lo[3] = {dx < 0 ? B - 1 : 0, dy < 0 ? B - 1 : 0, dz < 0 ? B - 1 : 0};
+          const int hi[3] = {dx > 0 ? 1 : B - 1, dy > 0 ? 1 : B - 1, dz > 0 ? 1 : B - 1};
+          for (int z = lo[2]; z <= hi[2]; ++z)
+            for (int y = lo[1]; y <= hi[1]; ++y)
+              for (int x = lo[0]; x <= hi[0]; ++x) {
+                const int gx = x + dx * B + 1, gy = y + dy * B + 1, gz = z + dz * B + 1;
+                s[static_cast<std::size_t>((gz * G + gy) * G + gx)] =
+                    nb->values[static_cast<std::size_t>((z * B + y) * B + x)];
+              }
+        }
+  };
+  auto sample = [&](const std::vector<float>& s, int x, int y, int z) {
+    return s[static_cast<std::size_t>(((z + 1) * G + (y + 1)) * G + (x + 1))];
+  };
+
+  // Pass 1: vertices on the crossing edges each block owns (edges starting in the block).
+  ctx.begin_stage("extraction", static_cast<std::uint64_t>(n_blocks));
+  std::size_t surface_blocks = 0;
+  constexpr std::int64_t chunk = 1024;
+  for (std::int64_t first = 0; first < n_blocks; first += chunk) {
+    ctx.throw_if_cancelled();
+    const std::int64_t last = std::min(n_blocks, first + chunk);
+#pragma omp parallel for schedule(dynamic, 8) reduction(+ : surface_blocks)
+    for (std::int64_t b = first; b < last; ++b) {
+      Work& w = work[static_cast<std::size_t>(b)];
+      const BlockCoord coord = SparseGrid::coord_from_key(keys[static_cast<std::size_t>(b)]);
+      gather(coord, w.samples);
+      bool any_in = false, any_out = false;
+      for (int z = 0; z <= B && !(any_in && any_out); ++z)
+        for (int y = 0; y <= B; ++y)
+          for (int x = 0; x <= B; ++x) (sample(w.samples, x, y, z) > 0 ? any_in : any_out) = true;
+      if (!(any_in && any_out)) {
+        w.samples = {};
+        continue;
+      }
+      ++surface_blocks;
+      w.edge_vertex.assign(static_cast<std::size_t>(B) * B * B * D, -1);
+      auto gradient = [&](int x, int y, int z) {
+        const auto inv = static_cast<float>(0.5 / c);
+        return Vec3f{(sample(w.samples, x + 1, y, z) - sample(w.samples, x - 1, y, z)) * inv,
+                     (sample(w.samples, x, y + 1, z) - sample(w.samples, x, y - 1, z)) * inv,
+                     (sample(w.samples, x, y, z + 1) - sample(w.samples, x, y, z - 1)) * inv};
+      };
+      for (int z = 0; z < B; ++z)
+        for (int y = 0; y < B; ++y)
+          for (int x = 0; x < B; ++x) {
+            const float a = sample(w.samples, x, y, z);
+            for (int d = 0; d < D; ++d) {
+              const auto& o = Polygonizer::kOffsets[static_cast<std::size_t>(d)];
+              const float v = sample(w.samples, x + o[0], y + o[1], z + o[2]);
+              if ((a > 0) == (v > 0)) continue;
+              // α = Φa/(Φa − Φb); kept off the end points so vertices never coincide.
+              const double alpha = std::clamp(static_cast<double>(a) / (static_cast<double>(a) - v), 1e-5, 1.0 - 1e-5);
+              const double gx = static_cast<double>(coord[0]) * B + x, gy = static_cast<double>(coord[1]) * B + y,
+                           gz = static_cast<double>(coord[2]) * B + z;
+              w.edge_vertex[static_cast<std::size_t>(((z * B + y) * B + x) * D + d)] =
+                  static_cast<std::int32_t>(w.positions.size());
+              w.positions.push_back({static_cast<float>((gx + alpha * o[0]) * c), static_cast<float>((gy + alpha * o[1]) * c),
+                                     static_cast<float>((gz + alpha * o[2]) * c)});
+              const Vec3f ga = gradient(x, y, z), gb = gradient(x + o[0], y + o[1], z + o[2]);
+              const auto t = static_cast<float>(alpha);
+              w.normals.push_back(normalized((ga * (1 - t) + gb * t) * -1.0f));
+            }
+          }
+    }
+    ctx.advance(static_cast<std::uint64_t>(last - first) / 2);
+  }
+
+  std::uint32_t total_vertices = 0;
+  for (auto& w : work) {
+    w.first_vertex = total_vertices;
+    total_vertices += static_cast<std::uint32_t>(w.positions.size());
+  }
+
+  // Pass 2: triangles; edges starting in an upper neighbour block are looked up there.
+  for (std::int64_t first = 0; first < n_blocks; first += chunk) {
+    ctx.throw_if_cancelled();
+    const std::int64_t last = std::min(n_blocks, first + chunk);
+#pragma omp parallel for schedule(dynamic, 8)
+    for (std::int64_t b = first; b < last; ++b) {
+      Work& w = work[static_cast<std::size_t>(b)];
+      if (w.samples.empty()) continue;
+      const BlockCoord coord = SparseGrid::coord_from_key(keys[static_cast<std::size_t>(b)]);
+      const Work* upper[8];
+      for (int d = 0; d < 8; ++d) {
+        auto it = block_index.find(
+            SparseGrid::key({coord[0] + (d & 1), coord[1] + ((d >> 1) & 1), coord[2] + ((d >> 2) & 1)}));
+        upper[d] = it == block_index.end() ? nullptr : &work[it->second];
+      }
+      auto vertex_of = [&](int x, int y, int z, EdgeRef e) -> std::uint32_t {
+        int ox = x + (e.corner & 1), oy = y + ((e.corner >> 1) & 1), oz = z + ((e.corner >> 2) & 1);
+        const int which = (ox >= B ? 1 : 0) | (oy >= B ? 2 : 0) | (oz >= B ? 4 : 0);
+        ox -= (which & 1) ? B : 0;
+        oy -= (which & 2) ? B : 0;
+        oz -= (which & 4) ? B : 0;
+        const Work* owner = upper[which];
+        const std::int32_t local =
+            owner && !owner->edge_vertex.empty()
+                ? owner->edge_vertex[static_cast<std::size_t>(((oz * B + oy) * B + ox) * D + e.direction)]
+                : -1;
+        return local < 0 ? UINT32_MAX : owner->first_vertex + static_cast<std::uint32_t>(local);
+      };
+      float v[8];
+      for (int z = 0; z < B; ++z)
+        for (int y = 0; y < B; ++y)
+          for (int x = 0; x < B; ++x) {
+            int inside = 0;
+            for (int k = 0; k < 8; ++k) {
+              v[k] = sample(w.samples, x + (k & 1), y + ((k >> 1) & 1), z + ((k >> 2) & 1));
+              inside += v[k] > 0;
+            }
+            if (inside == 0 || inside == 8) continue;
+            polygonizer.triangles(v, [&](EdgeRef e0, EdgeRef e1, EdgeRef e2) {
+              w.triangles.push_back({vertex_of(x, y, z, e0), vertex_of(x, y, z, e1), vertex_of(x, y, z, e2)});
+            });
+          }
+      w.samples = {};
+    }
+    ctx.advance(static_cast<std::uint64_t>(last - first) - static_cast<std::uint64_t>(last - first) / 2);
+  }
+
+  TriangleMesh mesh;
+  mesh.vertices.reserve(total_vertices);
+  mesh.normals.reserve(total_vertices);
+  std::size_t total_triangles = 0;
+  for (const auto& w : work) total_triangles += w.triangles.size();
+  mesh.triangles.reserve(total_triangles);
+  for (auto& w : work) {
+    mesh.vertices.insert(mesh.vertices.end(), w.positions.begin(), w.positions.end());
+    mesh.normals.insert(mesh.normals.end(), w.normals.begin(), w.normals.end());
+    for (const auto& t : w.triangles)
+      if (t[0] != UINT32_MAX && t[1] != UINT32_MAX && t[2] != UINT32_MAX) mesh.triangles.push_back(t);
+    w = Work{};
+  }
+  if (stats) {
+    stats->cell_blocks = keys.size();
+    stats->surface_blocks = surface_blocks;
+  }
+  return mesh;
+}
+
+}  // namespace surfrec::recon::detail

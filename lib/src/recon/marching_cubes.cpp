@@ -1,0 +1,70 @@
+// Marching Cubes (Lorensen & Cline 1987) over the sparse grid, with a generated case table and
+// face-consistent resolution of ambiguous faces (so neighbouring cells always agree: the mesh is
+// closed). Ambiguous faces are decided by the asymptotic decider (Nielson & Hamann 1991) or, with
+// "ambiguity": "separate", always keep the two inside corners apart (the plain 256-case table).
+#include "../builtins.hpp"
+#include "block_extraction.hpp"
+#include "mc_table.hpp"
+#include "surfrec/config/param_reader.hpp"
+
+namespace surfrec::recon {
+namespace {
+
+class McPolygonizer {
+ public:
+  static constexpr int kDirections = 3;
+  static constexpr std::array<std::array<int, 3>, 3> kOffsets{{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}};
+
+  explicit McPolygonizer(bool asymptotic_decider) : decider_(asymptotic_decider), table_(detail::McTable::instance()) {
+    for (int e = 0; e < 12; ++e)
+      edges_[e] = {static_cast<std::uint8_t>(detail::mc_edge_origin(e)), static_cast<std::uint8_t>(detail::mc_edge_axis(e))};
+  }
+
+  template <class Emit>
+  void triangles(const float (&v)[8], Emit&& emit) const {
+    int index = 0;
+    for (int k = 0; k < 8; ++k) index |= (v[k] > 0 ? 1 : 0) << k;
+    if (decider_) {
+      const auto& faces = detail::mc_faces();
+      for (int f = 0; f < 6; ++f) {
+        if (!detail::mc_face_is_ambiguous(index & 0xff, f)) continue;
+        const double a = v[faces[f][0]], b = v[faces[f][1]], c = v[faces[f][2]], d = v[faces[f][3]];
+        // Bilinear saddle value (ac − bd)/(a + c − b − d); > 0 joins the inside corners.
+        const double saddle = (a * c - b * d) / (a + c - b - d);
+        if (saddle > 0) index |= 1 << (8 + f);
+      }
+    }
+    for (const std::uint8_t* e = table_.begin(index); e != table_.end(index); e += 3)
+      emit(edges_[e[0]], edges_[e[1]], edges_[e[2]]);
+  }
+
+ private:
+  bool decider_;
+  const detail::McTable& table_;
+  std::array<detail::EdgeRef, 12> edges_{};
+};
+
+class MarchingCubes final : public SurfaceExtractor {
+ public:
+  explicit MarchingCubes(bool asymptotic_decider) : asymptotic_decider_(asymptotic_decider) {}
+  std::string name() const override { return "marching_cubes"; }
+  TriangleMesh extract(const levelset::SparseGrid& grid, Context& ctx) const override {
+    return detail::extract_blocks(grid, McPolygonizer(asymptotic_decider_), ctx);
+  }
+
+ private:
+  bool asymptotic_decider_;
+};
+
+}  // namespace
+}  // namespace surfrec::recon
+
+namespace surfrec::detail {
+std::unique_ptr<recon::SurfaceExtractor> make_marching_cubes(config::ParamReader& reader) {
+  const std::string ambiguity =
+      reader.choice("ambiguity", "asymptotic_decider", {"asymptotic_decider", "separate"},
+                    "how faces with alternating corner signs are split: bilinear saddle test, or always "
+                    "keep inside corners apart (the plain 256-case table)");
+  return std::make_unique<recon::MarchingCubes>(ambiguity == "asymptotic_decider");
+}
+}  // namespace surfrec::detail

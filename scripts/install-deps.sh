@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package surfrec needs to build, test and document itself.
+# Idempotent: packages already present are skipped; `apt-get update` runs only when needed.
+#
+#   scripts/install-deps.sh            build + test dependencies
+#   scripts/install-deps.sh --bench    also what the peer benchmarks need (OpenVDB, TBB, ParaView)
+set -euo pipefail
+
+packages=(
+  build-essential cmake ninja-build pkg-config git python3 python3-numpy
+  zlib1g-dev nlohmann-json3-dev libcli11-dev doctest-dev libbenchmark-dev
+  libvtk9-dev libopenmesh-dev
+  doxygen
+)
+if [[ "${1:-}" == "--bench" ]]; then
+  packages+=(libopenvdb-dev libtbb-dev time)
+fi
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if ((${#missing[@]} == 0)); then
+  echo "install-deps: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+SUDO=""
+if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
+export DEBIAN_FRONTEND=noninteractive
+echo "install-deps: installing ${missing[*]}"
+if ! $SUDO apt-get install -y --no-install-recommends "${missing[@]}"; then
+  $SUDO apt-get update
+  $SUDO apt-get install -y --no-install-recommends "${missing[@]}"
+fi

@@ -1,0 +1,30 @@
+find_package(doctest REQUIRED)
+
+set(SURFREC_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Folder with the shared simulator data (tests that need it skip when it is missing, fail under CI=true)")
+
+add_library(surfrec_test_main STATIC helpers/test_main.cpp helpers/test_data.cpp)
+target_include_directories(surfrec_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(surfrec_test_main PUBLIC surfrec::core doctest::doctest ZLIB::ZLIB)
+target_compile_definitions(surfrec_test_main PRIVATE
+  SURFREC_SHARED_DATA="${SURFREC_SHARED_DATA}"
+  SURFREC_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+
+# surfrec_add_test(NAME source... [LIBS lib...]): one doctest executable, one ctest entry.
+function(surfrec_add_test name)
+  cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
+  add_executable(${name} ${T_UNPARSED_ARGUMENTS})
+  target_link_libraries(${name} PRIVATE surfrec_test_main ${T_LIBS})
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")
+endfunction()
+
+surfrec_add_test(core_test core/triangle_mesh_test.cpp core/context_test.cpp)
+surfrec_add_test(io_test io/bgeo_format_test.cpp io/ply_format_test.cpp io/xyz_format_test.cpp
+                 io/mesh_io_test.cpp io/shared_data_test.cpp)
+if(TARGET surfrec::vtk)
+  surfrec_add_test(io_vtk_test io/vtk_formats_test.cpp LIBS surfrec::vtk)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.recon.txt)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.recon.txt)
+endif()
