@@ -9,6 +9,7 @@
 #include <doctest/doctest.h>
 #include <nlohmann/json.hpp>
 
+#include "surfrec/config/param_reader.hpp"
 #include "surfrec/core/context.hpp"
 #include "surfrec/core/error.hpp"
 #include "surfrec/kernels/kernel.hpp"
@@ -22,13 +23,19 @@ namespace {
 std::unique_ptr<surfrec::kernels::Kernel> make_kernel(const std::string& name) {
   const auto* entry = surfrec::kernels::kernel_registry().find(name);
   REQUIRE(entry != nullptr);
-  return entry->factory(nlohmann::json::object(), "/kernel/params");
+  surfrec::config::ParamReader reader(nlohmann::json::object(), "/kernel/params");
+  auto kernel = entry->factory(reader);
+  reader.finish();
+  return kernel;
 }
 
 std::unique_ptr<surfrec::neighbors::NeighborSearch> make_search(const std::string& name) {
   const auto* entry = surfrec::neighbors::neighbor_search_registry().find(name);
   REQUIRE(entry != nullptr);
-  return entry->factory(nlohmann::json::object(), "/neighbor_search/params");
+  surfrec::config::ParamReader reader(nlohmann::json::object(), "/neighbor_search/params");
+  auto search = entry->factory(reader);
+  reader.finish();
+  return search;
 }
 
 /// m³ particles on a cubic lattice of spacing d, optionally jittered by up to `jitter`·d.

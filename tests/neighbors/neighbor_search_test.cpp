@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "helpers/test_data.hpp"
+#include "surfrec/config/param_reader.hpp"
 #include "surfrec/core/context.hpp"
 #include "surfrec/core/error.hpp"
 #include "surfrec/io/particle_io.hpp"
@@ -29,7 +30,9 @@ using Sets = std::vector<std::vector<std::uint32_t>>;
 std::unique_ptr<NeighborSearch> make(const std::string& name) {
   const auto* entry = neighbor_search_registry().find(name);
   REQUIRE(entry != nullptr);
-  auto search = entry->factory(nlohmann::json::object(), "/neighbor_search/params");
+  surfrec::config::ParamReader reader(nlohmann::json::object(), "/neighbor_search/params");
+  auto search = entry->factory(reader);
+  reader.finish();
   REQUIRE(search != nullptr);
   return search;
 }
@@ -248,8 +251,13 @@ TEST_CASE("every search handles empty and tiny inputs, and rejects bad radii and
     CHECK_THROWS_AS(search->build(nan_point, 1.0f, surfrec::null_context()), surfrec::InvalidInput);
 
     const auto* entry = neighbor_search_registry().find(name);
-    CHECK_THROWS_AS(entry->factory(nlohmann::json{{"cell_size", 1}}, "/neighbor_search/params"), surfrec::ConfigError);
-    CHECK_NOTHROW(entry->factory(nlohmann::json(), "/neighbor_search/params"));
+    surfrec::config::ParamReader unknown(nlohmann::json{{"cell_size", 1}}, "/neighbor_search/params");
+    CHECK(entry->factory(unknown) != nullptr);
+    CHECK_THROWS_AS(unknown.finish(), surfrec::ConfigError);
+    CHECK(unknown.infos().empty());
+    surfrec::config::ParamReader null_params(nlohmann::json(), "/neighbor_search/params");
+    CHECK(entry->factory(null_params) != nullptr);
+    CHECK_NOTHROW(null_params.finish());
   }
 }
 

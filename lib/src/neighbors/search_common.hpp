@@ -96,31 +96,52 @@ inline void check_query_range(std::size_t first, std::size_t last, std::size_t s
                        std::to_string(last) + ") is not within the " + std::to_string(size) + " indexed particles");
 }
 
+/// State a visitor may keep from one query to the next within a chunk (e.g. the last cell).
+struct NoState {};
+
 /// Fills `out` with the neighbours of queries first … last−1 in parallel.
-/// `visit(i, buffer)` appends the neighbours of particle i to `buffer` (a plain template call, so
-/// the per-pair loop inside it is inlined). Queries are processed in chunks with dynamic
-/// scheduling; each chunk writes its own buffer, which are then concatenated.
-template <class Visit>
-void fill_neighbor_list(std::size_t first, std::size_t last, NeighborList& out, const Visit& visit) {
+///
+/// `visit(i, buffer, state)` appends the neighbours of particle i to `buffer` (a plain template
+/// call, so the per-pair loop inside it is inlined); `state` is a `State` that lives for one chunk
+/// of consecutive queries. Queries are processed in chunks with dynamic scheduling, each chunk
+/// writing its own buffer; the buffers are then concatenated in query order.
+/// `order`, if not empty, is a permutation of 0 … last−first−1 giving the order in which the
+/// queries are processed (e.g. sorted by cell, for cache locality); the output is in query order
+/// regardless.
+template <class State = NoState, class Visit>
+void fill_neighbor_list(std::size_t first, std::size_t last, NeighborList& out, std::span<const std::uint32_t> order,
+                        const Visit& visit) {
   const std::size_t count = last - first;
   out.offsets.assign(count + 1, 0);
   out.indices.clear();
   if (count == 0) return;
+  const bool reordered = !order.empty();
 
   constexpr std::size_t chunk_size = 512;
   const std::size_t chunks = (count + chunk_size - 1) / chunk_size;
   std::vector<std::vector<std::uint32_t>> buffers(chunks);
+  // Reordered: where each query's neighbours start in its chunk's buffer (count in offsets[q+1]).
+  std::vector<std::uint32_t> local_start(reordered ? count : 0);
   std::exception_ptr error;
 
 #pragma omp parallel for schedule(dynamic, 1)
   for (std::ptrdiff_t c = 0; c < static_cast<std::ptrdiff_t>(chunks); ++c) {
     try {
       auto& buffer = buffers[static_cast<std::size_t>(c)];
+      State state{};
       const std::size_t begin = static_cast<std::size_t>(c) * chunk_size;
       const std::size_t end = std::min(count, begin + chunk_size);
-      for (std::size_t q = begin; q < end; ++q) {
-        visit(first + q, buffer);
-        out.offsets[q + 1] = buffer.size();  // relative to the chunk for now
+      for (std::size_t k = begin; k < end; ++k) {
+        if (reordered) {
+          const std::size_t q = order[k];
+          const std::size_t before = buffer.size();
+          visit(first + q, buffer, state);
+          local_start[q] = static_cast<std::uint32_t>(before);
+          out.offsets[q + 1] = buffer.size() - before;  // the count, for now
+        } else {
+          visit(first + k, buffer, state);
+          out.offsets[k + 1] = buffer.size();  // relative to the chunk, for now
+        }
       }
     } catch (...) {
 #pragma omp critical(surfrec_neighbor_error)
@@ -129,18 +150,34 @@ void fill_neighbor_list(std::size_t first, std::size_t last, NeighborList& out, 
   }
   if (error) std::rethrow_exception(error);
 
-  std::vector<std::uint64_t> base(chunks + 1, 0);
-  for (std::size_t c = 0; c < chunks; ++c) base[c + 1] = base[c] + buffers[c].size();
-  out.indices.resize(base[chunks]);
-
+  if (!reordered) {
+    std::vector<std::uint64_t> base(chunks + 1, 0);
+    for (std::size_t c = 0; c < chunks; ++c) base[c + 1] = base[c] + buffers[c].size();
+    out.indices.resize(base[chunks]);
 #pragma omp parallel for schedule(static)
-  for (std::ptrdiff_t c = 0; c < static_cast<std::ptrdiff_t>(chunks); ++c) {
-    const auto cc = static_cast<std::size_t>(c);
-    std::copy(buffers[cc].begin(), buffers[cc].end(), out.indices.begin() + static_cast<std::ptrdiff_t>(base[cc]));
-    std::vector<std::uint32_t>().swap(buffers[cc]);
-    const std::size_t begin = cc * chunk_size;
-    const std::size_t end = std::min(count, begin + chunk_size);
-    for (std::size_t q = begin; q < end; ++q) out.offsets[q + 1] += base[cc];
+    for (std::ptrdiff_t c = 0; c < static_cast<std::ptrdiff_t>(chunks); ++c) {
+      const auto cc = static_cast<std::size_t>(c);
+      std::copy(buffers[cc].begin(), buffers[cc].end(), out.indices.begin() + static_cast<std::ptrdiff_t>(base[cc]));
+      std::vector<std::uint32_t>().swap(buffers[cc]);
+      const std::size_t begin = cc * chunk_size;
+      const std::size_t end = std::min(count, begin + chunk_size);
+      for (std::size_t q = begin; q < end; ++q) out.offsets[q + 1] += base[cc];
+    }
+    return;
+  }
+
+  // Reordered: counts → offsets, then gather every query's list from its chunk's buffer.
+  std::vector<std::uint32_t> chunk_of(count);
+  for (std::size_t k = 0; k < count; ++k) chunk_of[order[k]] = static_cast<std::uint32_t>(k / chunk_size);
+  for (std::size_t q = 0; q < count; ++q) out.offsets[q + 1] += out.offsets[q];
+  out.indices.resize(out.offsets[count]);
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t sq = 0; sq < static_cast<std::ptrdiff_t>(count); ++sq) {
+    const auto q = static_cast<std::size_t>(sq);
+    const auto& buffer = buffers[chunk_of[q]];
+    const auto from = buffer.begin() + static_cast<std::ptrdiff_t>(local_start[q]);
+    std::copy(from, from + static_cast<std::ptrdiff_t>(out.offsets[q + 1] - out.offsets[q]),
+              out.indices.begin() + static_cast<std::ptrdiff_t>(out.offsets[q]));
   }
 }
 

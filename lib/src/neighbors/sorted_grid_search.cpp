@@ -80,6 +80,7 @@ class SortedGridSearch final : public NeighborSearch {
     positions_ = {};
     sorted_positions_.clear();
     sorted_index_.clear();
+    rank_.clear();
     table_.clear();
     inverse_cell_ = inverse_cell;
     radius_squared_ = radius * radius;
@@ -127,6 +128,9 @@ class SortedGridSearch final : public NeighborSearch {
       sorted_positions_[uk] = positions[order[uk]];
     }
     sorted_index_ = std::move(order);
+    rank_.resize(n);
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t k = 0; k < sn; ++k) rank_[sorted_index_[static_cast<std::size_t>(k)]] = static_cast<std::uint32_t>(k);
 
     std::size_t cells = 1;
     for (std::size_t k = 1; k < n; ++k) cells += keys[k] != keys[k - 1] ? 1 : 0;
@@ -146,21 +150,54 @@ class SortedGridSearch final : public NeighborSearch {
 
   void query(std::size_t first, std::size_t last, NeighborList& out) const override {
     detail::check_query_range(first, last, positions_.size(), "sorted_grid");
-    if (morton_) {
-      detail::fill_neighbor_list(first, last, out, [this](std::size_t i, std::vector<std::uint32_t>& buffer) {
-        visit_morton(positions_[i], buffer);
-      });
-    } else {
-      detail::fill_neighbor_list(first, last, out, [this](std::size_t i, std::vector<std::uint32_t>& buffer) {
-        visit_hashed(positions_[i], buffer);
-      });
+    // Process the queries in sorted (Z-order) sequence, whatever order they come in: consecutive
+    // queries then share cells, so the 27 cell lookups are reused and the candidates are in cache.
+    const std::size_t count = last - first;
+    std::vector<std::uint64_t> ranks(count);
+    std::vector<std::uint32_t> order(count);
+    for (std::size_t q = 0; q < count; ++q) {
+      ranks[q] = rank_[first + q];
+      order[q] = static_cast<std::uint32_t>(q);
     }
+    radix_sort(ranks, order);
+    std::vector<std::uint64_t>().swap(ranks);
+    detail::fill_neighbor_list<CellCache>(
+        first, last, out, order, [this](std::size_t i, std::vector<std::uint32_t>& buffer, CellCache& cache) {
+          const Vec3f p = sorted_positions_[rank_[i]];
+          const detail::Cell c = detail::cell_of(p, inverse_cell_);
+          if (!cache.valid || !(cache.cell == c)) {
+            if (morton_) {
+              collect_morton(c, cache);
+            } else {
+              collect_hashed(c, cache);
+            }
+            cache.cell = c;
+            cache.valid = true;
+          }
+          const Vec3f* pos = sorted_positions_.data();
+          const std::uint32_t* index = sorted_index_.data();
+          for (int r = 0; r < cache.count; ++r) {
+            const Range range = cache.ranges[static_cast<std::size_t>(r)];
+            for (std::uint32_t k = range.begin; k < range.end; ++k)
+              if (detail::squared_distance(pos[k], p) < radius_squared_) buffer.push_back(index[k]);
+          }
+        });
   }
 
  private:
   struct Slot {
     std::uint64_t key = 0;
     std::uint32_t begin = 0, end = 0;  ///< end == 0: empty slot (an occupied cell has end > begin)
+  };
+  struct Range {
+    std::uint32_t begin = 0, end = 0;
+  };
+  /// The candidate ranges of the last query cell, per chunk of queries.
+  struct CellCache {
+    bool valid = false;
+    detail::Cell cell;
+    std::array<Range, 27> ranges;
+    int count = 0;
   };
 
   std::uint64_t cell_key(const detail::Cell& c) const {
@@ -189,18 +226,26 @@ class SortedGridSearch final : public NeighborSearch {
     return nullptr;
   }
 
-  void scan(const Slot& slot, Vec3f p, std::vector<std::uint32_t>& buffer) const {
-    const Vec3f* pos = sorted_positions_.data();
-    const std::uint32_t* index = sorted_index_.data();
-    for (std::uint32_t k = slot.begin; k < slot.end; ++k)
-      if (detail::squared_distance(pos[k], p) < radius_squared_) buffer.push_back(index[k]);
+  /// Sorts the collected ranges and merges those that touch (cells adjacent in Z-order), so
+  /// each scan runs over as long a contiguous stretch as possible.
+  static void merge_ranges(CellCache& cache) {
+    auto* r = cache.ranges.data();
+    std::sort(r, r + cache.count, [](const Range& a, const Range& b) { return a.begin < b.begin; });
+    int merged = 0;
+    for (int k = 0; k < cache.count; ++k) {
+      if (merged > 0 && r[merged - 1].end == r[k].begin) {
+        r[merged - 1].end = r[k].end;
+      } else {
+        r[merged++] = r[k];
+      }
+    }
+    cache.count = merged;
   }
 
-  void visit_morton(Vec3f p, std::vector<std::uint32_t>& buffer) const {
-    const detail::Cell c = detail::cell_of(p, inverse_cell_);
+  void collect_morton(const detail::Cell& c, CellCache& cache) const {
     const std::int64_t o[3] = {c.x - min_cell_.x, c.y - min_cell_.y, c.z - min_cell_.z};
     const std::int64_t hi[3] = {max_offset_.x, max_offset_.y, max_offset_.z};
-    // Spread coordinates of the three neighbouring cells per axis; 0 marks a cell outside the range.
+    // Spread coordinates of the three neighbouring cells per axis, and whether they are in range.
     std::array<std::array<std::uint64_t, 3>, 3> spread{};
     std::array<std::array<bool, 3>, 3> valid{};
     for (int a = 0; a < 3; ++a)
@@ -209,6 +254,7 @@ class SortedGridSearch final : public NeighborSearch {
         valid[a][d] = v >= 0 && v <= hi[a];
         spread[a][d] = valid[a][d] ? spread_bits(static_cast<std::uint64_t>(v)) << a : 0;
       }
+    cache.count = 0;
     for (int dz = 0; dz < 3; ++dz) {
       if (!valid[2][dz]) continue;
       for (int dy = 0; dy < 3; ++dy) {
@@ -216,26 +262,28 @@ class SortedGridSearch final : public NeighborSearch {
         const std::uint64_t yz = spread[1][dy] | spread[2][dz];
         for (int dx = 0; dx < 3; ++dx) {
           if (!valid[0][dx]) continue;
-          if (const Slot* slot = find(spread[0][dx] | yz)) scan(*slot, p, buffer);
+          if (const Slot* slot = find(spread[0][dx] | yz))
+            cache.ranges[static_cast<std::size_t>(cache.count++)] = Range{slot->begin, slot->end};
         }
       }
     }
+    merge_ranges(cache);
   }
 
-  void visit_hashed(Vec3f p, std::vector<std::uint32_t>& buffer) const {
+  void collect_hashed(const detail::Cell& c, CellCache& cache) const {
     // Keys are 64-bit hashes of the cell coordinates: two cells whose hashes collide share one
-    // sorted range, so a range is scanned once even if several of the 27 cells map to it.
-    const detail::Cell c = detail::cell_of(p, inverse_cell_);
-    std::array<const Slot*, 27> seen{};
-    int seen_count = 0;
+    // sorted range, so a range is taken once even if several of the 27 cells map to it.
+    cache.count = 0;
     for (std::int64_t dz = -1; dz <= 1; ++dz)
       for (std::int64_t dy = -1; dy <= 1; ++dy)
         for (std::int64_t dx = -1; dx <= 1; ++dx) {
           const Slot* slot = find(detail::hash_cell(detail::Cell{c.x + dx, c.y + dy, c.z + dz}));
-          if (!slot || std::find(seen.begin(), seen.begin() + seen_count, slot) != seen.begin() + seen_count) continue;
-          seen[static_cast<std::size_t>(seen_count++)] = slot;
-          scan(*slot, p, buffer);
+          if (!slot) continue;
+          bool seen = false;
+          for (int k = 0; k < cache.count; ++k) seen = seen || cache.ranges[static_cast<std::size_t>(k)].begin == slot->begin;
+          if (!seen) cache.ranges[static_cast<std::size_t>(cache.count++)] = Range{slot->begin, slot->end};
         }
+    merge_ranges(cache);
   }
 
   std::span<const Vec3f> positions_;
@@ -244,7 +292,8 @@ class SortedGridSearch final : public NeighborSearch {
   bool morton_ = true;
   detail::Cell min_cell_, max_offset_;
   std::vector<Vec3f> sorted_positions_;
-  std::vector<std::uint32_t> sorted_index_;
+  std::vector<std::uint32_t> sorted_index_;  ///< original index of each sorted position
+  std::vector<std::uint32_t> rank_;          ///< sorted position of each original index
   std::vector<Slot> table_;
   std::size_t mask_ = 0;
   int shift_ = 63;

@@ -40,7 +40,7 @@ class SpatialHashSearch final : public NeighborSearch {
 
   void query(std::size_t first, std::size_t last, NeighborList& out) const override {
     detail::check_query_range(first, last, positions_.size(), "spatial_hash");
-    detail::fill_neighbor_list(first, last, out, [this](std::size_t i, std::vector<std::uint32_t>& buffer) {
+    detail::fill_neighbor_list(first, last, out, {}, [this](std::size_t i, std::vector<std::uint32_t>& buffer, detail::NoState&) {
       const Vec3f p = positions_[i];
       const detail::Cell c = detail::cell_of(p, inverse_cell_);
       for (std::int64_t dz = -1; dz <= 1; ++dz)

@@ -25,8 +25,9 @@
 namespace surfrec::recon::detail {
 
 struct EdgeRef {
-  std::uint8_t corner;  // cube corner of the edge's origin, bits x | y << 1 | z << 2
+  std::uint8_t corner;  // cube corner of the edge's origin, bits x | y << 1 | z << 2; kCentre | L: centre of loop L
   std::uint8_t direction;
+  static constexpr std::uint8_t kCentre = 0x80;
 };
 
 /// Extraction statistics for the result's metrics.
@@ -40,6 +41,8 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
   using levelset::BlockCoord;
   using levelset::SparseGrid;
   constexpr int D = Polygonizer::kDirections;
+  constexpr std::uint32_t kExtraBit = 0x80000000u;      // block-local loop-centre vertex
+  constexpr std::uint32_t kCentreId = UINT32_MAX - 1;   // kCentreId − L: centre of loop L (placeholder)
   const int B = grid.block_size();
   const int G = B + 3;  // gathered samples per axis: local −1 … B+1
   const double c = grid.cube_size();
@@ -64,7 +67,8 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
     std::vector<std::int32_t> edge_vertex;  // B³·D local vertex id or −1
     std::vector<Vec3f> positions, normals;
     std::vector<std::array<std::uint32_t, 3>> triangles;
-    std::uint32_t first_vertex = 0;
+    std::vector<Vec3f> extra_positions, extra_normals;  // loop centres (rare)
+    std::uint32_t first_vertex = 0, first_extra = 0;
   };
   std::vector<Work> work(keys.size());
 
@@ -165,7 +169,13 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
             SparseGrid::key({coord[0] + (d & 1), coord[1] + ((d >> 1) & 1), coord[2] + ((d >> 2) & 1)}));
         upper[d] = it == block_index.end() ? nullptr : &work[it->second];
       }
-      auto vertex_of = [&](int x, int y, int z, EdgeRef e) -> std::uint32_t {
+      // Global vertex id of a crossing edge, with its position and normal.
+      struct CellVertex {
+        std::uint32_t id;
+        Vec3f position, normal;
+      };
+      auto vertex_of = [&](int x, int y, int z, EdgeRef e) -> CellVertex {
+        if (e.corner & EdgeRef::kCentre) return {kCentreId - (e.corner & 0x0f), {}, {}};
         int ox = x + (e.corner & 1), oy = y + ((e.corner >> 1) & 1), oz = z + ((e.corner >> 2) & 1);
         const int which = (ox >= B ? 1 : 0) | (oy >= B ? 2 : 0) | (oz >= B ? 4 : 0);
         ox -= (which & 1) ? B : 0;
@@ -176,9 +186,12 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
             owner && !owner->edge_vertex.empty()
                 ? owner->edge_vertex[static_cast<std::size_t>(((oz * B + oy) * B + ox) * D + e.direction)]
                 : -1;
-        return local < 0 ? UINT32_MAX : owner->first_vertex + static_cast<std::uint32_t>(local);
+        if (local < 0) return {UINT32_MAX, {}, {}};
+        const auto l = static_cast<std::size_t>(local);
+        return {owner->first_vertex + static_cast<std::uint32_t>(local), owner->positions[l], owner->normals[l]};
       };
       float v[8];
+      std::vector<std::array<CellVertex, 3>> cell;
       for (int z = 0; z < B; ++z)
         for (int y = 0; y < B; ++y)
           for (int x = 0; x < B; ++x) {
@@ -188,15 +201,39 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
               inside += v[k] > 0;
             }
             if (inside == 0 || inside == 8) continue;
+            cell.clear();
+            bool has_centre = false;
             polygonizer.triangles(v, [&](EdgeRef e0, EdgeRef e1, EdgeRef e2) {
-              w.triangles.push_back({vertex_of(x, y, z, e0), vertex_of(x, y, z, e1), vertex_of(x, y, z, e2)});
+              cell.push_back({vertex_of(x, y, z, e0), vertex_of(x, y, z, e1), vertex_of(x, y, z, e2)});
+              has_centre = has_centre || ((e0.corner | e1.corner | e2.corner) & EdgeRef::kCentre);
             });
+            if (has_centre) {
+              // Each loop centre becomes a new vertex at the mean of the loop's vertices.
+              for (std::uint32_t loop = 0; loop < 4; ++loop) {
+                Vec3f sum_p{}, sum_n{};
+                int count = 0;
+                for (const auto& t : cell)
+                  if (t[0].id == kCentreId - loop)
+                    for (int k = 1; k < 3; ++k) sum_p += t[k].position, sum_n += t[k].normal, ++count;
+                if (count == 0) continue;
+                const auto id = kExtraBit | static_cast<std::uint32_t>(w.extra_positions.size());
+                w.extra_positions.push_back(sum_p * (1.0f / static_cast<float>(count)));
+                w.extra_normals.push_back(normalized(sum_n));
+                for (auto& t : cell)
+                  if (t[0].id == kCentreId - loop) t[0].id = id;
+              }
+            }
+            for (const auto& t : cell) w.triangles.push_back({t[0].id, t[1].id, t[2].id});
           }
       w.samples = {};
     }
     ctx.advance(static_cast<std::uint64_t>(last - first) - static_cast<std::uint64_t>(last - first) / 2);
   }
 
+  for (auto& w : work) {
+    w.first_extra = total_vertices;
+    total_vertices += static_cast<std::uint32_t>(w.extra_positions.size());
+  }
   TriangleMesh mesh;
   mesh.vertices.reserve(total_vertices);
   mesh.normals.reserve(total_vertices);
@@ -206,8 +243,15 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
   for (auto& w : work) {
     mesh.vertices.insert(mesh.vertices.end(), w.positions.begin(), w.positions.end());
     mesh.normals.insert(mesh.normals.end(), w.normals.begin(), w.normals.end());
-    for (const auto& t : w.triangles)
+    for (auto t : w.triangles) {
+      for (auto& id : t)
+        if (id != UINT32_MAX && (id & kExtraBit)) id = w.first_extra + (id & ~kExtraBit);
       if (t[0] != UINT32_MAX && t[1] != UINT32_MAX && t[2] != UINT32_MAX) mesh.triangles.push_back(t);
+    }
+  }
+  for (auto& w : work) {
+    mesh.vertices.insert(mesh.vertices.end(), w.extra_positions.begin(), w.extra_positions.end());
+    mesh.normals.insert(mesh.normals.end(), w.extra_normals.begin(), w.extra_normals.end());
     w = Work{};
   }
   if (stats) {

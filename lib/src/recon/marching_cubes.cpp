@@ -18,6 +18,7 @@ class McPolygonizer {
   explicit McPolygonizer(bool asymptotic_decider) : decider_(asymptotic_decider), table_(detail::McTable::instance()) {
     for (int e = 0; e < 12; ++e)
       edges_[e] = {static_cast<std::uint8_t>(detail::mc_edge_origin(e)), static_cast<std::uint8_t>(detail::mc_edge_axis(e))};
+    for (int l = 0; l < 4; ++l) edges_[12 + l] = {static_cast<std::uint8_t>(detail::EdgeRef::kCentre | l), 0};
   }
 
   template <class Emit>
@@ -41,7 +42,7 @@ class McPolygonizer {
  private:
   bool decider_;
   const detail::McTable& table_;
-  std::array<detail::EdgeRef, 12> edges_{};
+  std::array<detail::EdgeRef, 16> edges_{};
 };
 
 class MarchingCubes final : public SurfaceExtractor {

@@ -154,6 +154,7 @@ McTable::McTable() {
     }
     std::array<bool, 12> done{};
     bool all_fan = true;
+    int loops_in_cell = 0;
     for (int start = 0; start < 12; ++start) {
       if (next[start] < 0 || done[start]) continue;
       std::vector<int> loop;
@@ -163,7 +164,18 @@ McTable::McTable() {
         if (next[e] < 0) throw std::logic_error("marching cubes table: open loop");
       }
       bool fan = true;
-      if (!triangulate(loop, faces, edges_, fan)) throw std::logic_error("marching cubes table: no valid triangulation");
+      if (!triangulate(loop, faces, edges_, fan)) {
+        // Every triangulation would need a diagonal that the neighbouring cell might repeat:
+        // fan around an extra vertex at the loop's centre instead (code kCentreCode + loop number).
+        const auto centre = static_cast<std::uint8_t>(kCentreCode + loops_in_cell);
+        for (std::size_t k = 0; k < loop.size(); ++k) {
+          edges_.push_back(centre);
+          edges_.push_back(static_cast<std::uint8_t>(loop[k]));
+          edges_.push_back(static_cast<std::uint8_t>(loop[(k + 1) % loop.size()]));
+        }
+        ++centre_loops_;
+      }
+      ++loops_in_cell;
       all_fan = all_fan && fan;
     }
     if (!all_fan) ++non_fan_cases_;

@@ -23,6 +23,9 @@ const std::array<std::array<int, 4>, 6>& mc_faces();
 /// is ambiguous, the two inside corners are joined). Index: case | (face_bits << 8).
 class McTable {
  public:
+  /// Codes ≥ kCentreCode in a triangle stand for an extra vertex at the centre of loop
+  /// (code − kCentreCode) of the cell, used where no diagonal is safe (never in the 256 plain cases).
+  static constexpr std::uint8_t kCentreCode = 12;
   static const McTable& instance();
   /// Triangles of one configuration, as a flat list of edge indices (3 per triangle).
   const std::uint8_t* begin(int index) const { return edges_.data() + offsets_[index]; }
@@ -31,12 +34,15 @@ class McTable {
   /// Loops (polygons) found while generating, for tests: number of configurations whose loops
   /// needed a non-fan triangulation.
   int non_fan_cases() const { return non_fan_cases_; }
+  /// Loops triangulated around an extra centre vertex.
+  int centre_loops() const { return centre_loops_; }
 
  private:
   McTable();
   std::vector<std::uint32_t> offsets_;
   std::vector<std::uint8_t> edges_;
   int non_fan_cases_ = 0;
+  int centre_loops_ = 0;
 };
 
 /// True if face f of the cube (see mc_faces()) has its corners inside/outside alternating.

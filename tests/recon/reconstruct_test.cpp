@@ -1,0 +1,199 @@
+#include <doctest/doctest.h>
+
+#include <random>
+
+#include "helpers/brute_force.hpp"
+#include "helpers/synthetic.hpp"
+#include "surfrec/config/config.hpp"
+#include "surfrec/config/param_reader.hpp"
+#include "surfrec/core/error.hpp"
+#include "surfrec/levelset/density.hpp"
+#include "surfrec/recon/reconstruct.hpp"
+
+using namespace surfrec;
+using nlohmann::json;
+
+namespace {
+config::Settings settings(json overrides = json::object()) {
+  json cfg = config::default_config();
+  for (auto it = overrides.begin(); it != overrides.end(); ++it) cfg[it.key()] = it.value();
+  return config::build_settings(cfg);
+}
+}  // namespace
+
+TEST_CASE("level set: grid values equal a brute-force evaluation of eq. 12") {
+  const float r = 0.025f;
+  const ParticleSet particles = test::jittered_sphere(0.2f, r, {0.013f, -0.4f, 1.1f}, 0.2f, 3);
+  auto s = settings({{"particle_radius", r}, {"cube_size", 0.8}});
+  const auto& p = s.pipeline;
+  const kernels::KernelTable table = p.kernel->make_table(p.params.smoothing_length);
+  p.neighbor_search->build(particles.positions, table.support(), null_context());
+  levelset::LevelSetInput input{particles.positions, &table, p.neighbor_search.get(), r, p.params.cube_size,
+                                p.params.iso_value};
+  const auto result = p.level_set->evaluate(input, null_context());
+  const auto rho = test::brute_densities(particles.positions, *p.kernel, p.params.smoothing_length);
+  double max_rho_error = 0;
+  for (std::size_t i = 0; i < rho.size(); ++i)
+    max_rho_error = std::max(max_rho_error, std::abs(result.densities[i] - rho[i]) / rho[i]);
+  MESSAGE("max relative density error " << max_rho_error);
+  CHECK(max_rho_error < 1e-5);
+
+  std::mt19937 rng(7);
+  const auto& blocks = result.grid.blocks();
+  REQUIRE(!blocks.empty());
+  const int B = result.grid.block_size();
+  double max_error = 0;
+  for (int n = 0; n < 3000; ++n) {
+    const auto& b = blocks[rng() % blocks.size()];
+    const int lx = static_cast<int>(rng() % B), ly = static_cast<int>(rng() % B), lz = static_cast<int>(rng() % B);
+    const std::int64_t i = std::int64_t{b.coord[0]} * B + lx, j = std::int64_t{b.coord[1]} * B + ly,
+                       k = std::int64_t{b.coord[2]} * B + lz;
+    const double expected = test::brute_phi(result.grid.position(i, j, k), particles.positions, rho, *p.kernel,
+                                            p.params.smoothing_length, p.params.iso_value);
+    max_error = std::max(max_error, std::abs(result.grid.value(i, j, k) - expected));
+  }
+  MESSAGE("max |Phi - brute force| at 3000 grid points: " << max_error);
+  CHECK(max_error < 2e-5);
+}
+
+TEST_CASE("reconstruction: a jittered sphere is one closed outward component at the radius of Phi = 0") {
+  const float r = 0.025f, R = 0.3f;
+  const ParticleSet particles = test::jittered_sphere(R, r, {0.5f, 0.25f, -1.0f}, 0.1f, 11);
+  for (const char* search : {"sorted_grid", "spatial_hash"}) {
+    CAPTURE(search);
+    auto s = settings({{"particle_radius", r}, {"neighbor_search", {{"type", search}}}});
+    const recon::Reconstruction rec = recon::reconstruct_surface(particles, s.pipeline);
+    const TriangleMesh& mesh = rec.mesh;
+    const MeshTopology topo = analyze_topology(mesh);
+    CHECK(topo.closed_manifold());
+    CHECK(topo.components == 1);
+    CHECK(signed_volume(mesh) > 0);
+    // Normals point outward.
+    std::size_t outward = 0;
+    for (std::size_t v = 0; v < mesh.vertices.size(); ++v)
+      outward += dot(mesh.normals[v], mesh.vertices[v] - Vec3f{0.5f, 0.25f, -1.0f}) > 0;
+    CHECK(outward == mesh.vertices.size());
+
+    // Φ = 0 along rays from the centre, solved by bisection on the brute-force Φ.
+    const auto& p = s.pipeline.params;
+    const auto rho = test::brute_densities(particles.positions, *s.pipeline.kernel, p.smoothing_length);
+    std::mt19937 rng(5);
+    double max_gap = 0, max_phi = 0;
+    for (int n = 0; n < 40; ++n) {
+      const Vec3f v = mesh.vertices[rng() % mesh.vertices.size()];
+      const Vec3f dir = normalized(v - Vec3f{0.5f, 0.25f, -1.0f});
+      double lo = 0.5 * R, hi = R + 4 * r;
+      auto phi_at = [&](double t) {
+        return test::brute_phi(Vec3f{0.5f, 0.25f, -1.0f} + dir * static_cast<float>(t), particles.positions, rho,
+                               *s.pipeline.kernel, p.smoothing_length, p.iso_value);
+      };
+      for (int it = 0; it < 40; ++it) ((phi_at(0.5 * (lo + hi)) > 0) ? lo : hi) = 0.5 * (lo + hi);
+      max_gap = std::max(max_gap, std::abs(norm(v - Vec3f{0.5f, 0.25f, -1.0f}) - lo));
+      max_phi = std::max(max_phi, std::abs(test::brute_phi(v, particles.positions, rho, *s.pipeline.kernel,
+                                                           p.smoothing_length, p.iso_value)));
+    }
+    MESSAGE(search << ": max distance vertex to ray root " << max_gap << " (cube " << p.cube_size << "), max |Phi(vertex)| "
+                   << max_phi);
+    CHECK(max_gap < 0.15 * p.cube_size);
+    CHECK(max_phi < 0.05);
+  }
+}
+
+TEST_CASE("reconstruction: memory follows the fluid, not the bounding box") {
+  const float r = 0.025f;
+  auto s = settings({{"particle_radius", r}});
+  const ParticleSet one = test::jittered_sphere(0.1f, r, {0, 0, 0}, 0.1f, 1);
+  ParticleSet two = one;
+  for (const Vec3f& x : test::jittered_sphere(0.1f, r, {1000 * r, 0, 0}, 0.1f, 2).positions) two.positions.push_back(x);
+  const auto a = recon::reconstruct_surface(one, s.pipeline);
+  const auto b = recon::reconstruct_surface(two, s.pipeline);
+  MESSAGE("grid bytes: one blob " << a.stats.grid_bytes << ", two blobs 1000 r apart " << b.stats.grid_bytes);
+  CHECK(b.stats.grid_bytes <= 2 * a.stats.grid_bytes + 4096);
+  CHECK(analyze_topology(b.mesh).components == 2);
+}
+
+TEST_CASE("reconstruction: the lattice is global, so translating by whole cubes translates the mesh") {
+  const float r = 0.025f;
+  auto s = settings({{"particle_radius", r}});
+  const ParticleSet a = test::jittered_sphere(0.15f, r, {0.01f, 0.02f, 0.03f}, 0.1f, 4);
+  ParticleSet b = a;
+  const float shift = 37 * s.pipeline.params.cube_size;
+  for (auto& x : b.positions) x.x += shift;
+  const auto ma = recon::reconstruct_surface(a, s.pipeline).mesh, mb = recon::reconstruct_surface(b, s.pipeline).mesh;
+  CHECK(ma.vertex_count() == mb.vertex_count());
+  CHECK(ma.triangle_count() == mb.triangle_count());
+}
+
+TEST_CASE("reconstruction: every level set and extractor from the registries gives a closed mesh") {
+  const float r = 0.025f;
+  const ParticleSet particles = test::jittered_sphere(0.2f, r, {}, 0.1f, 9);
+  for (const auto& ls : levelset::level_set_registry().names())
+    for (const auto& ex : recon::extractor_registry().names())
+      for (const auto& k : kernels::kernel_registry().names()) {
+        CAPTURE(ls);
+        CAPTURE(ex);
+        CAPTURE(k);
+        auto s = settings({{"particle_radius", r},
+                           {"level_set", {{"type", ls}}},
+                           {"extractor", {{"type", ex}}},
+                           {"kernel", {{"type", k}}}});
+        const auto rec = recon::reconstruct_surface(particles, s.pipeline);
+        const MeshTopology topo = analyze_topology(rec.mesh);
+        CHECK(rec.mesh.triangle_count() > 100);
+        CHECK(topo.closed_manifold());
+        CHECK(topo.components == 1);
+      }
+}
+
+TEST_CASE("config: unknown keys and impossible values are rejected with the key named") {
+  auto error = [](json cfg) -> std::string {
+    try {
+      config::build_settings(cfg);
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  CHECK(error({{"particle_radiuss", 0.1}}).find("/particle_radiuss: unknown key; valid:") == 0);
+  CHECK(error({{"particle_radius", 0}}).find("/particle_radius: value 0 is outside (0") == 0);
+  CHECK(error({{"particle_radius", -1}}).find("/particle_radius") == 0);
+  CHECK(error({{"cube_size", 0}}).find("/cube_size") == 0);
+  CHECK(error({{"iso_value", 1.0}}).find("/iso_value: value 1.0 is outside (0, 1)") == 0);
+  CHECK(error({{"iso_value", "high"}}).find("/iso_value: must be a number") == 0);
+  CHECK(error({{"kernel", {{"type", "gauss"}}}}).find("/kernel/type: unknown type \"gauss\"; valid: cubic_spline") == 0);
+  CHECK(error({{"kernel", {{"type", "poly6"}, {"params", {{"table_sise", 10}}}}}})
+            .find("/kernel/params/table_sise: unknown parameter; valid: table_size") == 0);
+  CHECK(error({{"extractor", {{"type", "marching_cubes"}, {"params", {{"ambiguity", "x"}}}}}})
+            .find("/extractor/params/ambiguity: must be one of") == 0);
+  CHECK(error({{"output", {{"format", "stl"}}}}).find("/output/format: cannot write \"stl\"") == 0);
+  CHECK(error({{"postprocess", json::array({{{"type", "smooth"}}})}}).find("/postprocess/0/type") == 0);
+}
+
+TEST_CASE("config: --set overrides by dotted path, and the effective config has every default") {
+  json cfg = config::default_config();
+  config::apply_override(cfg, "kernel.type=wendland_c2");
+  config::apply_override(cfg, "cube_size=0.5");
+  config::apply_override(cfg, "kernel.params.table_size=128");
+  const auto s = config::build_settings(cfg);
+  CHECK(s.effective["kernel"]["type"] == "wendland_c2");
+  CHECK(s.effective["kernel"]["params"]["table_size"] == 128);
+  CHECK(s.effective["cube_size"] == 0.5);
+  CHECK(s.effective["extractor"]["params"]["ambiguity"] == "asymptotic_decider");
+  CHECK(s.pipeline.kernel->name() == "wendland_c2");
+  CHECK(s.pipeline.params.cube_size == doctest::Approx(0.0125));
+  CHECK_THROWS_AS(config::apply_override(cfg, "no_equals_sign"), ConfigError);
+  CHECK(config::config_hash(s.effective) != config::config_hash(config::build_settings(config::default_config()).effective));
+}
+
+TEST_CASE("reconstruction: a grid over the memory budget fails before allocating, with numbers and a hint") {
+  const ParticleSet particles = test::jittered_sphere(0.2f, 0.025f, {}, 0.1f, 9);
+  auto s = settings({{"particle_radius", 0.025}, {"cube_size", 0.1}, {"memory_budget_mb", 1}});
+  try {
+    recon::reconstruct_surface(particles, s.pipeline);
+    FAIL("expected InvalidInput");
+  } catch (const InvalidInput& e) {
+    const std::string what = e.what();
+    CHECK(what.find("MB") != std::string::npos);
+    CHECK(what.find("larger cube_size") != std::string::npos);
+  }
+}
