@@ -1,5 +1,5 @@
 find_package(CLI11 REQUIRED)
-add_executable(surfrec main.cpp info_command.cpp frame_command.cpp console_progress.cpp)
+add_executable(surfrec main.cpp info_command.cpp frame_command.cpp generate_command.cpp console_progress.cpp)
 target_link_libraries(surfrec PRIVATE surfrec::core CLI11::CLI11)
 if(TARGET surfrec::vtk)
   target_link_libraries(surfrec PRIVATE surfrec::vtk)

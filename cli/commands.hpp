@@ -12,6 +12,7 @@ using Run = std::function<int()>;
 
 Run add_info_command(CLI::App& app);
 Run add_frame_command(CLI::App& app);
+Run add_generate_command(CLI::App& app);
 
 /// Registers the optional format adapters (VTK) with the library's registries.
 void register_optional_formats();

@@ -69,7 +69,8 @@ namespace {
 Context* g_interrupt_target = nullptr;
 volatile std::sig_atomic_t g_interrupts = 0;
 extern "C" void on_interrupt(int) {
-  if (++g_interrupts > 1) std::_Exit(130);
+  g_interrupts = g_interrupts + 1;
+  if (g_interrupts > 1) std::_Exit(130);
   if (g_interrupt_target) g_interrupt_target->request_cancel();
 }
 }  // namespace

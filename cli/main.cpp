@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   std::map<std::string, surfrec::cli::Run> runs;
   runs["info"] = surfrec::cli::add_info_command(app);
   runs["frame"] = surfrec::cli::add_frame_command(app);
+  runs["generate"] = surfrec::cli::add_generate_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -13,8 +13,8 @@
 #include "surfrec/kernels/kernel.hpp"
 
 using surfrec::kernels::Kernel;
-using surfrec::kernels::KernelTable;
 using surfrec::kernels::kernel_registry;
+using surfrec::kernels::KernelTable;
 
 namespace {
 

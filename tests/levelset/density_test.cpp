@@ -118,8 +118,9 @@ TEST_CASE("an interior lattice particle has density ~ 1/d^3 and equals the direc
     // And, to table accuracy, to the sum of the analytic kernel.
     const double analytic = analytic_density(p, centre, *kernel, h);
     CHECK(std::abs(rho[centre] - analytic) < 1e-5 * analytic);
-    // Corner particles see an eighth of the neighbourhood.
-    CHECK(rho[0] < 0.3 * rho[centre]);
+    // A corner particle has itself and part of the neighbourhood only.
+    CHECK(rho[0] > kernel->value(0.0, h));
+    CHECK(rho[0] < 0.6 * rho[centre]);
   }
 }
 
@@ -138,9 +139,9 @@ TEST_CASE("interior lattice densities for every kernel are ~ 1/d^3") {
       MESSAGE(name << ", h = " << factor << " d: interior density * d^3 = " << rho[centre]);
       CAPTURE(name);
       CAPTURE(factor);
-      // Lattice sums converge to the integral (= 1) as h/d grows; h = 1.2 d is within a few %
-      // for the kernels with a wide central lobe, the more peaked ones are farther off.
-      CHECK(std::abs(rho[centre] - 1.0) < (factor > 1.5 ? 0.01 : 0.12));
+      // Lattice sums converge to the integral (= 1) as h/d grows: measured 0.08 % (cubic spline,
+      // poly6) to 1.7 % (Wendland C2) at h = 1.2 d, at most 0.06 % at h = 2 d.
+      CHECK(std::abs(rho[centre] - 1.0) < (factor > 1.5 ? 0.002 : 0.03));
       CHECK(std::abs(rho[centre] - direct_density(p, centre, table)) < 1e-5 * rho[centre]);
     }
   }
@@ -178,7 +179,8 @@ TEST_CASE("densities are computed in several batches with progress, and honour c
   hash->build(p, table.support(), surfrec::null_context());
   const auto rho_hash = surfrec::levelset::compute_densities(p, *hash, table, surfrec::null_context());
   double max_diff = 0.0;
-  for (std::size_t i = 0; i < p.size(); ++i) max_diff = std::max(max_diff, std::abs(static_cast<double>(rho_hash[i] - rho[i])) / rho[i]);
+  for (std::size_t i = 0; i < p.size(); ++i)
+    max_diff = std::max(max_diff, std::abs(static_cast<double>(rho_hash[i] - rho[i])) / rho[i]);
   CHECK(max_diff < 1e-6);
 
   RecordingContext cancelled;

@@ -19,9 +19,9 @@
 #include "surfrec/neighbors/neighbor_search.hpp"
 
 using surfrec::Vec3f;
+using surfrec::neighbors::neighbor_search_registry;
 using surfrec::neighbors::NeighborList;
 using surfrec::neighbors::NeighborSearch;
-using surfrec::neighbors::neighbor_search_registry;
 
 namespace {
 
@@ -147,10 +147,10 @@ TEST_CASE("every search returns exactly the brute-force neighbour sets on random
     float extent, radius;
   };
   const Case cases[] = {
-      {1, {0, 0, 0}, 1.0f, 0.15f},           // around the origin: negative and positive coordinates
+      {1, {0, 0, 0}, 1.0f, 0.15f},             // around the origin: negative and positive coordinates
       {2, {-5.0f, -7.5f, -2.0f}, 0.5f, 0.1f},  // all negative
-      {3, {1e3f, 1e3f, -1e3f}, 1.0f, 0.2f},  // far from the origin
-      {4, {0, 0, 0}, 10.0f, 0.5f},           // sparse: few neighbours
+      {3, {1e3f, 1e3f, -1e3f}, 1.0f, 0.2f},    // far from the origin
+      {4, {0, 0, 0}, 10.0f, 0.5f},             // sparse: few neighbours
       {5, {1e3f, 0, 0}, 0.3f, 0.064f},
   };
   for (const auto& c : cases) {
@@ -172,7 +172,8 @@ TEST_CASE("every search is exact on clustered points with duplicates and points 
   for (int i = -5; i < 5; ++i)
     for (int j = -5; j < 5; ++j)
       for (int k = -5; k < 5; ++k)
-        lattice.push_back(Vec3f{0.25f * static_cast<float>(i), 0.25f * static_cast<float>(j), 0.25f * static_cast<float>(k)});
+        lattice.push_back(
+            Vec3f{0.25f * static_cast<float>(i), 0.25f * static_cast<float>(j), 0.25f * static_cast<float>(k)});
   check_all_searches(lattice, 0.25f, 0, lattice.size());
   check_all_searches(lattice, std::nextafter(0.25f, 1.0f), 0, lattice.size());
 }
@@ -242,8 +243,8 @@ TEST_CASE("every search handles empty and tiny inputs, and rejects bad radii and
     REQUIRE(list.size() == 1);
     CHECK(list.indices == std::vector<std::uint32_t>{0});
 
-    for (const float bad : {0.0f, -1.0f, std::numeric_limits<float>::quiet_NaN(),
-                            std::numeric_limits<float>::infinity(), 1e-30f}) {
+    for (const float bad :
+         {0.0f, -1.0f, std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity(), 1e-30f}) {
       CAPTURE(bad);
       CHECK_THROWS_AS(search->build(one, bad, surfrec::null_context()), surfrec::InvalidInput);
     }

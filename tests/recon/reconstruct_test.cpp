@@ -178,7 +178,7 @@ TEST_CASE("config: --set overrides by dotted path, and the effective config has 
   CHECK(s.effective["kernel"]["type"] == "wendland_c2");
   CHECK(s.effective["kernel"]["params"]["table_size"] == 128);
   CHECK(s.effective["cube_size"] == 0.5);
-  CHECK(s.effective["extractor"]["params"]["ambiguity"] == "asymptotic_decider");
+  CHECK(s.effective["extractor"]["params"]["ambiguity"] == "separate");
   CHECK(s.pipeline.kernel->name() == "wendland_c2");
   CHECK(s.pipeline.params.cube_size == doctest::Approx(0.0125));
   CHECK_THROWS_AS(config::apply_override(cfg, "no_equals_sign"), ConfigError);

@@ -1,6 +1,7 @@
 // Houdini classic binary geometry ("Bgeo", version 5, big-endian) as written by Partio,
 // gzip-compressed or plain. Only points and point attributes are read; primitives are ignored.
 #include <cmath>
+#include <cstring>
 #include <string>
 
 #include "formats.hpp"
@@ -30,6 +31,45 @@ class BgeoFormat final : public ParticleFormat {
     const std::string_view head(reinterpret_cast<const char*>(bytes.data()), std::min<std::size_t>(bytes.size(), 4));
     if (is_gzip(head)) bytes = gunzip(bytes, path, gzip_output_limit(bytes.size()));
     return parse(bytes, path);
+  }
+
+  bool can_write() const override { return true; }
+  // Writes the Partio layout, gzip-compressed, like SPlisHSPlasH does.
+  void write(const ParticleSet& set, const std::filesystem::path& path) const override {
+    std::vector<std::uint8_t> b = {'B', 'g', 'e', 'o', 'V'};
+    auto be32 = [&b](std::uint32_t v) {
+      for (int s = 24; s >= 0; s -= 8) b.push_back(static_cast<std::uint8_t>(v >> s));
+    };
+    auto bef = [&be32](float f) {
+      std::uint32_t u;
+      std::memcpy(&u, &f, 4);
+      be32(u);
+    };
+    be32(5);
+    const std::uint32_t header[8] = {static_cast<std::uint32_t>(set.size()), 0, 0, 0,
+                                     static_cast<std::uint32_t>(set.attributes.size()), 0, 0, 0};
+    for (std::uint32_t h : header) be32(h);
+    for (const auto& a : set.attributes) {
+      b.push_back(static_cast<std::uint8_t>(a.name.size() >> 8));
+      b.push_back(static_cast<std::uint8_t>(a.name.size()));
+      b.insert(b.end(), a.name.begin(), a.name.end());
+      b.push_back(0);
+      b.push_back(static_cast<std::uint8_t>(a.components));
+      be32(a.type == ScalarType::Int32 ? kInt : (a.components == 3 ? kVector : kFloat));
+      for (int c = 0; c < a.components; ++c) be32(0);
+    }
+    for (std::size_t i = 0; i < set.size(); ++i) {
+      bef(set.positions[i].x), bef(set.positions[i].y), bef(set.positions[i].z), bef(1.0f);
+      for (const auto& a : set.attributes)
+        for (int c = 0; c < a.components; ++c) {
+          const std::size_t k = i * a.components + c;
+          if (a.type == ScalarType::Int32) be32(static_cast<std::uint32_t>(a.ints[k]));
+          else bef(a.floats[k]);
+        }
+    }
+    b.push_back(0x00);
+    b.push_back(0xff);
+    write_gzip_file(path, b);
   }
 
  private:

@@ -111,6 +111,25 @@ std::vector<std::uint8_t> gunzip(const std::vector<std::uint8_t>& compressed, co
   return out;
 }
 
+void write_gzip_file(const fs::path& path, const std::vector<std::uint8_t>& data) {
+  z_stream zs{};
+  if (deflateInit2(&zs, 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) != Z_OK)
+    throw IoError(path, "cannot initialise gzip compression");
+  std::vector<std::uint8_t> out(deflateBound(&zs, static_cast<uLong>(data.size())) + 64);
+  zs.next_in = const_cast<Bytef*>(data.data());
+  zs.avail_in = static_cast<uInt>(data.size());
+  zs.next_out = out.data();
+  zs.avail_out = static_cast<uInt>(out.size());
+  const int rc = deflate(&zs, Z_FINISH);
+  out.resize(zs.total_out);
+  deflateEnd(&zs);
+  if (rc != Z_STREAM_END) throw IoError(path, "gzip compression failed");
+  std::ofstream file(path, std::ios::binary);
+  file.write(reinterpret_cast<const char*>(out.data()), static_cast<std::streamsize>(out.size()));
+  file.flush();
+  if (!file) throw IoError(path, "write failed (disk full?)");
+}
+
 void write_atomically(const fs::path& path, const std::function<void(const fs::path& temp_path)>& write_to) {
   static std::atomic<std::uint64_t> counter{0};
   const fs::path folder = path.has_parent_path() ? path.parent_path() : fs::path(".");

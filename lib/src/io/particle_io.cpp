@@ -41,6 +41,24 @@ const ParticleFormat& ParticleFormatRegistry::detect(const std::filesystem::path
   throw IoError(path, "not a recognised particle file (by content); supported: " + join_names(known), 0);
 }
 
+void ParticleFormat::write(const ParticleSet&, const std::filesystem::path& path) const {
+  throw IoError(path, "the " + name() + " format cannot be written");
+}
+
+void write_particles(const ParticleSet& particles, const std::filesystem::path& path) {
+  const std::string ext = lower_extension(path);
+  for (const auto& name : particle_formats().names()) {
+    const ParticleFormat* f = particle_formats().find(name);
+    if (!f->can_write()) continue;
+    for (const auto& e : f->extensions())
+      if (e == ext) {
+        write_atomically(path, [&](const std::filesystem::path& temp) { f->write(particles, temp); });
+        return;
+      }
+  }
+  throw IoError(path, "cannot write particles with extension \"" + ext + "\" (writable: .bgeo, .xyz)");
+}
+
 ParticleSet read_particles(const std::filesystem::path& path) {
   ParticleSet set = particle_formats().detect(path).read(path);
   if (set.positions.empty()) throw IoError(path, "contains no particles");

@@ -1,4 +1,7 @@
 // Raw particle positions: consecutive little-endian float32 triples, no header.
+#include <cstring>
+#include <fstream>
+
 #include "formats.hpp"
 #include "surfrec/io/file_util.hpp"
 
@@ -28,6 +31,22 @@ class XyzFormat final : public ParticleFormat {
       p += 12;
     }
     return set;
+  }
+
+  bool can_write() const override { return true; }
+  void write(const ParticleSet& set, const std::filesystem::path& path) const override {
+    std::ofstream out(path, std::ios::binary);
+    for (const Vec3f& p : set.positions)
+      for (int a = 0; a < 3; ++a) {
+        const float value = p[a];
+        std::uint32_t u;
+        std::memcpy(&u, &value, 4);
+        const char bytes[4] = {static_cast<char>(u), static_cast<char>(u >> 8), static_cast<char>(u >> 16),
+                               static_cast<char>(u >> 24)};
+        out.write(bytes, 4);
+      }
+    out.flush();
+    if (!out) throw IoError(path, "write failed (disk full?)");
   }
 };
 

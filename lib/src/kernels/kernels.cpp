@@ -17,8 +17,7 @@ namespace surfrec::kernels {
 KernelTable::KernelTable(float support, std::vector<float> values, std::vector<float> gradient_factors)
     : support_(support), values_(std::move(values)), gradients_(std::move(gradient_factors)) {
   if (!(support > 0.0f) || !std::isfinite(support))
-    throw InvalidInput("kernel table: the support radius must be positive and finite, got " +
-                       std::to_string(support));
+    throw InvalidInput("kernel table: the support radius must be positive and finite, got " + std::to_string(support));
   if (values_.size() < 2 || values_.size() != gradients_.size())
     throw InvalidInput("kernel table: needs at least 2 samples and as many gradient factors as values (got " +
                        std::to_string(values_.size()) + " values and " + std::to_string(gradients_.size()) +
@@ -177,8 +176,7 @@ class Poly6Kernel final : public Kernel {
 /// Reads the kernels' one parameter; the caller of the factory calls finish() on the reader.
 template <class K>
 std::unique_ptr<Kernel> make_kernel(config::ParamReader& reader) {
-  const long long table_size =
-      reader.integer("table_size", 4096, 16, 1 << 20, "samples of the kernel table over r²");
+  const long long table_size = reader.integer("table_size", 4096, 16, 1 << 20, "samples of the kernel table over r²");
   auto kernel = std::make_unique<K>();
   kernel->set_table_size(static_cast<std::size_t>(table_size));
   return kernel;

@@ -30,8 +30,8 @@ std::vector<float> compute_densities(std::span<const Vec3f> positions, const nei
     const std::size_t last = std::min(n, first + batch_size);
     search.query(first, last, list);
     if (list.size() != last - first)
-      throw InvalidInput("densities: the neighbour search returned " + std::to_string(list.size()) +
-                         " lists for " + std::to_string(last - first) + " particles");
+      throw InvalidInput("densities: the neighbour search returned " + std::to_string(list.size()) + " lists for " +
+                         std::to_string(last - first) + " particles");
     const auto count = static_cast<std::ptrdiff_t>(last - first);
 #pragma omp parallel for schedule(static)
     for (std::ptrdiff_t q = 0; q < count; ++q) {

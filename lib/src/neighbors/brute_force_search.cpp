@@ -26,12 +26,14 @@ class BruteForceSearch final : public NeighborSearch {
 
   void query(std::size_t first, std::size_t last, NeighborList& out) const override {
     detail::check_query_range(first, last, positions_.size(), "brute_force");
-    detail::fill_neighbor_list(first, last, out, {}, [this](std::size_t i, std::vector<std::uint32_t>& buffer, detail::NoState&) {
-      const Vec3f p = positions_[i];
-      const std::size_t n = positions_.size();
-      for (std::size_t j = 0; j < n; ++j)
-        if (detail::squared_distance(positions_[j], p) < radius_squared_) buffer.push_back(static_cast<std::uint32_t>(j));
-    });
+    detail::fill_neighbor_list(first, last, out, {},
+                               [this](std::size_t i, detail::IndexBuffer& buffer, detail::NoState&) {
+                                 const Vec3f p = positions_[i];
+                                 const std::size_t n = positions_.size();
+                                 for (std::size_t j = 0; j < n; ++j)
+                                   if (detail::squared_distance(positions_[j], p) < radius_squared_)
+                                     buffer.push_back(static_cast<std::uint32_t>(j));
+                               });
   }
 
  private:

@@ -39,37 +39,6 @@ constexpr std::uint64_t morton_key(std::uint64_t x, std::uint64_t y, std::uint64
   return spread_bits(x) | (spread_bits(y) << 1) | (spread_bits(z) << 2);
 }
 
-/// Stable LSD radix sort of (key, value) pairs with 11-bit digits; only as many passes as the
-/// largest key needs.
-void radix_sort(std::vector<std::uint64_t>& keys, std::vector<std::uint32_t>& values) {
-  constexpr int digit_bits = 11;
-  constexpr std::size_t buckets = std::size_t{1} << digit_bits;
-  const std::size_t n = keys.size();
-  if (n < 2) return;
-  const std::uint64_t max_key = *std::max_element(keys.begin(), keys.end());
-  const int bits = std::bit_width(max_key);
-  std::vector<std::uint64_t> keys_tmp(n);
-  std::vector<std::uint32_t> values_tmp(n);
-  std::vector<std::size_t> count(buckets);
-  for (int shift = 0; shift < bits; shift += digit_bits) {
-    std::fill(count.begin(), count.end(), 0);
-    for (std::size_t i = 0; i < n; ++i) ++count[(keys[i] >> shift) & (buckets - 1)];
-    std::size_t sum = 0;
-    for (auto& c : count) {
-      const std::size_t k = c;
-      c = sum;
-      sum += k;
-    }
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::size_t at = count[(keys[i] >> shift) & (buckets - 1)]++;
-      keys_tmp[at] = keys[i];
-      values_tmp[at] = values[i];
-    }
-    keys.swap(keys_tmp);
-    values.swap(values_tmp);
-  }
-}
-
 class SortedGridSearch final : public NeighborSearch {
  public:
   std::string name() const override { return "sorted_grid"; }
@@ -118,7 +87,7 @@ class SortedGridSearch final : public NeighborSearch {
 
     std::vector<std::uint32_t> order(n);
     std::iota(order.begin(), order.end(), std::uint32_t{0});
-    radix_sort(keys, order);
+    detail::radix_sort(keys, order);
     ctx.throw_if_cancelled();
 
     sorted_positions_.resize(n);
@@ -130,7 +99,8 @@ class SortedGridSearch final : public NeighborSearch {
     sorted_index_ = std::move(order);
     rank_.resize(n);
 #pragma omp parallel for schedule(static)
-    for (std::ptrdiff_t k = 0; k < sn; ++k) rank_[sorted_index_[static_cast<std::size_t>(k)]] = static_cast<std::uint32_t>(k);
+    for (std::ptrdiff_t k = 0; k < sn; ++k)
+      rank_[sorted_index_[static_cast<std::size_t>(k)]] = static_cast<std::uint32_t>(k);
 
     std::size_t cells = 1;
     for (std::size_t k = 1; k < n; ++k) cells += keys[k] != keys[k - 1] ? 1 : 0;
@@ -159,10 +129,10 @@ class SortedGridSearch final : public NeighborSearch {
       ranks[q] = rank_[first + q];
       order[q] = static_cast<std::uint32_t>(q);
     }
-    radix_sort(ranks, order);
+    detail::radix_sort(ranks, order);
     std::vector<std::uint64_t>().swap(ranks);
     detail::fill_neighbor_list<CellCache>(
-        first, last, out, order, [this](std::size_t i, std::vector<std::uint32_t>& buffer, CellCache& cache) {
+        first, last, out, order, [this](std::size_t i, detail::IndexBuffer& buffer, CellCache& cache) {
           const Vec3f p = sorted_positions_[rank_[i]];
           const detail::Cell c = detail::cell_of(p, inverse_cell_);
           if (!cache.valid || !(cache.cell == c)) {
@@ -178,8 +148,7 @@ class SortedGridSearch final : public NeighborSearch {
           const std::uint32_t* index = sorted_index_.data();
           for (int r = 0; r < cache.count; ++r) {
             const Range range = cache.ranges[static_cast<std::size_t>(r)];
-            for (std::uint32_t k = range.begin; k < range.end; ++k)
-              if (detail::squared_distance(pos[k], p) < radius_squared_) buffer.push_back(index[k]);
+            detail::scan_candidates(pos, index, range.begin, range.end, p, radius_squared_, buffer);
           }
         });
   }
@@ -280,7 +249,8 @@ class SortedGridSearch final : public NeighborSearch {
           const Slot* slot = find(detail::hash_cell(detail::Cell{c.x + dx, c.y + dy, c.z + dz}));
           if (!slot) continue;
           bool seen = false;
-          for (int k = 0; k < cache.count; ++k) seen = seen || cache.ranges[static_cast<std::size_t>(k)].begin == slot->begin;
+          for (int k = 0; k < cache.count; ++k)
+            seen = seen || cache.ranges[static_cast<std::size_t>(k)].begin == slot->begin;
           if (!seen) cache.ranges[static_cast<std::size_t>(cache.count++)] = Range{slot->begin, slot->end};
         }
     merge_ranges(cache);

@@ -1,7 +1,9 @@
 // Marching Cubes (Lorensen & Cline 1987) over the sparse grid, with a generated case table and
 // face-consistent resolution of ambiguous faces (so neighbouring cells always agree: the mesh is
-// closed). Ambiguous faces are decided by the asymptotic decider (Nielson & Hamann 1991) or, with
-// "ambiguity": "separate", always keep the two inside corners apart (the plain 256-case table).
+// closed). By default ("ambiguity": "separate") the two inside corners of an ambiguous face are
+// always kept apart: the plain 256-case table, which gives the same triangles as the classic
+// tables other tools use. "asymptotic_decider" decides each such face by its bilinear saddle value
+// (Nielson & Hamann 1991), which follows thin sheets better.
 #include "../builtins.hpp"
 #include "block_extraction.hpp"
 #include "mc_table.hpp"
@@ -63,7 +65,7 @@ class MarchingCubes final : public SurfaceExtractor {
 namespace surfrec::detail {
 std::unique_ptr<recon::SurfaceExtractor> make_marching_cubes(config::ParamReader& reader) {
   const std::string ambiguity =
-      reader.choice("ambiguity", "asymptotic_decider", {"asymptotic_decider", "separate"},
+      reader.choice("ambiguity", "separate", {"separate", "asymptotic_decider"},
                     "how faces with alternating corner signs are split: bilinear saddle test, or always "
                     "keep inside corners apart (the plain 256-case table)");
   return std::make_unique<recon::MarchingCubes>(ambiguity == "asymptotic_decider");

@@ -30,6 +30,10 @@ bool is_gzip(std::string_view head);
 std::vector<std::uint8_t> gunzip(const std::vector<std::uint8_t>& compressed, const std::filesystem::path& path,
                                  std::uint64_t max_output);
 
+/// \brief Writes `data` gzip-compressed into `path` (not atomically; see write_atomically()).
+/// \throw IoError if the file cannot be written.
+void write_gzip_file(const std::filesystem::path& path, const std::vector<std::uint8_t>& data);
+
 /// \brief Writes a file through `write_to(temp_path)` then renames it over `path`.
 /// The temporary lives in the same folder; it is removed if `write_to` throws.
 /// \throw IoError naming `path`.

@@ -29,6 +29,11 @@ class ParticleFormat {
   /// \brief Reads the whole file.
   /// \throw IoError naming the file and the offset or line of the problem.
   virtual ParticleSet read(const std::filesystem::path& path) const = 0;
+  /// \brief True if write() is implemented.
+  virtual bool can_write() const { return false; }
+  /// \brief Writes `particles` into `path` (the caller handles atomic renaming; see write_particles()).
+  /// \throw IoError if the format cannot be written or the write fails.
+  virtual void write(const ParticleSet& particles, const std::filesystem::path& path) const;
 };
 
 /// \brief The registered particle formats (the built-ins are added by register_builtin_particle_formats()).
@@ -49,6 +54,10 @@ class ParticleFormatRegistry {
 
 /// \brief The process-wide particle format registry, with the built-in formats registered.
 ParticleFormatRegistry& particle_formats();
+
+/// \brief Writes a particle file atomically, in the format given by the extension (.bgeo, .xyz).
+/// \throw IoError naming the file.
+void write_particles(const ParticleSet& particles, const std::filesystem::path& path);
 
 /// \brief Reads a particle file, detecting the format; checks for NaN/Inf positions and zero particles.
 /// \throw IoError on any problem, naming the file.
