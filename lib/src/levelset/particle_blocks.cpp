@@ -50,9 +50,18 @@ ParticleBlocks::ParticleBlocks(std::span<const Vec3f> positions, float cube_size
   std::sort(keyed.begin(), keyed.end());
   order_.resize(n);
   sorted_.resize(n);
-  for (std::size_t s = 0; s < n; ++s) {
+  ranges_.resize(n);
+  const double c = cube_size, H = support;
+#pragma omp parallel for schedule(static)
+  for (std::int64_t si = 0; si < static_cast<std::int64_t>(n); ++si) {
+    const auto s = static_cast<std::size_t>(si);
     order_[s] = keyed[s].second;
-    sorted_[s] = positions[keyed[s].second];
+    const Vec3f x = positions[keyed[s].second];
+    sorted_[s] = x;
+    for (int a = 0; a < 3; ++a) {
+      ranges_[s][a] = static_cast<std::int32_t>(std::ceil((x[a] - H) / c));
+      ranges_[s][3 + a] = static_cast<std::int32_t>(std::floor((x[a] + H) / c));
+    }
   }
   std::vector<BlockCoord> homes;
   for (std::size_t s = 0; s < n;) {

@@ -3,6 +3,8 @@
 // point below them; each grid block gathers the particles of its 27 neighbouring bins.
 // Private to the library.
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <span>
@@ -44,21 +46,22 @@ class ParticleBlocks {
         }
   }
 
-  /// Calls f(local_index, r2) for every lattice point of `block` strictly within the support of x.
+  /// Calls f(local_index, r2) for every lattice point of `block` strictly within the support of
+  /// sorted particle s.
   template <class F>
-  void for_each_point_in_support(const BlockCoord& block, const Vec3f& x, F&& f) const {
+  void for_each_point_in_support(const BlockCoord& block, std::uint32_t s, F&& f) const {
     const int B = block_size_;
-    const double c = cube_size_, H = support_;
     const float H2 = support_ * support_;
+    const auto& range = ranges_[s];
     int lo[3], hi[3];
     for (int a = 0; a < 3; ++a) {
-      const std::int64_t base = static_cast<std::int64_t>(block[a]) * B;
-      const auto first = static_cast<std::int64_t>(std::ceil((x[a] - H) / c));
-      const auto last = static_cast<std::int64_t>(std::floor((x[a] + H) / c));
-      lo[a] = static_cast<int>(std::max<std::int64_t>(first - base, 0));
-      hi[a] = static_cast<int>(std::min<std::int64_t>(last - base, B - 1));
+      const std::int32_t base = block[a] * B;
+      lo[a] = std::max(range[a] - base, 0);
+      hi[a] = std::min(range[3 + a] - base, B - 1);
       if (lo[a] > hi[a]) return;
     }
+    const Vec3f x = sorted_[s];
+    const double c = cube_size_;
     float dx2[64];
     const int nx = hi[0] - lo[0] + 1;  // ≤ B ≤ 64
     const double bx = static_cast<double>(block[0]) * B, by = static_cast<double>(block[1]) * B,
@@ -87,6 +90,7 @@ class ParticleBlocks {
   float cube_size_, support_;
   std::vector<std::uint32_t> order_;
   std::vector<Vec3f> sorted_;
+  std::vector<std::array<std::int32_t, 6>> ranges_;  // lattice points within the support: lo xyz, hi xyz
   std::unordered_map<std::uint64_t, std::pair<std::uint32_t, std::uint32_t>> bins_;
   std::vector<BlockCoord> candidates_;
 };

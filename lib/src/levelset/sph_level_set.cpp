@@ -36,8 +36,8 @@ class SphLevelSet final : public LevelSet {
       blocks.for_each_source_range(coord, [&](std::uint32_t first, std::uint32_t last) {
         for (std::uint32_t p = first; p < last; ++p) {
           const float v = volumes[p];
-          blocks.for_each_point_in_support(coord, x[p], [&](int index, float r2) {
-            values[static_cast<std::size_t>(index)] += v * kernel.value(r2);
+          blocks.for_each_point_in_support(coord, p, [&](int index, float r2) {
+            values[static_cast<std::size_t>(index)] += v * kernel.value_within_support(r2);
             reached = true;
           });
         }

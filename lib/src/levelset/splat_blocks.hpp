@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "particle_blocks.hpp"
+#include "../core/parallel.hpp"
 #include "surfrec/core/context.hpp"
 
 namespace surfrec::levelset::detail {
@@ -17,24 +18,20 @@ std::vector<SparseGrid::Block> splat_blocks(const ParticleBlocks& blocks, const 
   const auto& candidates = blocks.candidates();
   const auto n = static_cast<std::int64_t>(candidates.size());
   const std::size_t points = static_cast<std::size_t>(blocks.block_size()) * blocks.block_size() * blocks.block_size();
-  std::vector<SparseGrid::Block> out;
+  std::vector<SparseGrid::Block> made(static_cast<std::size_t>(n));
   ctx.begin_stage(stage, static_cast<std::uint64_t>(n));
-  constexpr std::int64_t chunk = 512;
-  for (std::int64_t first = 0; first < n; first += chunk) {
-    ctx.throw_if_cancelled();
-    const std::int64_t last = std::min(n, first + chunk);
-    std::vector<SparseGrid::Block> made(static_cast<std::size_t>(last - first));
-#pragma omp parallel for schedule(dynamic, 4)
-    for (std::int64_t b = first; b < last; ++b) {
-      SparseGrid::Block block;
-      block.coord = candidates[static_cast<std::size_t>(b)];
-      block.values.resize(points);
-      if (fill(block.coord, block.values)) made[static_cast<std::size_t>(b - first)] = std::move(block);
-    }
-    for (auto& b : made)
-      if (!b.values.empty()) out.push_back(std::move(b));
-    ctx.advance(static_cast<std::uint64_t>(last - first));
-  }
+  surfrec::detail::parallel_for(
+      n, ctx, [&] { return std::vector<float>(points); },  // scratch: most candidates are never reached
+      [&](std::vector<float>& scratch, std::int64_t b) {
+        const BlockCoord coord = candidates[static_cast<std::size_t>(b)];
+        if (!fill(coord, scratch)) return;
+        SparseGrid::Block& block = made[static_cast<std::size_t>(b)];
+        block.coord = coord;
+        block.values.assign(scratch.begin(), scratch.end());
+      });
+  std::vector<SparseGrid::Block> out;
+  for (auto& b : made)
+    if (!b.values.empty()) out.push_back(std::move(b));
   return out;
 }
 

@@ -32,12 +32,14 @@ class ZhuBridsonLevelSet final : public LevelSet {
     const double c = input.cube_size;
 
     auto made = detail::splat_blocks(blocks, "level set", ctx, [&](const BlockCoord& coord, std::vector<float>& values) {
-      std::vector<float> sum_w(points, 0.0f), sum_x(points * 3, 0.0f);
+      thread_local std::vector<float> sum_w, sum_x;
+      sum_w.assign(points, 0.0f);
+      sum_x.assign(points * 3, 0.0f);
       bool reached = false;
       blocks.for_each_source_range(coord, [&](std::uint32_t first, std::uint32_t last) {
         for (std::uint32_t p = first; p < last; ++p) {
           const Vec3f xp = x[p];
-          blocks.for_each_point_in_support(coord, xp, [&](int index, float r2) {
+          blocks.for_each_point_in_support(coord, p, [&](int index, float r2) {
             const float s = 1.0f - r2 * inv_R2;
             const float w = s * s * s;
             const auto i = static_cast<std::size_t>(index);

@@ -13,11 +13,13 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <unordered_map>
 #include <vector>
 
+#include "../core/parallel.hpp"
 #include "surfrec/core/context.hpp"
 #include "surfrec/core/triangle_mesh.hpp"
 #include "surfrec/levelset/sparse_grid.hpp"
@@ -62,6 +64,27 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
   block_index.reserve(keys.size() * 2);
   for (std::uint32_t i = 0; i < keys.size(); ++i) block_index.emplace(keys[i], i);
 
+  // Sign state of each stored block: 0 all outside, 1 all inside, 2 mixed. Cell blocks whose eight
+  // covering blocks share one uniform state hold no surface and are skipped without gathering.
+  const auto& stored = grid.blocks();
+  std::vector<std::uint8_t> state(stored.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t b = 0; b < static_cast<std::int64_t>(stored.size()); ++b) {
+    bool in = false, out = false;
+    for (float value : stored[static_cast<std::size_t>(b)].values) (value > 0 ? in : out) = true;
+    state[static_cast<std::size_t>(b)] = in && out ? 2 : (in ? 1 : 0);
+  }
+  auto covering_state = [&](const BlockCoord& coord) {
+    int seen = -1;
+    for (int d = 0; d < 8; ++d) {
+      const auto* nb = grid.find_block({coord[0] + (d & 1), coord[1] + ((d >> 1) & 1), coord[2] + ((d >> 2) & 1)});
+      const int st = nb ? state[static_cast<std::size_t>(nb - stored.data())] : 0;
+      if (st == 2 || (seen >= 0 && st != seen)) return 2;
+      seen = st;
+    }
+    return seen;
+  };
+
   struct Work {
     std::vector<float> samples;          // G³, only while the block is processed
     std::vector<std::int32_t> edge_vertex;  // B³·D local vertex id or −1
@@ -74,6 +97,7 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
 
   auto gather = [&](const BlockCoord& coord, std::vector<float>& s) {
     s.assign(static_cast<std::size_t>(G) * G * G, background);
+    // Neighbours of the block, looked up once.
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
@@ -97,26 +121,25 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
 
   // Pass 1: vertices on the crossing edges each block owns (edges starting in the block).
   ctx.begin_stage("extraction", static_cast<std::uint64_t>(n_blocks));
-  std::size_t surface_blocks = 0;
-  constexpr std::int64_t chunk = 1024;
-  for (std::int64_t first = 0; first < n_blocks; first += chunk) {
-    ctx.throw_if_cancelled();
-    const std::int64_t last = std::min(n_blocks, first + chunk);
-#pragma omp parallel for schedule(dynamic, 8) reduction(+ : surface_blocks)
-    for (std::int64_t b = first; b < last; ++b) {
+  ctx.begin_stage("extraction", static_cast<std::uint64_t>(2 * n_blocks));
+  std::atomic<std::size_t> surface_blocks{0};
+  surfrec::detail::parallel_for(
+      n_blocks, ctx, [] { return std::vector<float>(); },  // scratch reused while blocks hold no surface
+      [&](std::vector<float>& scratch, std::int64_t b) {
       Work& w = work[static_cast<std::size_t>(b)];
       const BlockCoord coord = SparseGrid::coord_from_key(keys[static_cast<std::size_t>(b)]);
-      gather(coord, w.samples);
+      if (covering_state(coord) != 2) return;
+      gather(coord, scratch);
       bool any_in = false, any_out = false;
       for (int z = 0; z <= B && !(any_in && any_out); ++z)
         for (int y = 0; y <= B; ++y)
-          for (int x = 0; x <= B; ++x) (sample(w.samples, x, y, z) > 0 ? any_in : any_out) = true;
-      if (!(any_in && any_out)) {
-        w.samples = {};
-        continue;
-      }
-      ++surface_blocks;
+          for (int x = 0; x <= B; ++x) (sample(scratch, x, y, z) > 0 ? any_in : any_out) = true;
+      if (!(any_in && any_out)) return;
+      w.samples.swap(scratch);
+      surface_blocks.fetch_add(1, std::memory_order_relaxed);
       w.edge_vertex.assign(static_cast<std::size_t>(B) * B * B * D, -1);
+      w.positions.reserve(static_cast<std::size_t>(4 * B * B));
+      w.normals.reserve(static_cast<std::size_t>(4 * B * B));
       auto gradient = [&](int x, int y, int z) {
         const auto inv = static_cast<float>(0.5 / c);
         return Vec3f{(sample(w.samples, x + 1, y, z) - sample(w.samples, x - 1, y, z)) * inv,
@@ -144,9 +167,7 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
               w.normals.push_back(normalized((ga * (1 - t) + gb * t) * -1.0f));
             }
           }
-    }
-    ctx.advance(static_cast<std::uint64_t>(last - first) / 2);
-  }
+      }, 8);
 
   std::uint32_t total_vertices = 0;
   for (auto& w : work) {
@@ -155,13 +176,11 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
   }
 
   // Pass 2: triangles; edges starting in an upper neighbour block are looked up there.
-  for (std::int64_t first = 0; first < n_blocks; first += chunk) {
-    ctx.throw_if_cancelled();
-    const std::int64_t last = std::min(n_blocks, first + chunk);
-#pragma omp parallel for schedule(dynamic, 8)
-    for (std::int64_t b = first; b < last; ++b) {
+  surfrec::detail::parallel_for(
+      n_blocks, ctx, [] { return 0; },
+      [&](int, std::int64_t b) {
       Work& w = work[static_cast<std::size_t>(b)];
-      if (w.samples.empty()) continue;
+      if (w.samples.empty()) return;
       const BlockCoord coord = SparseGrid::coord_from_key(keys[static_cast<std::size_t>(b)]);
       const Work* upper[8];
       for (int d = 0; d < 8; ++d) {
@@ -192,6 +211,8 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
       };
       float v[8];
       std::vector<std::array<CellVertex, 3>> cell;
+      cell.reserve(16);
+      w.triangles.reserve(2 * w.positions.size() + 16);
       for (int z = 0; z < B; ++z)
         for (int y = 0; y < B; ++y)
           for (int x = 0; x < B; ++x) {
@@ -226,9 +247,7 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
             for (const auto& t : cell) w.triangles.push_back({t[0].id, t[1].id, t[2].id});
           }
       w.samples = {};
-    }
-    ctx.advance(static_cast<std::uint64_t>(last - first) - static_cast<std::uint64_t>(last - first) / 2);
-  }
+      }, 8);
 
   for (auto& w : work) {
     w.first_extra = total_vertices;
@@ -256,7 +275,7 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
   }
   if (stats) {
     stats->cell_blocks = keys.size();
-    stats->surface_blocks = surface_blocks;
+    stats->surface_blocks = surface_blocks.load();
   }
   return mesh;
 }

@@ -17,7 +17,7 @@ class McPolygonizer {
   static constexpr int kDirections = 3;
   static constexpr std::array<std::array<int, 3>, 3> kOffsets{{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}};
 
-  explicit McPolygonizer(bool asymptotic_decider) : decider_(asymptotic_decider), table_(detail::McTable::instance()) {
+  explicit McPolygonizer(bool asymptotic_decider) : decider_(asymptotic_decider), table_(detail::McTable::instance(asymptotic_decider)) {
     for (int e = 0; e < 12; ++e)
       edges_[e] = {static_cast<std::uint8_t>(detail::mc_edge_origin(e)), static_cast<std::uint8_t>(detail::mc_edge_axis(e))};
     for (int l = 0; l < 4; ++l) edges_[12 + l] = {static_cast<std::uint8_t>(detail::EdgeRef::kCentre | l), 0};

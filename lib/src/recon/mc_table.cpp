@@ -1,7 +1,6 @@
 #include "mc_table.hpp"
 
 #include <algorithm>
-#include <functional>
 #include <stdexcept>
 
 namespace surfrec::recon::detail {
@@ -74,24 +73,31 @@ bool triangulate(const std::vector<int>& loop, const std::array<std::array<int, 
     return true;
   }
   used_fan = false;
-  // General search: triangulate the sub-polygon indices[i..j] by choosing the apex of edge (i, j).
-  std::function<bool(int, int, std::vector<std::uint8_t>&)> solve = [&](int i, int j, std::vector<std::uint8_t>& acc) {
-    if (j - i < 2) return true;
-    for (int k = i + 1; k < j; ++k) {
-      if (!diagonal_ok(i, k) || !diagonal_ok(k, j)) continue;
-      std::vector<std::uint8_t> trial = acc;
-      trial.push_back(static_cast<std::uint8_t>(loop[i]));
-      trial.push_back(static_cast<std::uint8_t>(loop[k]));
-      trial.push_back(static_cast<std::uint8_t>(loop[j]));
-      if (solve(i, k, trial) && solve(k, j, trial)) {
-        acc = std::move(trial);
-        return true;
-      }
+  // General search by dynamic programming over sub-polygons i..j (an O(n³) table): feasible[i][j]
+  // says whether polygon vertices i..j, closed by the edge (i, j), can be triangulated.
+  std::vector<std::vector<int>> apex(n, std::vector<int>(n, -1));
+  std::vector<std::vector<char>> feasible(n, std::vector<char>(n, 0));
+  for (int i = 0; i + 1 < n; ++i) feasible[i][i + 1] = 1;
+  for (int length = 2; length < n; ++length)
+    for (int i = 0; i + length < n; ++i) {
+      const int j = i + length;
+      for (int k = i + 1; k < j && !feasible[i][j]; ++k)
+        if (diagonal_ok(i, k) && diagonal_ok(k, j) && feasible[i][k] && feasible[k][j]) feasible[i][j] = 1, apex[i][j] = k;
     }
-    return false;
-  };
+  if (!feasible[0][n - 1]) return false;
   std::vector<std::uint8_t> acc;
-  if (!solve(0, n - 1, acc)) return false;
+  std::vector<std::pair<int, int>> pending{{0, n - 1}};
+  while (!pending.empty()) {
+    const auto [i, j] = pending.back();
+    pending.pop_back();
+    if (j - i < 2) continue;
+    const int k = apex[i][j];
+    acc.push_back(static_cast<std::uint8_t>(loop[i]));
+    acc.push_back(static_cast<std::uint8_t>(loop[k]));
+    acc.push_back(static_cast<std::uint8_t>(loop[j]));
+    pending.push_back({i, k});
+    pending.push_back({k, j});
+  }
   out.insert(out.end(), acc.begin(), acc.end());
   return true;
 }
@@ -115,16 +121,20 @@ bool mc_face_is_ambiguous(int case_bits, int face) {
   return a == c && b == d && a != b;
 }
 
-const McTable& McTable::instance() {
-  static const McTable table;
-  return table;
+const McTable& McTable::instance(bool with_face_choices) {
+  if (with_face_choices) {
+    static const McTable full(1 << 14);
+    return full;
+  }
+  static const McTable plain(1 << 8);
+  return plain;
 }
 
-McTable::McTable() {
+McTable::McTable(int configurations) {
   const auto faces = edge_faces();
-  offsets_.reserve((1 << 14) + 1);
+  offsets_.reserve(static_cast<std::size_t>(configurations) + 1);
   offsets_.push_back(0);
-  for (int index = 0; index < (1 << 14); ++index) {
+  for (int index = 0; index < configurations; ++index) {
     const int bits = index & 0xff, choice = index >> 8;
     // next[e] = the edge that follows cube edge e in its loop (-1: e does not cross).
     std::array<int, 12> next;

@@ -26,7 +26,8 @@ class McTable {
   /// Codes ≥ kCentreCode in a triangle stand for an extra vertex at the centre of loop
   /// (code − kCentreCode) of the cell, used where no diagonal is safe (never in the 256 plain cases).
   static constexpr std::uint8_t kCentreCode = 12;
-  static const McTable& instance();
+  /// The 256 plain cases (no face choices; index < 256), or all 2¹⁴ configurations.
+  static const McTable& instance(bool with_face_choices);
   /// Triangles of one configuration, as a flat list of edge indices (3 per triangle).
   const std::uint8_t* begin(int index) const { return edges_.data() + offsets_[index]; }
   const std::uint8_t* end(int index) const { return edges_.data() + offsets_[index + 1]; }
@@ -38,7 +39,7 @@ class McTable {
   int centre_loops() const { return centre_loops_; }
 
  private:
-  McTable();
+  explicit McTable(int configurations);
   std::vector<std::uint32_t> offsets_;
   std::vector<std::uint8_t> edges_;
   int non_fan_cases_ = 0;

@@ -38,6 +38,13 @@ class KernelTable {
     const float t = x - static_cast<float>(i);
     return values_[i] + t * (values_[i + 1] - values_[i]);
   }
+  /// \brief W(r) for r² known to be below H² (no range check).
+  float value_within_support(float r2) const {
+    const float x = r2 * inverse_step_;
+    const auto i = static_cast<std::size_t>(x);
+    const float t = x - static_cast<float>(i);
+    return values_[i] + t * (values_[i + 1] - values_[i]);
+  }
   /// \brief (dW/dr)/r for a squared distance r², so that ∇W(r⃗) = gradient_factor(|r⃗|²)·r⃗.
   float gradient_factor(float r2) const {
     if (r2 >= support_squared_) return 0.0f;

@@ -1,0 +1,39 @@
+#pragma once
+// One OpenMP parallel region per stage: dynamic scheduling, cancellation checked between items,
+// progress reported by the calling thread (OpenMP's thread 0) as items finish. Private header.
+
+#include <omp.h>
+
+#include <atomic>
+#include <cstdint>
+
+#include "surfrec/core/context.hpp"
+
+namespace surfrec::detail {
+
+/// Runs body(state, i) for i in [0, n) in parallel, with one `State` per thread made by
+/// make_state(). Skips the remaining items once ctx is cancelled and then throws Cancelled.
+template <class MakeState, class Body>
+void parallel_for(std::int64_t n, Context& ctx, MakeState&& make_state, Body&& body, int grain = 4) {
+  std::atomic<std::int64_t> finished{0};
+  std::int64_t reported = 0;
+#pragma omp parallel
+  {
+    auto state = make_state();
+    const bool is_caller = omp_get_thread_num() == 0;
+#pragma omp for schedule(dynamic, grain) nowait
+    for (std::int64_t i = 0; i < n; ++i) {
+      if (ctx.cancelled()) continue;
+      body(state, i);
+      const std::int64_t done = finished.fetch_add(1, std::memory_order_relaxed) + 1;
+      if (is_caller && done - reported >= 64) {
+        ctx.advance(static_cast<std::uint64_t>(done - reported));
+        reported = done;
+      }
+    }
+  }
+  ctx.throw_if_cancelled();
+  if (n > reported) ctx.advance(static_cast<std::uint64_t>(n - reported));
+}
+
+}  // namespace surfrec::detail
