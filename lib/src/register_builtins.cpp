@@ -1,5 +1,6 @@
 // The one place where the built-in components are registered, keyed by their JSON "type".
 #include "builtins.hpp"
+#include "surfrec/post/post_step.hpp"
 
 namespace surfrec {
 
@@ -56,5 +57,12 @@ Registry<SurfaceExtractor>& extractor_registry() {
   return registry;
 }
 }  // namespace recon
+
+namespace post {
+Registry<PostStep>& post_step_registry() {
+  static Registry<PostStep> registry;  // filled by the post-processing module, if linked
+  return registry;
+}
+}  // namespace post
 
 }  // namespace surfrec

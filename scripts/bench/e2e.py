@@ -28,7 +28,7 @@ converted to raw .xyz instead (noted). The peers read .vtk and raw .bin but not
 Conversions are cached in --out.
 
 Results: OUT/results.json (every run: all repeats, the tools' own JSON, meshcheck
-output); OUT/results.md with --markdown (also printed). Meshes: OUT/CASE/*.ply.
+output; also kept as OUT/results-DATE-TIME.json); OUT/results.md with --markdown (also printed). Meshes: OUT/CASE/*.ply.
 Exit status: 0 if every run worked (skipped runs, e.g. unreadable input, are not
 failures), 1 if a run failed, 2 on usage errors or missing binaries.
 Stdlib + numpy only.
@@ -60,6 +60,7 @@ PEERS_SRC = Path("/work/shared/peers")
 DAMSMALL = DATA / "sph" / "damsmall"
 SPLASH = DATA / "splashsurf"
 MAKE_PARTICLES = PEERS_SRC / "make_particles.py"
+START = time.time()
 STAGES = ("read", "neighbor_search", "level_set", "extraction", "write")
 
 BUILD_SURFREC = f"cmake -S {REPO} -B {REPO}/build -G Ninja -DCMAKE_BUILD_TYPE=Release && ninja -C {REPO}/build surfrec"
@@ -415,6 +416,8 @@ class Bench:
         if r["rc"] == 0:
             return src, None
         why = r["stderr"].strip().splitlines()[-1] if r["stderr"].strip() else f"exit {r['rc']}"
+        if str(src) not in why:  # not a read error of this file (bad config, crash, ...): let the runs show it
+            return src, None
         if case.bgeo and case.bgeo.exists():
             self.note(case, f"surfrec read {case.bgeo.name}: it could not read the .vtk ({why})")
             return case.bgeo, None
@@ -482,8 +485,10 @@ class Bench:
                 tools.append(("vtk_recon", peers_in, self.vtk_cmd))
             if "vdb" in case.peers and "vdb" in self.a.peers:
                 tools.append(("vdb_recon", peers_in, self.vdb_cmd))
+        reference_only = set()
         if self.a.meshcheck and "vtk_recon" not in [t[0] for t in tools] and "vtk" in case.peers:
-            tools.append(("vtk_recon", peers_in, self.vtk_cmd))  # needed as the meshcheck reference
+            tools.append(("vtk_recon", peers_in, self.vtk_cmd))  # needed as the meshcheck reference: run once
+            reference_only.add("vtk_recon")
 
         recs = {}
         for tool, inp, mk in tools:
@@ -494,13 +499,15 @@ class Bench:
                        "mesh": str(cdir / f"{tool}_t{th}.ply"), "runs": [], "status": "ok"}
                 if tool == "surfrec" and inp is None:
                     rec.update(status="skipped", error=skip_reason)
+                if tool in reference_only:
+                    rec["reference_only"] = True
                 rec["cmd"] = mk(case, inp, rec["mesh"], th) if inp else None
                 recs[(tool, th)] = rec
                 self.results.append(rec)
 
         for rep in range(self.a.repeat):
             for (tool, th), rec in recs.items():
-                if rec["status"] != "ok":
+                if rec["status"] != "ok" or (rep > 0 and rec.get("reference_only")):
                     continue
                 r = run_measured(rec["cmd"], self.a.timeout)
                 tool_json = last_json_line(r["stdout"])
@@ -537,8 +544,9 @@ class Bench:
             if not (s and v and s["status"] == "ok" and v["status"] == "ok"):
                 continue
             k = (s["mesh_sha256"], v["mesh_sha256"])
-            if k in done:
+            if k in done:  # byte-identical meshes: same result
                 s["check"] = done[k]
+                done[k]["threads"] = f"{done[k]['threads']},{th}"
                 continue
             print(f"[{case.name}] meshcheck surfrec_t{th} vs vtk_recon_t{th} ...", file=sys.stderr)
             p = subprocess.run([str(self.a.peers_build / "meshcheck"), s["mesh"], v["mesh"]],
@@ -638,6 +646,8 @@ class Bench:
         if chk and "summary" in chk:
             haus = f"{chk['summary']['hausdorff']:.3g}"
         notes = []
+        if rec.get("reference_only"):
+            notes.append("meshcheck reference, 1 run")
         if b["foreign_cores"] >= 0.1:
             notes.append(f"load {b['foreign_cores']:.1f}")
         inp = Path(rec.get("input") or "")
@@ -769,8 +779,10 @@ def main(argv=None):
             "surfrec_binary_changes": bench.binary_changes}
     strip = [{k: v for k, v in r.items()} for r in bench.results]
     checks = [{k: v for k, v in c.items()} for c in bench.checks]
-    (out / "results.json").write_text(json.dumps({"meta": meta, "runs": strip, "meshcheck": checks,
-                                                  "notes": bench.notes}, indent=1, default=str) + "\n")
+    blob = json.dumps({"meta": meta, "runs": strip, "meshcheck": checks, "notes": bench.notes}, indent=1,
+                      default=str) + "\n"
+    (out / "results.json").write_text(blob)  # the latest run; every run is also kept under its start time
+    (out / f"results-{time.strftime('%Y%m%d-%H%M%S', time.localtime(START))}.json").write_text(blob)
     if a.markdown:
         md = bench.markdown()
         (out / "results.md").write_text(md)

@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <utility>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -152,6 +153,22 @@ TEST_CASE("kernel tables match the analytic value and gradient factor") {
       CHECK(rel_factor < 2e-2);
       CHECK(rel_gradient < 2e-3);
     }
+  }
+}
+
+TEST_CASE("the tables' gradient factor at r = 0 is the analytic limit of (dW/dr)/r") {
+  const double h = 0.3, big_h = 2.0 * h, pi = std::numbers::pi;
+  const double h5 = std::pow(h, 5), big_h5 = std::pow(big_h, 5);
+  const std::pair<const char*, double> limits[] = {
+      {"cubic_spline", -3.0 / (pi * h5)},                           // (1/(pi h^3)) (-3q + 2.25q^2) / (h r)
+      {"wendland_c2", -20.0 * 21.0 / (2.0 * pi * big_h5)},          // -20 C (1-s)^3 / H^2
+      {"wendland_c4", -56.0 / 3.0 * 495.0 / (32.0 * pi * big_h5)},  // -56/3 C (1-s)^5 (1+5s) / H^2
+      {"poly6", -6.0 * 315.0 / (64.0 * pi * big_h5)},               // -6 C (H^2 - r^2)^2
+  };
+  for (const auto& [name, limit] : limits) {
+    CAPTURE(name);
+    const KernelTable table = make(name)->make_table(h);
+    CHECK(table.gradient_factor(0.0f) == doctest::Approx(limit).epsilon(1e-6));
   }
 }
 

@@ -90,7 +90,7 @@ TEST_CASE("extractors: an analytic sphere is closed, outward and on the radius")
       max_error = std::max<double>(max_error, std::abs(norm(mesh.vertices[v]) - R));
       normal_error = std::max<double>(normal_error, 1.0 - dot(mesh.normals[v], normalized(mesh.vertices[v])));
     }
-    MESSAGE(type << ": max |r - R| = " << max_error << ", max 1 - cos(normal angle) = " << normal_error);
+    MESSAGE(std::string(type) << ": max |r - R| = " << max_error << ", max 1 - cos(normal angle) = " << normal_error);
     CHECK(max_error < 0.1 * c);
     CHECK(normal_error < 0.01);
   }

@@ -1,5 +1,6 @@
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "helpers/brute_force.hpp"
@@ -78,7 +79,7 @@ TEST_CASE("reconstruction: a jittered sphere is one closed outward component at 
     const auto& p = s.pipeline.params;
     const auto rho = test::brute_densities(particles.positions, *s.pipeline.kernel, p.smoothing_length);
     std::mt19937 rng(5);
-    double max_gap = 0, max_phi = 0;
+    double max_gap = 0;
     for (int n = 0; n < 40; ++n) {
       const Vec3f v = mesh.vertices[rng() % mesh.vertices.size()];
       const Vec3f dir = normalized(v - Vec3f{0.5f, 0.25f, -1.0f});
@@ -89,13 +90,35 @@ TEST_CASE("reconstruction: a jittered sphere is one closed outward component at 
       };
       for (int it = 0; it < 40; ++it) ((phi_at(0.5 * (lo + hi)) > 0) ? lo : hi) = 0.5 * (lo + hi);
       max_gap = std::max(max_gap, std::abs(norm(v - Vec3f{0.5f, 0.25f, -1.0f}) - lo));
-      max_phi = std::max(max_phi, std::abs(test::brute_phi(v, particles.positions, rho, *s.pipeline.kernel,
-                                                           p.smoothing_length, p.iso_value)));
     }
-    MESSAGE(search << ": max distance vertex to ray root " << max_gap << " (cube " << p.cube_size << "), max |Phi(vertex)| "
-                   << max_phi);
+    MESSAGE(std::string(search) << ": max distance vertex to ray root " << max_gap << " (cube " << p.cube_size
+                                << ")");
     CHECK(max_gap < 0.15 * p.cube_size);
-    CHECK(max_phi < 0.05);
+
+    // Every vertex: |Φ(v)| is within the error bound of linear interpolation along its edge,
+    // c²/8 · max|d²Φ/ds²|, with |d²Φ/ds²| ≤ Σ_j V_j · max_r max(|W''(r)|, |W'(r)/r|) over the
+    // particles within the support (plus one cube) of v.
+    const auto& kernel = *s.pipeline.kernel;
+    const double h = p.smoothing_length, H = kernel.support(h);
+    double k2 = 0;
+    for (int i = 1; i < 4000; ++i) {
+      const double rr = H * i / 4000.0, dr = 1e-5 * H;
+      const double second = (kernel.value(rr + dr, h) - 2 * kernel.value(rr, h) + kernel.value(rr - dr, h)) / (dr * dr);
+      k2 = std::max({k2, std::abs(second), std::abs(kernel.derivative(rr, h) / rr)});
+    }
+    std::size_t violations = 0;
+    double worst_ratio = 0;
+    for (const Vec3f& v : mesh.vertices) {
+      double volume_near = 0;
+      for (std::size_t j = 0; j < particles.size(); ++j)
+        if (norm(v - particles.positions[j]) < H + p.cube_size) volume_near += 1.0 / rho[j];
+      const double bound = p.cube_size * p.cube_size / 8.0 * k2 * volume_near + 1e-5;
+      const double phi = std::abs(test::brute_phi(v, particles.positions, rho, kernel, h, p.iso_value));
+      worst_ratio = std::max(worst_ratio, phi / bound);
+      violations += phi > bound;
+    }
+    MESSAGE("all " << mesh.vertices.size() << " vertices: worst |Phi(v)| / interpolation bound = " << worst_ratio);
+    CHECK(violations == 0);
   }
 }
 
@@ -166,7 +189,7 @@ TEST_CASE("config: unknown keys and impossible values are rejected with the key 
   CHECK(error({{"extractor", {{"type", "marching_cubes"}, {"params", {{"ambiguity", "x"}}}}}})
             .find("/extractor/params/ambiguity: must be one of") == 0);
   CHECK(error({{"output", {{"format", "stl"}}}}).find("/output/format: cannot write \"stl\"") == 0);
-  CHECK(error({{"postprocess", json::array({{{"type", "smooth"}}})}}).find("/postprocess/0/type") == 0);
+  CHECK(error({{"postprocess", json::array({{{"type", "no_such_step"}}})}}).find("/postprocess/0/type") == 0);
 }
 
 TEST_CASE("config: --set overrides by dotted path, and the effective config has every default") {

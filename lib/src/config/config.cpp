@@ -10,6 +10,7 @@
 #include "surfrec/core/registry.hpp"
 #include "surfrec/io/file_util.hpp"
 #include "surfrec/io/mesh_io.hpp"
+#include "surfrec/post/post_step.hpp"
 
 namespace surfrec::config {
 
@@ -174,9 +175,14 @@ Settings build_settings(const json& config) {
   p.level_set = build_component(levelset::level_set_registry(), e["level_set"], "level_set");
   p.extractor = build_component(recon::extractor_registry(), e["extractor"], "extractor");
 
-  if (!e["postprocess"].is_array()) throw ConfigError("/postprocess", "must be a list of {\"type\", \"params\"} steps");
-  if (!e["postprocess"].empty())
-    throw ConfigError("/postprocess/0/type", "unknown post-processing step; none are available in this build");
+  json& steps = e["postprocess"];
+  if (!steps.is_array()) throw ConfigError("/postprocess", "must be a list of {\"type\", \"params\"} steps");
+  for (std::size_t k = 0; k < steps.size(); ++k) {
+    if (post::post_step_registry().names().empty())
+      throw ConfigError("/postprocess/" + std::to_string(k) + "/type",
+                        "post-processing steps are not available in this build (built without OpenMesh)");
+    p.post_steps.push_back(build_component(post::post_step_registry(), steps[k], "postprocess/" + std::to_string(k)));
+  }
 
   json& out = e["output"];
   if (!out.is_object()) throw ConfigError("/output", "must be an object");

@@ -28,7 +28,6 @@ class SphLevelSet final : public LevelSet {
                                         input.memory_budget_bytes, sizeof(float), ctx);
     std::vector<float> volumes(blocks.order().size());
     for (std::size_t s = 0; s < volumes.size(); ++s) volumes[s] = 1.0f / result.densities[blocks.order()[s]];
-    const auto& x = blocks.sorted_positions();
 
     auto made = detail::splat_blocks(blocks, "level set", ctx, [&](const BlockCoord& coord, std::vector<float>& values) {
       std::fill(values.begin(), values.end(), 0.0f);

@@ -13,7 +13,7 @@ class StageClock {
  public:
   explicit StageClock(ReconstructionStats& stats) : stats_(stats) {}
   template <class F>
-  auto run(const char* name, F&& f) {
+  auto run(const std::string& name, F&& f) {
     const auto start = std::chrono::steady_clock::now();
     auto result = f();
     stats_.stages.push_back({name, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()});
@@ -68,8 +68,26 @@ Reconstruction reconstruct_surface(const ParticleSet& particles, const Pipeline&
   levelset::LevelSetResult level = clock.run("level_set", [&] { return pipeline.level_set->evaluate(input, ctx); });
   stats.grid_blocks = level.grid.blocks().size();
   stats.grid_bytes = level.grid.memory_bytes();
-  out.mesh = clock.run("extraction", [&] { return pipeline.extractor->extract(level.grid, ctx); });
+  const levelset::SparseGrid grid = std::move(level.grid);
+  level.grid = levelset::SparseGrid();  // free the samples before post-processing
+  out.mesh = clock.run("extraction", [&] { return pipeline.extractor->extract(grid, ctx); });
+  auto note_mesh = [&] {
+    auto& s = stats.stages.back();
+    s.vertices = out.mesh.vertex_count();
+    s.triangles = out.mesh.triangle_count();
+    s.peak_rss_bytes = platform::peak_rss_bytes();
+  };
+  note_mesh();
   out.densities = std::move(level.densities);
+  post::PostInput post_input{&particles, out.densities, &table, p.particle_radius, p.cube_size};
+  for (const auto& step : pipeline.post_steps) {
+    clock.run(("post:" + step->name()).c_str(), [&] {
+      ctx.begin_stage(step->name(), 0);
+      step->apply(out.mesh, post_input, ctx);
+      return 0;
+    });
+    note_mesh();
+  }
   stats.vertices = out.mesh.vertex_count();
   stats.triangles = out.mesh.triangle_count();
   stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

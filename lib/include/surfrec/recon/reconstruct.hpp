@@ -13,6 +13,7 @@
 #include "surfrec/kernels/kernel.hpp"
 #include "surfrec/levelset/level_set.hpp"
 #include "surfrec/neighbors/neighbor_search.hpp"
+#include "surfrec/post/post_step.hpp"
 #include "surfrec/recon/surface_extractor.hpp"
 
 namespace surfrec::recon {
@@ -36,12 +37,15 @@ struct Pipeline {
   std::unique_ptr<neighbors::NeighborSearch> neighbor_search;
   std::unique_ptr<levelset::LevelSet> level_set;
   std::unique_ptr<SurfaceExtractor> extractor;
+  std::vector<std::unique_ptr<post::PostStep>> post_steps;  ///< run in order after extraction
 };
 
-/// \brief Wall time of one stage.
+/// \brief Wall time of one stage, and the mesh size after it (0 before extraction).
 struct StageTime {
   std::string name;
   double seconds = 0;
+  std::size_t vertices = 0, triangles = 0;
+  std::uint64_t peak_rss_bytes = 0;  ///< process peak so far, after the stage
 };
 
 /// \brief Metrics of one reconstruction.
@@ -66,7 +70,8 @@ struct Reconstruction {
 /// \brief Reconstructs the surface of one frame.
 ///
 /// Stages: neighbour search (if the level set needs it), level set (densities, eq. 14, and Φ,
-/// eq. 12, splatted onto the sparse grid), surface extraction (with vertex normals).
+/// eq. 12, splatted onto the sparse grid), surface extraction (with vertex normals), then each
+/// post-processing step (stage name "post:<type>").
 /// \pre particles not empty, parameters positive and finite, 0 < iso_value < 1
 /// \throw InvalidInput for impossible parameters or a grid over the memory budget;
 ///        Cancelled if ctx is cancelled.
