@@ -13,6 +13,10 @@ using Run = std::function<int()>;
 Run add_info_command(CLI::App& app);
 Run add_frame_command(CLI::App& app);
 Run add_generate_command(CLI::App& app);
+Run add_batch_command(CLI::App& app);
+Run add_frames_command(CLI::App& app);
+Run add_summarize_command(CLI::App& app);
+Run add_slurm_command(CLI::App& app);
 
 /// Registers the optional format adapters (VTK) with the library's registries.
 void register_optional_formats();

@@ -28,6 +28,10 @@ int main(int argc, char** argv) {
   runs["info"] = surfrec::cli::add_info_command(app);
   runs["frame"] = surfrec::cli::add_frame_command(app);
   runs["generate"] = surfrec::cli::add_generate_command(app);
+  runs["frames"] = surfrec::cli::add_frames_command(app);
+  runs["batch"] = surfrec::cli::add_batch_command(app);
+  runs["slurm"] = surfrec::cli::add_slurm_command(app);
+  runs["summarize"] = surfrec::cli::add_summarize_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -30,6 +30,9 @@ add_library(surfrec_core
   src/recon/marching_tetrahedra.cpp
   src/recon/reconstruct.cpp
   src/register_builtins.cpp
+  src/batch/frame_job.cpp
+  src/batch/batch_runner.cpp
+  src/batch/slurm_script.cpp
 )
 add_library(surfrec::core ALIAS surfrec_core)
 target_include_directories(surfrec_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -11,6 +11,7 @@
 #include <psapi.h>
 #else
 #include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <fstream>
@@ -68,5 +69,35 @@ bool stdout_is_terminal() { return isatty(fileno(stdout)) != 0; }
 bool stderr_is_terminal() { return isatty(fileno(stderr)) != 0; }
 
 #endif
+
+int run_command(const std::string& command, std::string& output) {
+#if defined(_WIN32)
+  FILE* pipe = _popen(command.c_str(), "r");
+#else
+  FILE* pipe = popen(command.c_str(), "r");
+#endif
+  if (!pipe) return -1;
+  char buffer[4096];
+  std::size_t n;
+  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) output.append(buffer, n);
+#if defined(_WIN32)
+  return _pclose(pipe);
+#else
+  const int status = pclose(pipe);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+#endif
+}
+
+std::filesystem::path executable_path() {
+#if defined(_WIN32)
+  wchar_t buffer[32768];
+  const DWORD n = GetModuleFileNameW(nullptr, buffer, 32768);
+  return n > 0 && n < 32768 ? std::filesystem::path(std::wstring(buffer, n)) : std::filesystem::path();
+#else
+  std::error_code ec;
+  auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::filesystem::path() : p;
+#endif
+}
 
 }  // namespace surfrec::platform

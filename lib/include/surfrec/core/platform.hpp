@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <string>
 
 namespace surfrec::platform {
 
@@ -17,5 +18,11 @@ std::uint64_t physical_memory_bytes();
 bool stdout_is_terminal();
 /// \brief True if standard error is an interactive terminal.
 bool stderr_is_terminal();
+
+/// \brief Runs a shell command, captures its standard output, returns its exit status
+/// (-1 if it could not be started).
+int run_command(const std::string& command, std::string& output);
+/// \brief Absolute path of the running executable (empty if unknown).
+std::filesystem::path executable_path();
 
 }  // namespace surfrec::platform

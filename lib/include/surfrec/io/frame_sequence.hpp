@@ -14,17 +14,38 @@ struct FrameFile {
   std::filesystem::path path;
 };
 
-/// \brief The particle files of `folder` whose names end in a number before the extension,
-/// grouped by the text around the number; the largest group (ties: first by name) sorted
-/// numerically (not lexically: 2 before 10).
-/// \throw IoError if the folder does not exist or holds no numbered particle files.
-std::vector<FrameFile> find_frames(const std::filesystem::path& folder);
+/// \brief The frames of one naming pattern in a folder, sorted numerically.
+/// \ingroup io
+struct FrameSequence {
+  std::filesystem::path folder;
+  std::string pattern;               ///< file name with "{}" for the number, e.g. "ParticleData_Fluid_{}.bgeo"
+  std::vector<FrameFile> frames;     ///< sorted by number (2 before 10)
+  std::vector<long long> gaps;       ///< numbers missing between the first and the last frame
+  std::vector<std::string> other_patterns;  ///< further numbered patterns in the folder (e.g. the same frames as .vtk)
+};
+
+/// \brief Detects the frame sequence in `folder`.
+///
+/// With an empty `pattern`, the numbered particle files are grouped by the text around the
+/// trailing number and the largest group wins (ties: alphabetical); with a pattern such as
+/// `ParticleData_Fluid_{}.bgeo`, exactly the files matching it are taken. Numbers may be
+/// zero-padded or not.
+/// \throw IoError if the folder does not exist or holds no matching particle files.
+FrameSequence find_frame_sequence(const std::filesystem::path& folder, const std::string& pattern = "");
+
+/// \brief The frames of find_frame_sequence().
+std::vector<FrameFile> find_frames(const std::filesystem::path& folder, const std::string& pattern = "");
 
 /// \brief The frame numbered `number` in `folder`.
 /// \throw IoError listing the available frames if there is none with that number.
-std::filesystem::path find_frame(const std::filesystem::path& folder, long long number);
+std::filesystem::path find_frame(const std::filesystem::path& folder, long long number, const std::string& pattern = "");
 
 /// \brief Compact list of frame numbers for messages, e.g. "1-20" or "1-5, 7, 9-12".
 std::string describe_frame_numbers(const std::vector<FrameFile>& frames);
+
+/// \brief Parses a frame range "A:B" or "A:B:S" (inclusive; empty A or B means open) or a single
+/// number "N", and returns the frames of `frames` it selects.
+/// \throw ConfigError (pointer "--frames") for malformed ranges.
+std::vector<FrameFile> select_frames(const std::vector<FrameFile>& frames, const std::string& range);
 
 }  // namespace surfrec::io

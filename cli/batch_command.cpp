@@ -1,0 +1,193 @@
+// `surfrec frames`, `surfrec batch` and `surfrec summarize`: whole simulations.
+#include <omp.h>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <mutex>
+
+#include "cli_common.hpp"
+#include "commands.hpp"
+#include "console_progress.hpp"
+#include "surfrec/batch/batch_runner.hpp"
+#include "surfrec/core/error.hpp"
+#include "surfrec/core/platform.hpp"
+#include "surfrec/io/file_util.hpp"
+
+namespace surfrec::cli {
+
+namespace fs = std::filesystem;
+using batch::FrameResult;
+
+namespace {
+
+struct BatchCliOptions {
+  std::string config_path, folder, pattern, frames, output_dir, summary;
+  std::vector<std::string> overrides;
+  int threads = 0;
+  bool force = false, quiet = false;
+  double memory_budget_mb = 0;
+};
+
+void print_summary_table(const std::vector<FrameResult>& results) {
+  std::printf("\n%7s  %-9s %9s %9s %10s %8s %10s  %s\n", "frame", "status", "particles", "vertices", "triangles",
+              "seconds", "peak RAM", "mesh / error");
+  for (const auto& r : results) {
+    const bool ok = r.status == FrameResult::Status::done || r.status == FrameResult::Status::skipped;
+    std::printf("%7lld  %-9s %9zu %9zu %10zu %8.2f %10s  %s\n", r.number, batch::status_name(r.status), r.stats.particles,
+                r.stats.vertices, r.stats.triangles, r.seconds, megabytes(r.stats.peak_rss_bytes).c_str(),
+                ok ? io::display(r.mesh.filename()).c_str() : r.message.c_str());
+  }
+}
+
+int exit_code(const std::vector<FrameResult>& results) {
+  bool failed = false, cancelled = false;
+  for (const auto& r : results) {
+    failed = failed || r.status == FrameResult::Status::failed;
+    cancelled = cancelled || r.status == FrameResult::Status::cancelled;
+  }
+  return cancelled ? 130 : (failed ? 3 : 0);
+}
+
+int run_batch_command(const BatchCliOptions& o) {
+  nlohmann::json raw;
+  const config::Settings settings = load_settings(o.config_path, o.overrides, &raw);
+  const io::FrameSequence seq = io::find_frame_sequence(o.folder, o.pattern);
+  const auto frames = io::select_frames(seq.frames, o.frames);
+  if (frames.empty())
+    throw InvalidInput("no frames of " + seq.pattern + " in " + io::display(o.folder) + " match --frames " + o.frames +
+                       " (present: " + io::describe_frame_numbers(seq.frames) + ")");
+  if (!seq.gaps.empty() && !o.quiet)
+    std::fprintf(stderr, "note: %zu frame numbers missing in the sequence (first: %lld)\n", seq.gaps.size(), seq.gaps[0]);
+  for (const auto& other : seq.other_patterns)
+    if (!o.quiet) std::fprintf(stderr, "note: also found %s; using %s\n", other.c_str(), seq.pattern.c_str());
+
+  batch::BatchOptions options;
+  options.output_dir = o.output_dir;
+  options.threads = o.threads;
+  options.force = o.force;
+  options.memory_budget_bytes = static_cast<std::uint64_t>(o.memory_budget_mb * 1024 * 1024);
+
+  const bool terminal = platform::stdout_is_terminal() && !o.quiet;
+  Context ctx;
+  cancel_on_interrupt(ctx);
+  const auto start = std::chrono::steady_clock::now();
+  std::size_t failures = 0;
+  auto on_frame = [&](const FrameResult& r, std::size_t finished, std::size_t total) {
+    if (r.status == FrameResult::Status::failed) ++failures;
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (terminal) {
+      const int width = 30, filled = static_cast<int>(width * finished / total);
+      const double eta = finished > 0 ? elapsed * static_cast<double>(total - finished) / static_cast<double>(finished) : 0;
+      std::printf("\r\033[Kframes %zu/%zu [%s%s] %zu failed  %.1fs  ETA %.1fs", finished, total,
+                  std::string(static_cast<std::size_t>(filled), '#').c_str(),
+                  std::string(static_cast<std::size_t>(width - filled), '.').c_str(), failures, elapsed, eta);
+      if (r.status == FrameResult::Status::failed)
+        std::printf("\r\033[Kframe %lld failed: %s\n", r.number, r.message.c_str());
+      std::fflush(stdout);
+    } else if (!o.quiet) {
+      std::printf("[%zu/%zu] frame %lld %s %.2fs %s\n", finished, total, r.number, batch::status_name(r.status), r.seconds,
+                  r.status == FrameResult::Status::failed ? r.message.c_str() : io::display(r.mesh.filename()).c_str());
+      std::fflush(stdout);
+    }
+  };
+  batch::BatchPlan plan;
+  const auto results = batch::run_batch(frames, raw, options, ctx, on_frame, &plan);
+  if (terminal) std::printf("\r\033[K");
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  const std::string hash = config::config_hash(settings.effective);
+  const fs::path out_dir = o.output_dir.empty() ? fs::path(o.folder) : fs::path(o.output_dir);
+  const fs::path stem = o.summary.empty() ? out_dir / ("surfrec_batch_" + hash) : fs::path(o.summary);
+  std::size_t done = 0;
+  for (const auto& r : results) done += r.status == FrameResult::Status::done;
+  const nlohmann::json extra = {{"config_hash", hash},
+                                {"folder", io::display(fs::absolute(o.folder))},
+                                {"pattern", seq.pattern},
+                                {"threads", plan.threads},
+                                {"concurrent_frames", plan.concurrent_frames},
+                                {"threads_per_frame", plan.threads_per_frame},
+                                {"seconds", elapsed},
+                                {"frames_per_second", elapsed > 0 ? static_cast<double>(done) / elapsed : 0.0}};
+  batch::write_summary(results, stem, extra);
+  if (!o.quiet) {
+    print_summary_table(results);
+    std::size_t counts[4] = {0, 0, 0, 0};
+    for (const auto& r : results) ++counts[static_cast<int>(r.status)];
+    std::printf("\n%zu frames: %zu done, %zu skipped (current), %zu failed%s in %.2f s (%d frames at a time, %d threads "
+                "each)\nsummary     %s.json, .csv\n",
+                results.size(), counts[0], counts[1], counts[2], counts[3] ? ", cancelled" : "", elapsed,
+                plan.concurrent_frames, plan.threads_per_frame, io::display(stem).c_str());
+  }
+  return exit_code(results);
+}
+
+}  // namespace
+
+Run add_batch_command(CLI::App& app) {
+  auto o = std::make_shared<BatchCliOptions>();
+  CLI::App* cmd = app.add_subcommand("batch", "Reconstruct every frame of a folder, frames in parallel; resumable");
+  cmd->add_option("config", o->config_path, "JSON parameter file (defaults when omitted)");
+  cmd->add_option("--folder,-f", o->folder, "simulation folder")->required();
+  cmd->add_option("--pattern", o->pattern, "frame file pattern with {} for the number (default: detected)");
+  cmd->add_option("--frames", o->frames, "frame range A:B[:S] or a single frame N (default: all)");
+  cmd->add_option("--output-dir,-o", o->output_dir, "folder for the meshes (default: next to the frames)");
+  cmd->add_option("--threads,-t", o->threads, "total threads (default: all hardware threads)")->check(CLI::Range(1, 4096));
+  cmd->add_option("--memory-budget", o->memory_budget_mb, "MB for all concurrent frames (default: 80% of RAM)");
+  cmd->add_option("--summary", o->summary, "summary file stem (default: OUTPUT/surfrec_batch_<hash>)");
+  cmd->add_option("--set,-s", o->overrides, "override a config value")->allow_extra_args(false);
+  cmd->add_flag("--force", o->force, "redo frames whose output is current");
+  cmd->add_flag("--quiet,-q", o->quiet, "print only errors");
+  return [o] { return run_batch_command(*o); };
+}
+
+Run add_frames_command(CLI::App& app) {
+  auto folder = std::make_shared<std::string>();
+  auto pattern = std::make_shared<std::string>();
+  CLI::App* cmd = app.add_subcommand("frames", "List the frame sequence found in a folder");
+  cmd->add_option("folder", *folder, "simulation folder")->required();
+  cmd->add_option("--pattern", *pattern, "frame file pattern with {} for the number");
+  return [folder, pattern] {
+    const io::FrameSequence seq = io::find_frame_sequence(*folder, *pattern);
+    std::printf("folder    %s\npattern   %s\nframes    %zu (%s)\n", io::display(seq.folder).c_str(), seq.pattern.c_str(),
+                seq.frames.size(), io::describe_frame_numbers(seq.frames).c_str());
+    if (!seq.gaps.empty()) {
+      std::printf("gaps      %zu missing:", seq.gaps.size());
+      for (std::size_t i = 0; i < seq.gaps.size() && i < 20; ++i) std::printf(" %lld", seq.gaps[i]);
+      std::printf(seq.gaps.size() > 20 ? " ...\n" : "\n");
+    }
+    for (const auto& other : seq.other_patterns) std::printf("also      %s\n", other.c_str());
+    for (const auto& f : seq.frames) std::printf("%8lld  %s\n", f.number, io::display(f.path.filename()).c_str());
+    return 0;
+  };
+}
+
+Run add_summarize_command(CLI::App& app) {
+  auto o = std::make_shared<BatchCliOptions>();
+  CLI::App* cmd = app.add_subcommand("summarize", "Merge the per-frame metrics (sidecars) of a batch or cluster job");
+  cmd->add_option("config", o->config_path, "the JSON parameter file the frames were made with");
+  cmd->add_option("--folder,-f", o->folder, "simulation folder")->required();
+  cmd->add_option("--pattern", o->pattern, "frame file pattern with {} for the number");
+  cmd->add_option("--frames", o->frames, "frame range A:B[:S]");
+  cmd->add_option("--output-dir,-o", o->output_dir, "folder of the meshes (default: next to the frames)");
+  cmd->add_option("--summary", o->summary, "summary file stem (default: OUTPUT/surfrec_summary_<hash>)");
+  cmd->add_option("--set,-s", o->overrides, "override a config value")->allow_extra_args(false);
+  return [o] {
+    const config::Settings settings = load_settings(o->config_path, o->overrides);
+    const io::FrameSequence seq = io::find_frame_sequence(o->folder, o->pattern);
+    const auto frames = io::select_frames(seq.frames, o->frames);
+    const std::string hash = config::config_hash(settings.effective);
+    const auto results = batch::collect_results(frames, o->output_dir, hash, settings.output.format);
+    const fs::path out_dir = o->output_dir.empty() ? fs::path(o->folder) : fs::path(o->output_dir);
+    const fs::path stem = o->summary.empty() ? out_dir / ("surfrec_summary_" + hash) : fs::path(o->summary);
+    batch::write_summary(results, stem, {{"config_hash", hash}, {"pattern", seq.pattern}});
+    print_summary_table(results);
+    std::size_t missing = 0;
+    for (const auto& r : results) missing += r.status != FrameResult::Status::done;
+    std::printf("\n%zu frames, %zu without a current mesh\nsummary     %s.json, .csv\n", results.size(), missing,
+                io::display(stem).c_str());
+    return missing == 0 ? 0 : 3;
+  };
+}
+
+}  // namespace surfrec::cli
