@@ -103,6 +103,8 @@ std::vector<FrameResult> run_batch(const std::vector<io::FrameFile>& frames, con
       r.status = FrameResult::Status::skipped;
       report(r);
     } else {
+      r.status = FrameResult::Status::cancelled;  // until it runs
+      r.message = "not started (cancelled)";
       todo.push_back(i);
     }
   }
@@ -162,6 +164,8 @@ std::vector<FrameResult> run_batch(const std::vector<io::FrameFile>& frames, con
     omp_set_max_active_levels(saved_levels);
   }
   omp_set_num_threads(threads);
+  for (std::size_t k = std::min(next, todo.size()); k < todo.size(); ++k)
+    if (results[todo[k]].message == "not started (cancelled)") report(results[todo[k]]);
   return results;
 }
 
