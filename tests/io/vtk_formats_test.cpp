@@ -220,20 +220,29 @@ TEST_CASE("vtk: every damsmall frame reads 27,000 particles with id, velocity an
   }
 }
 
-TEST_CASE("vtk: read_particles detects the legacy format and agrees bit for bit with the .bgeo frame") {
+TEST_CASE("vtk: every damsmall frame agrees bit for bit with its .bgeo twin (positions, order, attributes)") {
   const auto data = surfrec::test::require_shared_data("vtk vs bgeo");
   if (!data) return;
   ensure_registered();
-  const ParticleSet vtk = surfrec::io::read_particles(*data / "sph/damsmall/vtk/ParticleData_Fluid_12.vtk");
-  const ParticleSet bgeo = surfrec::io::read_particles(*data / "sph/damsmall/bgeo/ParticleData_Fluid_12.bgeo");
-  REQUIRE(vtk.size() == 27000);
-  REQUIRE(bgeo.size() == vtk.size());
-  CHECK(vtk.positions == bgeo.positions);
-  const Attribute* vid = vtk.attribute("id");
-  const Attribute* bid = bgeo.attribute("id");
-  REQUIRE(vid != nullptr);
-  REQUIRE(bid != nullptr);
-  CHECK(vid->ints == bid->ints);
+  for (int frame = 1; frame <= 20; ++frame) {
+    CAPTURE(frame);
+    const std::string name = "ParticleData_Fluid_" + std::to_string(frame);
+    const ParticleSet vtk = surfrec::io::read_particles(*data / "sph/damsmall/vtk" / (name + ".vtk"));
+    const ParticleSet bgeo = surfrec::io::read_particles(*data / "sph/damsmall/bgeo" / (name + ".bgeo"));
+    REQUIRE(vtk.size() == 27000);
+    REQUIRE(bgeo.size() == vtk.size());
+    CHECK(vtk.positions == bgeo.positions);
+    for (const char* attribute : {"id", "velocity", "density"}) {
+      CAPTURE(attribute);
+      const Attribute* v = vtk.attribute(attribute);
+      const Attribute* b = bgeo.attribute(attribute);
+      REQUIRE(v != nullptr);
+      REQUIRE(b != nullptr);
+      CHECK(v->components == b->components);
+      CHECK(v->ints == b->ints);
+      CHECK(v->floats == b->floats);
+    }
+  }
 }
 
 TEST_CASE("vtk: splashsurf legacy and XML files read with their particle counts") {

@@ -7,9 +7,12 @@
 // Polygonizer concept:
 //   static constexpr int kDirections;                      // lattice edge directions used
 //   static constexpr std::array<std::array<int,3>, kDirections> kOffsets;  // non-negative steps
-//   template <class Out> void triangles(const float (&v)[8], Out&& emit) const;
+//   std::uint16_t cell_index(const float (&v)[8]) const;   // the cell's configuration
+//   template <class Out> void triangles(std::uint16_t index, Out&& emit) const;
 //     calls emit(a, b, c) per triangle, each an EdgeRef{corner 0–7, direction}, counter-clockwise
 //     seen from outside (Φ < 0).
+// Between the two passes a block keeps only its vertices (with their sorted local edge ids) and
+// the configuration of each cell the surface crosses, not its samples.
 
 #include <algorithm>
 #include <array>
@@ -86,8 +89,8 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
   };
 
   struct Work {
-    std::vector<float> samples;          // G³, only while the block is processed
-    std::vector<std::int32_t> edge_vertex;  // B³·D local vertex id or −1
+    std::vector<std::uint32_t> edge_ids;  // local edge id (local point · D + direction) per vertex, ascending
+    std::vector<std::pair<std::uint32_t, std::uint16_t>> cells;  // crossed cells: local cell id, configuration
     std::vector<Vec3f> positions, normals;
     std::vector<std::array<std::uint32_t, 3>> triangles;
     std::vector<Vec3f> extra_positions, extra_normals;  // loop centres (rare)
@@ -135,37 +138,48 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
         for (int y = 0; y <= B; ++y)
           for (int x = 0; x <= B; ++x) (sample(scratch, x, y, z) > 0 ? any_in : any_out) = true;
       if (!(any_in && any_out)) return;
-      w.samples.swap(scratch);
       surface_blocks.fetch_add(1, std::memory_order_relaxed);
-      w.edge_vertex.assign(static_cast<std::size_t>(B) * B * B * D, -1);
+      const std::vector<float>& samples = scratch;
       w.positions.reserve(static_cast<std::size_t>(4 * B * B));
       w.normals.reserve(static_cast<std::size_t>(4 * B * B));
+      w.edge_ids.reserve(static_cast<std::size_t>(4 * B * B));
       auto gradient = [&](int x, int y, int z) {
         const auto inv = static_cast<float>(0.5 / c);
-        return Vec3f{(sample(w.samples, x + 1, y, z) - sample(w.samples, x - 1, y, z)) * inv,
-                     (sample(w.samples, x, y + 1, z) - sample(w.samples, x, y - 1, z)) * inv,
-                     (sample(w.samples, x, y, z + 1) - sample(w.samples, x, y, z - 1)) * inv};
+        return Vec3f{(sample(samples, x + 1, y, z) - sample(samples, x - 1, y, z)) * inv,
+                     (sample(samples, x, y + 1, z) - sample(samples, x, y - 1, z)) * inv,
+                     (sample(samples, x, y, z + 1) - sample(samples, x, y, z - 1)) * inv};
       };
       for (int z = 0; z < B; ++z)
         for (int y = 0; y < B; ++y)
           for (int x = 0; x < B; ++x) {
-            const float a = sample(w.samples, x, y, z);
+            const float a = sample(samples, x, y, z);
             for (int d = 0; d < D; ++d) {
               const auto& o = Polygonizer::kOffsets[static_cast<std::size_t>(d)];
-              const float v = sample(w.samples, x + o[0], y + o[1], z + o[2]);
+              const float v = sample(samples, x + o[0], y + o[1], z + o[2]);
               if ((a > 0) == (v > 0)) continue;
               // α = Φa/(Φa − Φb); kept off the end points so vertices never coincide.
               const double alpha = std::clamp(static_cast<double>(a) / (static_cast<double>(a) - v), 1e-5, 1.0 - 1e-5);
               const double gx = static_cast<double>(coord[0]) * B + x, gy = static_cast<double>(coord[1]) * B + y,
                            gz = static_cast<double>(coord[2]) * B + z;
-              w.edge_vertex[static_cast<std::size_t>(((z * B + y) * B + x) * D + d)] =
-                  static_cast<std::int32_t>(w.positions.size());
+              w.edge_ids.push_back(static_cast<std::uint32_t>(((z * B + y) * B + x) * D + d));
               w.positions.push_back({static_cast<float>((gx + alpha * o[0]) * c), static_cast<float>((gy + alpha * o[1]) * c),
                                      static_cast<float>((gz + alpha * o[2]) * c)});
               const Vec3f ga = gradient(x, y, z), gb = gradient(x + o[0], y + o[1], z + o[2]);
               const auto t = static_cast<float>(alpha);
               w.normals.push_back(normalized((ga * (1 - t) + gb * t) * -1.0f));
             }
+          }
+      float v[8];
+      for (int z = 0; z < B; ++z)
+        for (int y = 0; y < B; ++y)
+          for (int x = 0; x < B; ++x) {
+            int inside = 0;
+            for (int k = 0; k < 8; ++k) {
+              v[k] = sample(samples, x + (k & 1), y + ((k >> 1) & 1), z + ((k >> 2) & 1));
+              inside += v[k] > 0;
+            }
+            if (inside == 0 || inside == 8) continue;
+            w.cells.push_back({static_cast<std::uint32_t>((z * B + y) * B + x), polygonizer.cell_index(v)});
           }
       }, 8);
 
@@ -180,7 +194,7 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
       n_blocks, ctx, [] { return 0; },
       [&](int, std::int64_t b) {
       Work& w = work[static_cast<std::size_t>(b)];
-      if (w.samples.empty()) return;
+      if (w.cells.empty()) return;
       const BlockCoord coord = SparseGrid::coord_from_key(keys[static_cast<std::size_t>(b)]);
       const Work* upper[8];
       for (int d = 0; d < 8; ++d) {
@@ -201,30 +215,22 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
         oy -= (which & 2) ? B : 0;
         oz -= (which & 4) ? B : 0;
         const Work* owner = upper[which];
-        const std::int32_t local =
-            owner && !owner->edge_vertex.empty()
-                ? owner->edge_vertex[static_cast<std::size_t>(((oz * B + oy) * B + ox) * D + e.direction)]
-                : -1;
-        if (local < 0) return {UINT32_MAX, {}, {}};
-        const auto l = static_cast<std::size_t>(local);
-        return {owner->first_vertex + static_cast<std::uint32_t>(local), owner->positions[l], owner->normals[l]};
+        if (!owner) return {UINT32_MAX, {}, {}};
+        const auto id = static_cast<std::uint32_t>(((oz * B + oy) * B + ox) * D + e.direction);
+        const auto it = std::lower_bound(owner->edge_ids.begin(), owner->edge_ids.end(), id);
+        if (it == owner->edge_ids.end() || *it != id) return {UINT32_MAX, {}, {}};
+        const auto l = static_cast<std::size_t>(it - owner->edge_ids.begin());
+        return {owner->first_vertex + static_cast<std::uint32_t>(l), owner->positions[l], owner->normals[l]};
       };
-      float v[8];
       std::vector<std::array<CellVertex, 3>> cell;
       cell.reserve(16);
       w.triangles.reserve(2 * w.positions.size() + 16);
-      for (int z = 0; z < B; ++z)
-        for (int y = 0; y < B; ++y)
-          for (int x = 0; x < B; ++x) {
-            int inside = 0;
-            for (int k = 0; k < 8; ++k) {
-              v[k] = sample(w.samples, x + (k & 1), y + ((k >> 1) & 1), z + ((k >> 2) & 1));
-              inside += v[k] > 0;
-            }
-            if (inside == 0 || inside == 8) continue;
+      for (const auto& [local_cell, index] : w.cells) {
+            const int x = static_cast<int>(local_cell % B), y = static_cast<int>((local_cell / B) % B),
+                      z = static_cast<int>(local_cell / (B * B));
             cell.clear();
             bool has_centre = false;
-            polygonizer.triangles(v, [&](EdgeRef e0, EdgeRef e1, EdgeRef e2) {
+            polygonizer.triangles(index, [&](EdgeRef e0, EdgeRef e1, EdgeRef e2) {
               cell.push_back({vertex_of(x, y, z, e0), vertex_of(x, y, z, e1), vertex_of(x, y, z, e2)});
               has_centre = has_centre || ((e0.corner | e1.corner | e2.corner) & EdgeRef::kCentre);
             });
@@ -245,8 +251,8 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
               }
             }
             for (const auto& t : cell) w.triangles.push_back({t[0].id, t[1].id, t[2].id});
-          }
-      w.samples = {};
+      }
+      w.cells = {};  // edge ids stay: blocks below still look vertices up here
       }, 8);
 
   for (auto& w : work) {

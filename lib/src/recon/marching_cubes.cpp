@@ -23,8 +23,7 @@ class McPolygonizer {
     for (int l = 0; l < 4; ++l) edges_[12 + l] = {static_cast<std::uint8_t>(detail::EdgeRef::kCentre | l), 0};
   }
 
-  template <class Emit>
-  void triangles(const float (&v)[8], Emit&& emit) const {
+  std::uint16_t cell_index(const float (&v)[8]) const {
     int index = 0;
     for (int k = 0; k < 8; ++k) index |= (v[k] > 0 ? 1 : 0) << k;
     if (decider_) {
@@ -37,6 +36,11 @@ class McPolygonizer {
         if (saddle > 0) index |= 1 << (8 + f);
       }
     }
+    return static_cast<std::uint16_t>(index);
+  }
+
+  template <class Emit>
+  void triangles(std::uint16_t index, Emit&& emit) const {
     for (const std::uint8_t* e = table_.begin(index); e != table_.end(index); e += 3)
       emit(edges_[e[0]], edges_[e[1]], edges_[e[2]]);
   }

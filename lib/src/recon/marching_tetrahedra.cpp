@@ -28,11 +28,17 @@ class MtPolygonizer {
       for (int bits = 1; bits < 15; ++bits) build_case(t, bits);
   }
 
+  std::uint16_t cell_index(const float (&v)[8]) const {
+    int index = 0;
+    for (int k = 0; k < 8; ++k) index |= (v[k] > 0 ? 1 : 0) << k;
+    return static_cast<std::uint16_t>(index);
+  }
+
   template <class Emit>
-  void triangles(const float (&v)[8], Emit&& emit) const {
+  void triangles(std::uint16_t index, Emit&& emit) const {
     for (int t = 0; t < 6; ++t) {
       int bits = 0;
-      for (int k = 0; k < 4; ++k) bits |= (v[tets_[t][k]] > 0 ? 1 : 0) << k;
+      for (int k = 0; k < 4; ++k) bits |= ((index >> tets_[t][k]) & 1) << k;
       const auto& list = cases_[t][bits];
       for (std::size_t i = 0; i + 2 < list.size(); i += 3) emit(list[i], list[i + 1], list[i + 2]);
     }
