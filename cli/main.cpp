@@ -9,12 +9,18 @@
 #if SURFREC_HAVE_VTK
 #include "surfrec/io/vtk_formats.hpp"
 #endif
+#if SURFREC_HAVE_OPENMESH
+#include "surfrec/post/openmesh_steps.hpp"
+#endif
 
 namespace surfrec::cli {
 
 void register_optional_formats() {
 #if SURFREC_HAVE_VTK
   io::register_vtk_formats(io::particle_formats(), io::mesh_formats());
+#endif
+#if SURFREC_HAVE_OPENMESH
+  post::register_post_steps(post::post_step_registry());
 #endif
 }
 

@@ -45,3 +45,9 @@ endif()
 if(SURFREC_WITH_VTK)
   add_subdirectory(vtk)
 endif()
+
+# surfrec_post: mesh post-processing (smoothing, decimation, cleanup, attribute transfer); the only
+# target that sees OpenMesh.
+if(SURFREC_WITH_OPENMESH)
+  add_subdirectory(post)
+endif()

@@ -1,10 +1,14 @@
 # Google Benchmark stage benchmarks (not part of ctest: performance is measured, never asserted).
 #   build/tests/bench/surfrec_bench --benchmark_filter=Read
 set(SURFREC_BENCH_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Shared data folder for benchmarks")
-add_executable(surfrec_bench io_bench.cpp recon_bench.cpp)
+add_executable(surfrec_bench io_bench.cpp recon_bench.cpp post_bench.cpp)
 target_link_libraries(surfrec_bench PRIVATE surfrec::core benchmark::benchmark benchmark::benchmark_main)
 target_compile_definitions(surfrec_bench PRIVATE SURFREC_BENCH_DATA="${SURFREC_BENCH_DATA}")
 if(TARGET surfrec::vtk)
   target_link_libraries(surfrec_bench PRIVATE surfrec::vtk)
   target_compile_definitions(surfrec_bench PRIVATE SURFREC_HAVE_VTK=1)
+endif()
+if(TARGET surfrec::post)
+  target_link_libraries(surfrec_bench PRIVATE surfrec::post)
+  target_compile_definitions(surfrec_bench PRIVATE SURFREC_HAVE_OPENMESH=1)
 endif()

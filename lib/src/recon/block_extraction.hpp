@@ -190,11 +190,15 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
   }
 
   // Pass 2: triangles; edges starting in an upper neighbour block are looked up there.
+  // Each thread keeps a dense local-edge → vertex table for the block at hand (its own edges are
+  // most lookups); edges owned by upper neighbours are found by binary search in their lists.
+  const std::size_t dense_size = static_cast<std::size_t>(B) * B * B * D;
   surfrec::detail::parallel_for(
-      n_blocks, ctx, [] { return 0; },
-      [&](int, std::int64_t b) {
+      n_blocks, ctx, [&] { return std::vector<std::int32_t>(dense_size, -1); },
+      [&](std::vector<std::int32_t>& own, std::int64_t b) {
       Work& w = work[static_cast<std::size_t>(b)];
       if (w.cells.empty()) return;
+      for (std::size_t l = 0; l < w.edge_ids.size(); ++l) own[w.edge_ids[l]] = static_cast<std::int32_t>(l);
       const BlockCoord coord = SparseGrid::coord_from_key(keys[static_cast<std::size_t>(b)]);
       const Work* upper[8];
       for (int d = 0; d < 8; ++d) {
@@ -217,6 +221,12 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
         const Work* owner = upper[which];
         if (!owner) return {UINT32_MAX, {}, {}};
         const auto id = static_cast<std::uint32_t>(((oz * B + oy) * B + ox) * D + e.direction);
+        if (which == 0) {
+          const std::int32_t l = own[id];
+          if (l < 0) return {UINT32_MAX, {}, {}};
+          const auto k = static_cast<std::size_t>(l);
+          return {w.first_vertex + static_cast<std::uint32_t>(l), w.positions[k], w.normals[k]};
+        }
         const auto it = std::lower_bound(owner->edge_ids.begin(), owner->edge_ids.end(), id);
         if (it == owner->edge_ids.end() || *it != id) return {UINT32_MAX, {}, {}};
         const auto l = static_cast<std::size_t>(it - owner->edge_ids.begin());
@@ -252,6 +262,7 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
             }
             for (const auto& t : cell) w.triangles.push_back({t[0].id, t[1].id, t[2].id});
       }
+      for (std::uint32_t id : w.edge_ids) own[id] = -1;
       w.cells = {};  // edge ids stay: blocks below still look vertices up here
       }, 8);
 
