@@ -3,7 +3,7 @@
 # Idempotent: packages already present are skipped; `apt-get update` runs only when needed.
 #
 #   scripts/install-deps.sh            build + test dependencies
-#   scripts/install-deps.sh --bench    also what the peer benchmarks need (OpenVDB, TBB, ParaView)
+#   scripts/install-deps.sh --bench    also what the peer benchmarks need (OpenVDB, TBB, ParaView), Xvfb for figures
 set -euo pipefail
 
 packages=(
@@ -13,7 +13,7 @@ packages=(
   doxygen
 )
 if [[ "${1:-}" == "--bench" ]]; then
-  packages+=(libopenvdb-dev libtbb-dev time)
+  packages+=(libopenvdb-dev libtbb-dev time xvfb xauth)
 fi
 
 missing=()

@@ -1,0 +1,129 @@
+// Decimation with OpenMesh's Decimater: half-edge collapses ordered by the quadric error
+// (Garland & Heckbert 1997; ModQuadric, area-weighted planes), with binary modules that refuse
+// collapses moving the surface too far from the original vertices (ModHausdorff), creating badly
+// shaped triangles (ModAspectRatio), bending normals too much (ModNormalDeviation) or folding a
+// triangle over (ModNormalFlipping). OpenMesh's collapse test keeps the link condition, so a
+// closed manifold mesh stays closed and manifold.
+#include <OpenMesh/Tools/Decimater/DecimaterT.hh>
+#include <OpenMesh/Tools/Decimater/ModAspectRatioT.hh>
+#include <OpenMesh/Tools/Decimater/ModHausdorffT.hh>
+#include <OpenMesh/Tools/Decimater/ModNormalDeviationT.hh>
+#include <OpenMesh/Tools/Decimater/ModNormalFlippingT.hh>
+#include <OpenMesh/Tools/Decimater/ModQuadricT.hh>
+#include <OpenMesh/Tools/Decimater/Observer.hh>
+#include <cmath>
+
+#include "mesh_util.hpp"
+#include "openmesh_adapter.hpp"
+#include "post_detail.hpp"
+#include "surfrec/core/error.hpp"
+
+namespace surfrec::post::detail {
+namespace {
+
+struct DecimateParams {
+  double ratio = 0.25;
+  long long triangles = 0;       // > 0: absolute target, overrides ratio
+  double max_error = 0.5;        // cube sizes; 0: unlimited
+  double aspect_ratio = 10;      // longest edge / its height; 0: off
+  double normal_deviation = 0;   // degrees; 0: off
+  double max_normal_flip = 60;   // degrees
+};
+
+// Forwards the Decimater's progress to the Context and stops it when cancelled.
+class CancelObserver final : public OpenMesh::Decimater::Observer {
+ public:
+  CancelObserver(Context& ctx, std::size_t interval) : Observer(interval), ctx_(ctx), interval_(interval) {}
+  void notify(std::size_t) override { ctx_.advance(interval_); }
+  bool abort() const override { return ctx_.cancelled(); }
+
+ private:
+  Context& ctx_;
+  std::size_t interval_;
+};
+
+class Decimate final : public PostStep {
+ public:
+  explicit Decimate(DecimateParams p) : p_(p) {}
+  std::string name() const override { return "decimate"; }
+
+  void apply(TriangleMesh& mesh, const PostInput& input, Context& ctx) const override {
+    check_indices(mesh, "decimate");
+    const std::size_t before = mesh.triangles.size();
+    const std::size_t target = p_.triangles > 0 ? static_cast<std::size_t>(p_.triangles)
+                                                : static_cast<std::size_t>(std::llround(p_.ratio * static_cast<double>(before)));
+    if (before == 0 || target >= before) return;
+    if (p_.max_error > 0 && !(input.cube_size > 0))
+      throw InvalidInput("decimate: max_error is in cube sizes, but the cube size is unknown");
+
+    OmMesh om;
+    const OmConversion conversion = to_openmesh(mesh, om);
+    if (conversion.detached > 0)
+      ctx.warn("decimate: " + std::to_string(conversion.detached) +
+               " triangles at non-manifold edges or vertices were kept apart on their own vertices");
+    om.request_vertex_status();
+    om.request_edge_status();
+    om.request_face_status();
+    om.request_face_normals();
+    om.update_face_normals();
+
+    using Decimater = OpenMesh::Decimater::DecimaterT<OmMesh>;
+    Decimater decimater(om);
+    OpenMesh::Decimater::ModQuadricT<OmMesh>::Handle quadric;
+    decimater.add(quadric);
+    decimater.module(quadric).unset_max_err();  // priority only
+    OpenMesh::Decimater::ModHausdorffT<OmMesh>::Handle hausdorff;
+    if (p_.max_error > 0) {
+      decimater.add(hausdorff);
+      decimater.module(hausdorff).set_tolerance(static_cast<float>(p_.max_error * input.cube_size));
+    }
+    OpenMesh::Decimater::ModAspectRatioT<OmMesh>::Handle aspect;
+    if (p_.aspect_ratio > 0) {
+      decimater.add(aspect);
+      decimater.module(aspect).set_aspect_ratio(static_cast<float>(p_.aspect_ratio));
+    }
+    OpenMesh::Decimater::ModNormalDeviationT<OmMesh>::Handle deviation;
+    if (p_.normal_deviation > 0) {
+      decimater.add(deviation);
+      decimater.module(deviation).set_normal_deviation(static_cast<float>(p_.normal_deviation));
+    }
+    OpenMesh::Decimater::ModNormalFlippingT<OmMesh>::Handle flipping;
+    decimater.add(flipping);
+    decimater.module(flipping).set_max_normal_deviation(p_.max_normal_flip);
+    if (!decimater.initialize()) throw InvalidInput("decimate: OpenMesh could not set up the decimater");
+
+    CancelObserver observer(ctx, 10000);
+    decimater.set_observer(&observer);
+    decimater.decimate_to_faces(0, target);
+    decimater.set_observer(nullptr);
+    ctx.throw_if_cancelled();
+
+    from_openmesh(om, conversion, mesh);
+    compute_face_weighted_normals(mesh);
+  }
+
+ private:
+  DecimateParams p_;
+};
+
+}  // namespace
+
+std::unique_ptr<PostStep> make_decimate(config::ParamReader& reader) {
+  DecimateParams p;
+  p.ratio = reader.number("ratio", 0.25, 0, 1, "target triangle count as a fraction of the input's", true);
+  p.triangles = reader.integer("triangles", 0, 0, 4000000000LL, "target triangle count; 0: use ratio");
+  p.max_error = reader.number("max_error", 0.5, 0, 1000,
+                              "largest distance of a removed vertex from the decimated surface, in cube sizes; "
+                              "0: unlimited (decimation stops at the target or at this bound)");
+  p.aspect_ratio = reader.number("aspect_ratio", 10, 0, 1e6,
+                                 "refuse collapses that leave a triangle with longest edge / height above this "
+                                 "(unless they improve it; an equilateral triangle has 1.15); 0: off");
+  p.normal_deviation = reader.number("normal_deviation", 0, 0, 180,
+                                     "largest angle in degrees between the normals of all original triangles merged "
+                                     "into one; 0: off");
+  p.max_normal_flip = reader.number("max_normal_flip", 60, 1, 180,
+                                    "refuse collapses that turn a remaining triangle's normal by more degrees than this");
+  return std::make_unique<Decimate>(p);
+}
+
+}  // namespace surfrec::post::detail
