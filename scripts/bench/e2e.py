@@ -17,8 +17,8 @@ are identical).
   scripts/bench/e2e.py                     # every case (the 1M dam takes minutes)
 
 Binaries: surfrec from build/cli/surfrec (build: ninja -C build surfrec),
-peers and meshcheck from /work/peers-build (build: cmake -S /work/shared/peers
--B /work/peers-build -G Ninja -DCMAKE_BUILD_TYPE=Release && ninja -C /work/peers-build).
+peers and meshcheck from ../peers-build beside the checkout (build: cmake -S ../shared/peers
+-B ../peers-build -G Ninja -DCMAKE_BUILD_TYPE=Release && ninja -C ../peers-build).
 
 Input formats: surfrec reads .vtk only when built with its VTK adapter
 (SURFREC_WITH_VTK). If it cannot read a .vtk input, the same frame's .bgeo is
@@ -55,8 +55,10 @@ except ImportError:  # e.g. a pyenv/venv python3 first on PATH: use the system o
     sys.exit("e2e.py needs numpy: apt-get install python3-numpy (scripts/install-deps.sh) or pip install numpy")
 
 REPO = Path(__file__).resolve().parents[2]
-DATA = Path("/work/shared/data")
-PEERS_SRC = Path("/work/shared/peers")
+REPO = Path(__file__).resolve().parents[2]
+DATA = Path(os.environ.get("SURFREC_SHARED_DATA", REPO.parent / "shared" / "data"))
+PEERS_SRC = DATA.parent / "peers"
+PEERS_BUILD_DEFAULT = REPO.parent / "peers-build"
 DAMSMALL = DATA / "sph" / "damsmall"
 SPLASH = DATA / "splashsurf"
 MAKE_PARTICLES = PEERS_SRC / "make_particles.py"
@@ -64,8 +66,8 @@ START = time.time()
 STAGES = ("read", "neighbor_search", "level_set", "extraction", "write")
 
 BUILD_SURFREC = f"cmake -S {REPO} -B {REPO}/build -G Ninja -DCMAKE_BUILD_TYPE=Release && ninja -C {REPO}/build surfrec"
-BUILD_PEERS = (f"cmake -S {PEERS_SRC} -B /work/peers-build -G Ninja -DCMAKE_BUILD_TYPE=Release"
-               " && ninja -C /work/peers-build -j1")
+BUILD_PEERS = (f"cmake -S {PEERS_SRC} -B {PEERS_BUILD_DEFAULT} -G Ninja -DCMAKE_BUILD_TYPE=Release"
+               f" && ninja -C {PEERS_BUILD_DEFAULT} -j1")
 
 
 @dataclass
@@ -583,7 +585,7 @@ class Bench:
                  f"{os.cpu_count()} CPUs; best of {self.a.repeat} (wall = whole process; peak RSS = /usr/bin/time %M, "
                  "MB = MiB, max over repeats). `stages` = surfrec's read/neighbor_search/level_set/extraction/write "
                  "seconds of the best run. `load` = CPU cores busy with other processes during the best run. "
-                 "[ref] rows are the published figures of /work/shared/data/README.md, not measured here.")
+                 "[ref] rows are the published figures of the shared data README, not measured here.")
         L.append("")
         L.append("| case | tool | threads | wall s | peak RSS MB | vertices | triangles | surfrec stages s | "
                  "Hausdorff vs vtk_recon | notes |")
@@ -704,7 +706,7 @@ def parse_args(argv, cases):
                         "to .xyz for surfrec (noted in the results)")
     p.add_argument("--config", help="surfrec JSON config file passed before the --set overrides (default: none)")
     p.add_argument("--surfrec", default=str(REPO / "build" / "cli" / "surfrec"), help="surfrec binary")
-    p.add_argument("--peers-build", default="/work/peers-build", help="directory with vtk_recon, vdb_recon, meshcheck")
+    p.add_argument("--peers-build", default=str(PEERS_BUILD_DEFAULT), help="directory with vtk_recon, vdb_recon, meshcheck")
     p.add_argument("--timeout", type=float, default=1800, help="seconds per run before it is killed (default 1800)")
     a = p.parse_args(argv)
     a.surfrec, a.peers_build = Path(a.surfrec), Path(a.peers_build)

@@ -54,8 +54,15 @@ const char* status_name(FrameResult::Status status) {
 
 json metrics_json(const FrameResult& r) {
   const auto& s = r.stats;
-  json stages = json::object();
-  for (const auto& st : s.stages) stages[st.name] = st.seconds;
+  json stages = json::object(), details = json::array();
+  for (const auto& st : s.stages) {
+    stages[st.name] = st.seconds;
+    details.push_back({{"name", st.name},
+                       {"seconds", st.seconds},
+                       {"vertices", st.vertices},
+                       {"triangles", st.triangles},
+                       {"peak_rss_bytes", st.peak_rss_bytes}});
+  }
   return {{"frame", r.number},
           {"input", io::display(r.input)},
           {"output", io::display(r.mesh)},
@@ -69,6 +76,7 @@ json metrics_json(const FrameResult& r) {
           {"grid_blocks", s.grid_blocks},
           {"grid_bytes", s.grid_bytes},
           {"stages", stages},
+          {"stage_details", details},
           {"warnings", s.warnings}};
 }
 
