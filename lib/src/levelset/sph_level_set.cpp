@@ -32,13 +32,22 @@ class SphLevelSet final : public LevelSet {
     auto made = detail::splat_blocks(blocks, "level set", ctx, [&](const BlockCoord& coord, std::vector<float>& values) {
       std::fill(values.begin(), values.end(), 0.0f);
       bool reached = false;
+      // Locals, so the compiler need not reload them after every store into the block.
+      float* const out = values.data();
+      const float* const table = kernel.samples();
+      const float inverse_step = kernel.inverse_step();
       blocks.for_each_source_range(coord, [&](std::uint32_t first, std::uint32_t last) {
         for (std::uint32_t p = first; p < last; ++p) {
           const float v = volumes[p];
-          blocks.for_each_point_in_support(coord, p, [&](int index, float r2) {
-            values[static_cast<std::size_t>(index)] += v * kernel.value_within_support(r2);
-            reached = true;
+          bool hit = false;
+          blocks.for_each_point_in_support(coord, p, [out, table, inverse_step, v, &hit](int index, float r2) {
+            const float x = r2 * inverse_step;
+            const auto i = static_cast<std::size_t>(x);
+            const float t = x - static_cast<float>(i);
+            out[index] += v * (table[i] + t * (table[i + 1] - table[i]));
+            hit = true;
           });
+          reached = reached || hit;
         }
       });
       for (float& value : values) value -= c;

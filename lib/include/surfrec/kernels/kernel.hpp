@@ -27,6 +27,10 @@ class KernelTable {
   float support() const { return support_; }
   /// \brief H².
   float support_squared() const { return support_squared_; }
+  /// \brief The samples of W (for loops that evaluate the table inline: see value_within_support()).
+  const float* samples() const { return values_.data(); }
+  /// \brief (n − 1)/H²: multiplies r² into a sample position.
+  float inverse_step() const { return inverse_step_; }
   /// \brief Number of samples.
   std::size_t size() const { return values_.size(); }
 
