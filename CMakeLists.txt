@@ -21,6 +21,14 @@ else()
   add_compile_options(-Wall -Wextra -Wpedantic)
 endif()
 
+if(MINGW)
+  # MinGW builds are fully static so the .exe runs (under Wine or on Windows) without libgomp-1.dll,
+  # zlib1.dll, libstdc++-6.dll or libwinpthread-1.dll beside it. FindOpenMP and FindZLIB would pick
+  # the import libraries (*.dll.a) otherwise, so only static archives are searched.
+  set(CMAKE_FIND_LIBRARY_SUFFIXES .a)
+  add_link_options(-static -static-libgcc -static-libstdc++)
+endif()
+
 find_package(OpenMP REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)

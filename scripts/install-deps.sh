@@ -4,6 +4,7 @@
 #
 #   scripts/install-deps.sh            build + test dependencies
 #   scripts/install-deps.sh --bench    also what the peer benchmarks need (OpenVDB, TBB, ParaView), Xvfb for figures
+#   scripts/install-deps.sh --windows  also the MinGW-w64 cross compiler, MinGW zlib and Wine (scripts/windows/cross-test.sh)
 set -euo pipefail
 
 packages=(
@@ -12,9 +13,13 @@ packages=(
   libvtk9-dev libopenmesh-dev
   doxygen
 )
-if [[ "${1:-}" == "--bench" ]]; then
-  packages+=(libopenvdb-dev libtbb-dev time xvfb xauth)
-fi
+for arg in "$@"; do
+  case "$arg" in
+    --bench)   packages+=(libopenvdb-dev libtbb-dev time xvfb xauth) ;;
+    --windows) packages+=(g++-mingw-w64-x86-64-posix libz-mingw-w64-dev wine wine64) ;;
+    *) echo "install-deps: unknown option $arg" >&2; exit 2 ;;
+  esac
+done
 
 missing=()
 for p in "${packages[@]}"; do

@@ -19,7 +19,13 @@ std::string sh(const std::string& s) {
   for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
   return out + "'";
 }
-std::string sh(const std::filesystem::path& p) { return sh(io::display(p)); }
+// The scripts run under bash on the cluster, so paths are written with '/' even when the script is
+// generated on Windows (where path / name inserts a backslash).
+std::string script_path(const std::filesystem::path& p) {
+  const auto u8 = p.generic_u8string();
+  return std::string(u8.begin(), u8.end());
+}
+std::string sh(const std::filesystem::path& p) { return sh(script_path(p)); }
 
 }  // namespace
 
@@ -86,7 +92,7 @@ SlurmScripts make_slurm_scripts(const SlurmJob& job) {
     s << "#SBATCH --partition=" << job.cluster.partition << "\n";
     s << "#SBATCH --time=" << job.cluster.time << "\n";
     s << "#SBATCH --mem-per-cpu=" << job.cluster.mem_per_cpu << "\n";
-    s << "#SBATCH --output=" << io::display(job.log_dir / output) << "\n";
+    s << "#SBATCH --output=" << script_path(job.log_dir / output) << "\n";
   };
   auto preamble = [&](std::ostringstream& s) {
     s << "set -euo pipefail\n";
@@ -108,7 +114,7 @@ SlurmScripts make_slurm_scripts(const SlurmJob& job) {
   if (job.max_parallel > 0) a << "%" << job.max_parallel;
   a << "\n";
   for (const auto& d : job.cluster.extra_directives) a << "#SBATCH " << d << "\n";
-  a << "#\n# surfrec: " << n << " frames of " << io::display(job.folder / job.pattern) << ", " << per_task
+  a << "#\n# surfrec: " << n << " frames of " << script_path(job.folder / job.pattern) << ", " << per_task
     << " per array task.\n# Submit with:   sbatch THIS_SCRIPT\n# Then merge:    sbatch --dependency=afterok:<job id> "
        "--kill-on-invalid-dep=yes THE_SUMMARY_SCRIPT\n"
        "# Resubmitting redoes only the frames whose mesh is missing or out of date.\n\n";

@@ -4,7 +4,9 @@
 #include <cstdio>
 
 #if defined(_WIN32)
+#ifndef NOMINMAX  // MinGW's libstdc++ config already defines it
 #define NOMINMAX
+#endif
 #include <io.h>
 #include <windows.h>
 // psapi.h needs windows.h first.

@@ -63,15 +63,30 @@ class SortedGridSearch final : public NeighborSearch {
     // Cell range: Morton keys need every axis to span fewer than 2^21 cells.
     std::int64_t min_x = std::numeric_limits<std::int64_t>::max(), min_y = min_x, min_z = min_x;
     std::int64_t max_x = std::numeric_limits<std::int64_t>::lowest(), max_y = max_x, max_z = max_x;
-#pragma omp parallel for schedule(static) reduction(min : min_x, min_y, min_z) reduction(max : max_x, max_y, max_z)
-    for (std::ptrdiff_t i = 0; i < sn; ++i) {
-      const detail::Cell c = detail::cell_of(positions[static_cast<std::size_t>(i)], inverse_cell);
-      min_x = std::min(min_x, c.x);
-      min_y = std::min(min_y, c.y);
-      min_z = std::min(min_z, c.z);
-      max_x = std::max(max_x, c.x);
-      max_y = std::max(max_y, c.y);
-      max_z = std::max(max_z, c.z);
+    // Per-thread bounds merged in a critical section: MSVC's OpenMP 2.0 has no min/max reductions.
+#pragma omp parallel
+    {
+      std::int64_t lo_x = std::numeric_limits<std::int64_t>::max(), lo_y = lo_x, lo_z = lo_x;
+      std::int64_t hi_x = std::numeric_limits<std::int64_t>::lowest(), hi_y = hi_x, hi_z = hi_x;
+#pragma omp for schedule(static) nowait
+      for (std::ptrdiff_t i = 0; i < sn; ++i) {
+        const detail::Cell c = detail::cell_of(positions[static_cast<std::size_t>(i)], inverse_cell);
+        lo_x = std::min(lo_x, c.x);
+        lo_y = std::min(lo_y, c.y);
+        lo_z = std::min(lo_z, c.z);
+        hi_x = std::max(hi_x, c.x);
+        hi_y = std::max(hi_y, c.y);
+        hi_z = std::max(hi_z, c.z);
+      }
+#pragma omp critical(surfrec_sorted_grid_bounds)
+      {
+        min_x = std::min(min_x, lo_x);
+        min_y = std::min(min_y, lo_y);
+        min_z = std::min(min_z, lo_z);
+        max_x = std::max(max_x, hi_x);
+        max_y = std::max(max_y, hi_y);
+        max_z = std::max(max_z, hi_z);
+      }
     }
     min_cell_ = {min_x, min_y, min_z};
     max_offset_ = {max_x - min_x, max_y - min_y, max_z - min_z};
