@@ -35,6 +35,16 @@ void write_text(const fs::path& path, const std::string& text) {
   });
 }
 
+// Submits a script with `sbatch --parsable` and returns the job id.
+std::string submit(const std::string& options, const fs::path& script) {
+  std::string out;
+  const int rc = platform::run_command("sbatch --parsable " + options + "'" + io::display(script) + "'", out);
+  while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
+  if (rc != 0 || out.empty())
+    throw InvalidInput("sbatch " + io::display(script.filename()) + " failed (exit " + std::to_string(rc) + "): " + out);
+  return out.substr(0, out.find(';'));
+}
+
 std::string sanitized(std::string s) {
   for (char& c : s)
     if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_') c = '_';
@@ -101,19 +111,10 @@ int run_slurm(const SlurmOptions& o) {
     std::printf("submit with: sbatch %s\n", io::display(array_path).c_str());
     return 0;
   }
-  std::string out;
-  const int rc = platform::run_command("sbatch --parsable '" + io::display(array_path) + "'", out);
-  while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
-  if (rc != 0 || out.empty()) throw InvalidInput("sbatch failed (exit " + std::to_string(rc) + "): " + out);
-  const std::string array_id = out.substr(0, out.find(';'));
+  const std::string array_id = submit("", array_path);
   std::printf("array job   %s\n", array_id.c_str());
-  std::string summary_out;
-  const int rc2 = platform::run_command("sbatch --parsable --dependency=afterok:" + array_id +
-                                            " --kill-on-invalid-dep=yes '" + io::display(summary_path) + "'",
-                                        summary_out);
-  while (!summary_out.empty() && (summary_out.back() == '\n' || summary_out.back() == '\r')) summary_out.pop_back();
-  if (rc2 != 0) throw InvalidInput("sbatch of the summary job failed (exit " + std::to_string(rc2) + "): " + summary_out);
-  std::printf("summary job %s\n", summary_out.substr(0, summary_out.find(';')).c_str());
+  const std::string summary_id = submit("--dependency=afterok:" + array_id + " --kill-on-invalid-dep=yes ", summary_path);
+  std::printf("summary job %s\n", summary_id.c_str());
   return 0;
 }
 
