@@ -8,7 +8,7 @@ rm -rf "$work"; mkdir -p "$work"
 "$surfrec" batch --folder "$work" --threads 1 --set particle_radius=0.01 --set cube_size=0.5 --quiet &
 pid=$!
 # Kill once a few frames are done (each frame takes a fraction of a second).
-for _ in $(seq 1 200); do
+for _ in $(seq 1 2400); do  # up to 2 minutes on a busy machine
   n=$(find "$work" -name '*_surface_*.json' | wc -l)
   [ "$n" -ge 3 ] && break
   sleep 0.05

@@ -81,7 +81,8 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
     int seen = -1;
     for (int d = 0; d < 8; ++d) {
       const auto* nb = grid.find_block({coord[0] + (d & 1), coord[1] + ((d >> 1) & 1), coord[2] + ((d >> 2) & 1)});
-      const int st = nb ? state[static_cast<std::size_t>(nb - stored.data())] : 0;
+      const int st = nb ? state[static_cast<std::size_t>(nb - stored.data())]
+                        : (grid.is_interior({coord[0] + (d & 1), coord[1] + ((d >> 1) & 1), coord[2] + ((d >> 2) & 1)}) ? 1 : 0);
       if (st == 2 || (seen >= 0 && st != seen)) return 2;
       seen = st;
     }

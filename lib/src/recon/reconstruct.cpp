@@ -66,6 +66,8 @@ Reconstruction reconstruct_surface(const ParticleSet& particles, const Pipeline&
     input.search = pipeline.neighbor_search.get();
   }
   levelset::LevelSetResult level = clock.run("level_set", [&] { return pipeline.level_set->evaluate(input, ctx); });
+  // Only the narrow band around the surface is kept for extraction.
+  level.grid.drop_deep_interior();
   stats.grid_blocks = level.grid.blocks().size();
   stats.grid_bytes = level.grid.memory_bytes();
   const levelset::SparseGrid grid = std::move(level.grid);

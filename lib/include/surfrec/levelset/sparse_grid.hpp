@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdint>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include "surfrec/core/types.hpp"
@@ -48,8 +49,17 @@ class SparseGrid {
   /// \brief Takes ownership of computed blocks (each with B³ values, coordinates unique).
   void set_blocks(std::vector<Block> blocks);
   const std::vector<Block>& blocks() const { return blocks_; }
-  /// \brief The block with these coordinates, or nullptr (all background).
+  /// \brief The block with these coordinates, or nullptr (background, or a dropped interior block).
   const Block* find_block(const BlockCoord& coord) const;
+  /// \brief True if the block was dropped by drop_deep_interior(): every sample inside the fluid.
+  bool is_interior(const BlockCoord& coord) const { return interior_.count(key(coord)) != 0; }
+  /// \brief Frees the samples of blocks that lie deep inside the fluid — all their samples and those of
+  /// all 26 neighbouring blocks are > 0 — keeping only the narrow band around the surface. No cell
+  /// next to such a block can hold surface, so extraction is unchanged; value() returns the smallest
+  /// dropped sample there. Returns the number of blocks dropped.
+  std::size_t drop_deep_interior();
+  /// \brief Number of blocks dropped by drop_deep_interior().
+  std::size_t interior_block_count() const { return interior_.size(); }
   /// \brief Φ at lattice point (i, j, k); background where no block is stored. For tests and tools.
   float value(std::int64_t i, std::int64_t j, std::int64_t k) const;
   /// \brief Bytes held by the stored samples and the block index.
@@ -78,6 +88,8 @@ class SparseGrid {
   float background_ = -1;
   std::vector<Block> blocks_;
   std::unordered_map<std::uint64_t, std::uint32_t> index_;
+  std::unordered_set<std::uint64_t> interior_;
+  float interior_value_ = 0;
 };
 
 /// \brief Floor division for lattice → block coordinates.
