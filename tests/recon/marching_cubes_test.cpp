@@ -109,3 +109,20 @@ TEST_CASE("extractors: results do not depend on the block size or the lattice of
   CHECK(a.triangle_count() == b.triangle_count());
   CHECK(signed_volume(a) == doctest::Approx(signed_volume(b)).epsilon(1e-6));
 }
+
+TEST_CASE("narrow band: dropping blocks deep inside the fluid leaves the extracted mesh unchanged") {
+  const float c = 0.05f, R = 1.6f;
+  auto grid = grid_from(-40, 40, c, [&](int i, int j, int k) { return R - std::sqrt(float(i * i + j * j + k * k)) * c; });
+  const auto extractor = make("marching_cubes");
+  const TriangleMesh before = extractor->extract(grid, null_context());
+  const std::size_t blocks = grid.blocks().size(), bytes = grid.memory_bytes();
+  const std::size_t dropped = grid.drop_deep_interior();
+  MESSAGE("dropped " << dropped << " of " << blocks << " blocks, " << bytes << " -> " << grid.memory_bytes() << " bytes");
+  CHECK(dropped > 0);
+  CHECK(grid.memory_bytes() < bytes);
+  CHECK(grid.is_interior({0, 0, 0}));
+  CHECK(grid.value(0, 0, 0) > 0);
+  const TriangleMesh after = extractor->extract(grid, null_context());
+  CHECK(after.vertices == before.vertices);
+  CHECK(after.triangles == before.triangles);
+}
