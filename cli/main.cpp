@@ -38,6 +38,7 @@ int main(int argc, char** argv) {
   runs["batch"] = surfrec::cli::add_batch_command(app);
   runs["slurm"] = surfrec::cli::add_slurm_command(app);
   runs["summarize"] = surfrec::cli::add_summarize_command(app);
+  runs["config"] = surfrec::cli::add_config_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -81,7 +81,9 @@ int run_slurm(const SlurmOptions& o) {
   // The job reads a frozen copy of the effective configuration, so later edits cannot change it.
   nlohmann::json frozen = settings.effective;
   frozen["cluster"] = batch::to_json(job.cluster);
-  const fs::path config_copy = folder / (base + "_" + hash + ".json");
+  // Scripts and the frozen config go next to the frames, or into --output-dir when one is given.
+  const fs::path script_dir = o.output_dir.empty() ? folder : out_dir;
+  const fs::path config_copy = script_dir / (base + "_" + hash + ".json");
   write_text(config_copy, frozen.dump(2) + "\n");
 
   job.surfrec = platform::executable_path();
@@ -100,7 +102,7 @@ int run_slurm(const SlurmOptions& o) {
   job.job_name = sanitized("surfrec_" + config_name);
   const batch::SlurmScripts scripts = batch::make_slurm_scripts(job);
 
-  const fs::path array_path = folder / (base + ".sbatch"), summary_path = folder / (base + "_summary.sbatch");
+  const fs::path array_path = script_dir / (base + ".sbatch"), summary_path = script_dir / (base + "_summary.sbatch");
   write_text(array_path, scripts.array_script);
   write_text(summary_path, scripts.summary_script);
   fs::permissions(array_path, fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add);

@@ -205,6 +205,10 @@ TEST_CASE("config: --set overrides by dotted path, and the effective config has 
   CHECK(s.pipeline.kernel->name() == "wendland_c2");
   CHECK(s.pipeline.params.cube_size == doctest::Approx(0.0125));
   CHECK_THROWS_AS(config::apply_override(cfg, "no_equals_sign"), ConfigError);
+  // A block the file leaves out (defaults) can still be set by path.
+  json sparse = {{"particle_radius", 0.016}};
+  config::apply_override(sparse, "kernel.type=poly6");
+  CHECK(config::build_settings(sparse).pipeline.kernel->name() == "poly6");
   CHECK(config::config_hash(s.effective) != config::config_hash(config::build_settings(config::default_config()).effective));
 }
 

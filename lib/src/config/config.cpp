@@ -90,6 +90,7 @@ void apply_override(json& config, const std::string& assignment) {
       node = &(*node)[index];
       continue;
     }
+    if (node->is_null()) *node = json::object();  // a block the file leaves to its defaults
     if (!node->is_object()) throw ConfigError(pointer, "cannot set a key inside a non-object value");
     node = &(*node)[segments[s]];
   }

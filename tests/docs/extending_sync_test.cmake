@@ -1,0 +1,20 @@
+# Fails when the code block of docs/extending.md differs from tests/docs/extending_example.cpp, the
+# worked example that docs_extending_example_test compiles (the test file is the source of truth).
+# cmake -DDOC=<docs/extending.md> -DEXAMPLE=<tests/docs/extending_example.cpp> -P extending_sync_test.cmake
+file(READ ${DOC} doc)
+file(READ ${EXAMPLE} example)
+set(begin_marker "<!-- begin tests/docs/extending_example.cpp -->\n```cpp\n")
+set(end_marker "```\n<!-- end tests/docs/extending_example.cpp -->")
+string(FIND "${doc}" "${begin_marker}" begin)
+string(FIND "${doc}" "${end_marker}" end)
+if(begin EQUAL -1 OR end EQUAL -1)
+  message(FATAL_ERROR "${DOC} lacks the markers around the copy of ${EXAMPLE}")
+endif()
+string(LENGTH "${begin_marker}" begin_length)
+math(EXPR first "${begin} + ${begin_length}")
+math(EXPR length "${end} - ${first}")
+string(SUBSTRING "${doc}" ${first} ${length} copy)
+if(NOT copy STREQUAL example)
+  message(FATAL_ERROR "the example in ${DOC} differs from ${EXAMPLE}; copy the file between the markers")
+endif()
+message(STATUS "${DOC} shows ${EXAMPLE} verbatim")
