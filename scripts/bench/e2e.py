@@ -43,6 +43,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -225,13 +226,19 @@ def run_measured(cmd, timeout):
         busy0, t0 = host_busy_seconds(), time.perf_counter()
         p = subprocess.Popen([TIME, "-o", tf.name, "-f", "%M %U %S"] + [str(c) for c in cmd], stdout=out,
                              stderr=err, stdin=subprocess.DEVNULL, start_new_session=True)
-        timed_out = False
-        try:
-            p.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            timed_out = True
+        # A blocking wait (not Popen.wait(timeout=...), which polls in steps of up to 50 ms and
+        # would round every wall time up); a timer kills the process group on a timeout.
+        expired = threading.Event()
+
+        def kill():
+            expired.set()
             os.killpg(p.pid, 9)
-            p.wait()
+
+        timer = threading.Timer(timeout, kill)
+        timer.start()
+        p.wait()
+        timer.cancel()
+        timed_out = expired.is_set()
         wall = time.perf_counter() - t0
         busy1 = host_busy_seconds()
         out.seek(0)
