@@ -23,6 +23,13 @@ struct Frame12 {
     table = settings.pipeline.kernel->make_table(settings.pipeline.params.smoothing_length);
     ok = true;
   }
+  // Builds the neighbour search and returns the level set's input, as reconstruct_surface() does.
+  surfrec::levelset::LevelSetInput level_set_input() {
+    const auto& p = settings.pipeline;
+    p.neighbor_search->build(particles.positions, table.support(), surfrec::null_context());
+    return {particles.positions, &table, p.neighbor_search.get(), p.params.particle_radius, p.params.cube_size,
+            p.params.iso_value};
+  }
   static Frame12& get() {
     static Frame12 f;
     return f;
@@ -55,9 +62,7 @@ void BM_LevelSet(benchmark::State& state) {  // densities + splatting
   if (!f.ok) return state.SkipWithError("shared data missing");
   set_threads(state);
   const auto& p = f.settings.pipeline;
-  p.neighbor_search->build(f.particles.positions, f.table.support(), surfrec::null_context());
-  surfrec::levelset::LevelSetInput input{f.particles.positions, &f.table, p.neighbor_search.get(),
-                                         p.params.particle_radius, p.params.cube_size, p.params.iso_value};
+  const surfrec::levelset::LevelSetInput input = f.level_set_input();
   std::size_t blocks = 0;
   for (auto _ : state) blocks = p.level_set->evaluate(input, surfrec::null_context()).grid.blocks().size();
   state.counters["blocks"] = static_cast<double>(blocks);
@@ -68,10 +73,9 @@ void BM_MarchingCubes(benchmark::State& state) {
   if (!f.ok) return state.SkipWithError("shared data missing");
   set_threads(state);
   const auto& p = f.settings.pipeline;
-  p.neighbor_search->build(f.particles.positions, f.table.support(), surfrec::null_context());
-  surfrec::levelset::LevelSetInput input{f.particles.positions, &f.table, p.neighbor_search.get(),
-                                         p.params.particle_radius, p.params.cube_size, p.params.iso_value};
-  const auto level = p.level_set->evaluate(input, surfrec::null_context());
+  const surfrec::levelset::LevelSetInput input = f.level_set_input();
+  auto level = p.level_set->evaluate(input, surfrec::null_context());
+  level.grid.drop_deep_interior();  // as reconstruct_surface() extracts it
   std::size_t triangles = 0;
   for (auto _ : state) triangles = p.extractor->extract(level.grid, surfrec::null_context()).triangle_count();
   state.counters["triangles"] = static_cast<double>(triangles);
