@@ -5,18 +5,22 @@
 #   scripts/install-deps.sh            build + test dependencies
 #   scripts/install-deps.sh --bench    also what the peer benchmarks need (OpenVDB, TBB, ParaView), Xvfb for figures
 #   scripts/install-deps.sh --windows  also the MinGW-w64 cross compiler, MinGW zlib and Wine (scripts/windows/cross-test.sh)
+#   scripts/install-deps.sh --reliability  also clang with libFuzzer and the sanitizer runtimes
 set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build pkg-config git python3 python3-numpy
   zlib1g-dev nlohmann-json3-dev libcli11-dev doctest-dev libbenchmark-dev
   libvtk9-dev libopenmesh-dev
+  libglfw3-dev libimgui-dev libstb-dev libglm-dev libgl-dev python3-glad
+  xvfb xauth libgl1-mesa-dri xdotool
   doxygen
 )
 for arg in "$@"; do
   case "$arg" in
-    --bench)   packages+=(libopenvdb-dev libtbb-dev time xvfb xauth) ;;
+    --bench)   packages+=(libopenvdb-dev libtbb-dev time) ;;
     --windows) packages+=(g++-mingw-w64-x86-64-posix libz-mingw-w64-dev wine wine64) ;;
+    --reliability) packages+=(clang llvm libclang-rt-14-dev) ;;
     *) echo "install-deps: unknown option $arg" >&2; exit 2 ;;
   esac
 done
