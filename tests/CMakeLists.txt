@@ -28,3 +28,7 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.recon.txt)
   include(${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.recon.txt)
 endif()
+# Viewer tests (viewer_core unit tests, renderer and screenshot tests under Xvfb) live with their own registrations.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/viewer/CMakeLists.txt AND TARGET surfrec_viewer_core)
+  add_subdirectory(viewer)
+endif()
