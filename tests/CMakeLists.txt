@@ -32,3 +32,7 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/viewer/CMakeLists.txt AND TARGET surfrec_viewer_core)
   add_subdirectory(viewer)
 endif()
+# Reliability: fault-injection tests and the regression inputs found by fuzzing.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.reliability.txt)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.reliability.txt)
+endif()
