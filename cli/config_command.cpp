@@ -58,7 +58,15 @@ std::string range_text(const config::ParamInfo& info) {
   }
   if (info.kind == "number" || info.kind == "integer") {
     const bool integer = info.kind == "integer";
-    return "[" + number_text(info.min, integer) + ", " + number_text(info.max, integer) + "]";
+    return (info.min_exclusive ? "(" : "[") + number_text(info.min, integer) + ", " + number_text(info.max, integer) +
+           "]";
+  }
+  if (info.kind == "string_list") {
+    std::string out = info.all_value.empty() ? "" : "`\"" + info.all_value + "\"` or ";
+    if (info.choices.empty()) return out + "a list of names";
+    out += "a list of ";
+    for (std::size_t i = 0; i < info.choices.size(); ++i) out += (i ? ", `" : "`") + info.choices[i] + "`";
+    return out;
   }
   return "";
 }

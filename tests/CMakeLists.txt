@@ -20,6 +20,7 @@ function(surfrec_add_test name)
 endfunction()
 
 surfrec_add_test(core_test core/triangle_mesh_test.cpp core/context_test.cpp)
+surfrec_add_test(config_test config/param_reader_test.cpp)
 surfrec_add_test(io_test io/bgeo_format_test.cpp io/ply_format_test.cpp io/xyz_format_test.cpp
                  io/mesh_io_test.cpp io/shared_data_test.cpp)
 if(TARGET surfrec::vtk)

@@ -107,7 +107,7 @@ TEST_CASE("post: an unknown step, parameter or out-of-range value is a ConfigErr
   CHECK(config_error({{{"type", "decimate"}, {"params", {{"ratio", 0}}}}}).find("/postprocess/0/params/ratio: value 0") == 0);
   CHECK(config_error({{{"type", "cleanup"}, {"params", {{"min_triangles", -1}}}}}).find("/postprocess/0/params/min_triangles") == 0);
   CHECK(config_error({{{"type", "transfer_attributes"}, {"params", {{"attributes", 5}}}}}) ==
-        "/postprocess/0/params/attributes: must be \"all\" or a non-empty list of attribute names, got 5");
+        "/postprocess/0/params/attributes: must be \"all\" or a non-empty list of names, got 5");
   CHECK(config_error({{{"type", "transfer_attributes"}, {"params", {{"attributes", json::array()}}}}}).find("/postprocess/0/params/attributes") == 0);
   CHECK(config_error({{{"type", "transfer_attributes"}, {"params", {{"attributes", {"velocity"}}}}}}).empty());
   CHECK(config_error(json::array({"taubin", "decimate"})).empty());  // a bare name is {"type": name}

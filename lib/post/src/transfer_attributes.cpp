@@ -128,27 +128,12 @@ class TransferAttributes final : public PostStep {
 }  // namespace
 
 std::unique_ptr<PostStep> make_transfer_attributes(config::ParamReader& reader) {
-  // ParamReader reads numbers, integers, booleans and choices; a list of names is read as the
-  // choice "all" and, when the value is something else, taken from the reader's effective
-  // (given) value after the type error.
-  const std::string description =
+  const std::vector<std::string> names = reader.string_list(
+      "attributes", {"all"}, "all", {},
       "particle attributes to interpolate onto the vertices: a list of names, or \"all\" for every float "
-      "attribute (integer attributes such as ids only when named)";
-  try {
-    reader.choice("attributes", "all", {"all"}, description);
-    return std::make_unique<TransferAttributes>(true, std::vector<std::string>{});
-  } catch (const ConfigError& e) {
-    const nlohmann::json given = reader.effective().value("attributes", nlohmann::json());
-    const bool names_ok = given.is_array() && !given.empty() &&
-                          std::all_of(given.begin(), given.end(),
-                                      [](const nlohmann::json& x) { return x.is_string() && !x.get<std::string>().empty(); });
-    if (!names_ok)
-      throw ConfigError(e.pointer(), "must be \"all\" or a non-empty list of attribute names, got " + given.dump());
-    std::vector<std::string> names;
-    for (const auto& x : given)
-      if (std::find(names.begin(), names.end(), x.get<std::string>()) == names.end()) names.push_back(x.get<std::string>());
-    return std::make_unique<TransferAttributes>(false, std::move(names));
-  }
+      "attribute (integer attributes such as ids only when named)");
+  if (names.size() == 1 && names[0] == "all") return std::make_unique<TransferAttributes>(true, std::vector<std::string>{});
+  return std::make_unique<TransferAttributes>(false, names);
 }
 
 }  // namespace surfrec::post::detail

@@ -1,5 +1,6 @@
 #include "surfrec/config/param_reader.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "surfrec/core/error.hpp"
@@ -26,7 +27,7 @@ const nlohmann::json* ParamReader::find(const std::string& key) {
 
 double ParamReader::number(const std::string& key, double default_value, double min, double max,
                            const std::string& description, bool min_exclusive) {
-  infos_.push_back({key, "number", default_value, min, max, {}, description});
+  infos_.push_back({key, "number", default_value, min, max, {}, description, min_exclusive, {}});
   const nlohmann::json* v = find(key);
   if (!v) return default_value;
   if (!v->is_number()) throw ConfigError(pointer_ + "/" + key, "must be a number, got " + v->dump());
@@ -41,7 +42,7 @@ double ParamReader::number(const std::string& key, double default_value, double 
 
 long long ParamReader::integer(const std::string& key, long long default_value, long long min, long long max,
                                const std::string& description) {
-  infos_.push_back({key, "integer", default_value, static_cast<double>(min), static_cast<double>(max), {}, description});
+  infos_.push_back({key, "integer", default_value, static_cast<double>(min), static_cast<double>(max), {}, description, false, {}});
   const nlohmann::json* v = find(key);
   if (!v) return default_value;
   if (!v->is_number_integer()) throw ConfigError(pointer_ + "/" + key, "must be an integer, got " + v->dump());
@@ -53,7 +54,7 @@ long long ParamReader::integer(const std::string& key, long long default_value, 
 }
 
 bool ParamReader::boolean(const std::string& key, bool default_value, const std::string& description) {
-  infos_.push_back({key, "boolean", default_value, 0, 1, {}, description});
+  infos_.push_back({key, "boolean", default_value, 0, 1, {}, description, false, {}});
   const nlohmann::json* v = find(key);
   if (!v) return default_value;
   if (!v->is_boolean()) throw ConfigError(pointer_ + "/" + key, "must be true or false, got " + v->dump());
@@ -62,13 +63,37 @@ bool ParamReader::boolean(const std::string& key, bool default_value, const std:
 
 std::string ParamReader::choice(const std::string& key, const std::string& default_value,
                                 const std::vector<std::string>& choices, const std::string& description) {
-  infos_.push_back({key, "choice", default_value, 0, 0, choices, description});
+  infos_.push_back({key, "choice", default_value, 0, 0, choices, description, false, {}});
   const nlohmann::json* v = find(key);
   if (!v) return default_value;
   if (v->is_string())
     for (const auto& c : choices)
       if (c == v->get<std::string>()) return c;
   throw ConfigError(pointer_ + "/" + key, "must be one of " + join_names(choices) + ", got " + v->dump());
+}
+
+std::vector<std::string> ParamReader::string_list(const std::string& key, const std::vector<std::string>& default_value,
+                                                 const std::string& all_value, const std::vector<std::string>& allowed,
+                                                 const std::string& description) {
+  const nlohmann::json default_json =
+      default_value.size() == 1 && default_value[0] == all_value ? nlohmann::json(all_value) : nlohmann::json(default_value);
+  infos_.push_back({key, "string_list", default_json, 0, 0, allowed, description, false, all_value});
+  const nlohmann::json* v = find(key);
+  if (!v) return default_value;
+  const std::string expected = "must be " + (all_value.empty() ? std::string() : "\"" + all_value + "\" or ") +
+                               "a non-empty list of names";
+  if (!all_value.empty() && v->is_string() && v->get<std::string>() == all_value) return {all_value};
+  if (!v->is_array() || v->empty()) throw ConfigError(pointer_ + "/" + key, expected + ", got " + v->dump());
+  std::vector<std::string> names;
+  for (const auto& item : *v) {
+    if (!item.is_string() || item.get<std::string>().empty())
+      throw ConfigError(pointer_ + "/" + key, expected + ", got " + v->dump());
+    const std::string name = item.get<std::string>();
+    if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), name) == allowed.end())
+      throw ConfigError(pointer_ + "/" + key, "\"" + name + "\" is not one of " + join_names(allowed));
+    if (std::find(names.begin(), names.end(), name) == names.end()) names.push_back(name);
+  }
+  return names;
 }
 
 nlohmann::json ParamReader::effective() const {

@@ -12,11 +12,13 @@ namespace surfrec::config {
 /// \brief What a component parameter is, for documentation and the viewer's editors.
 struct ParamInfo {
   std::string key;
-  std::string kind;  ///< "number", "integer", "boolean" or "choice"
+  std::string kind;  ///< "number", "integer", "boolean", "choice" or "string_list"
   nlohmann::json default_value;
   double min = 0, max = 0;           ///< allowed range for numbers and integers
-  std::vector<std::string> choices;  ///< allowed values for "choice"
+  std::vector<std::string> choices;  ///< "choice": the allowed values; "string_list": the allowed names (empty: any)
   std::string description;
+  bool min_exclusive = false;        ///< numbers: the range is (min, max] rather than [min, max]
+  std::string all_value;             ///< "string_list": a single string standing for every name (e.g. "all"), or empty
 };
 
 /// \brief Reads parameters from a JSON object; every read names its default and range.
@@ -41,6 +43,12 @@ class ParamReader {
   /// \brief One of `choices`.
   std::string choice(const std::string& key, const std::string& default_value, const std::vector<std::string>& choices,
                      const std::string& description);
+  /// \brief A non-empty list of distinct, non-empty strings (duplicates are dropped), or the single
+  /// string `all_value` (if not empty), which is returned as a one-element list {all_value}.
+  /// `allowed` restricts the names (empty: any name).
+  std::vector<std::string> string_list(const std::string& key, const std::vector<std::string>& default_value,
+                                       const std::string& all_value, const std::vector<std::string>& allowed,
+                                       const std::string& description);
   /// \throw ConfigError for keys that were not read.
   void finish() const;
   const std::vector<ParamInfo>& infos() const { return infos_; }
