@@ -1,5 +1,6 @@
 // The SPH level set of spec eq. 12: Φ(x) = Σ_j W(x − x_j; h)/ρ_j − c, splatted particle → grid.
 #include <algorithm>
+#include <cstdint>
 
 #include "../builtins.hpp"
 #include "particle_blocks.hpp"
@@ -42,7 +43,7 @@ class SphLevelSet final : public LevelSet {
           bool hit = false;
           blocks.for_each_point_in_support(coord, p, [out, table, inverse_step, v, &hit](int index, float r2) {
             const float x = r2 * inverse_step;
-            const auto i = static_cast<std::size_t>(x);
+            const auto i = static_cast<std::int32_t>(x);
             const float t = x - static_cast<float>(i);
             out[index] += v * (table[i] + t * (table[i + 1] - table[i]));
             hit = true;

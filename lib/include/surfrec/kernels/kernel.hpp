@@ -2,6 +2,7 @@
 /// \file
 /// \brief SPH smoothing kernels and the precomputed tables the hot loops evaluate.
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -38,14 +39,14 @@ class KernelTable {
   float value(float r2) const {
     if (r2 >= support_squared_) return 0.0f;
     const float x = r2 * inverse_step_;
-    const auto i = static_cast<std::size_t>(x);
+    const auto i = static_cast<std::int32_t>(x);  // 32-bit: one instruction each way
     const float t = x - static_cast<float>(i);
     return values_[i] + t * (values_[i + 1] - values_[i]);
   }
   /// \brief W(r) for r² known to be below H² (no range check).
   float value_within_support(float r2) const {
     const float x = r2 * inverse_step_;
-    const auto i = static_cast<std::size_t>(x);
+    const auto i = static_cast<std::int32_t>(x);  // 32-bit: one instruction each way
     const float t = x - static_cast<float>(i);
     return values_[i] + t * (values_[i + 1] - values_[i]);
   }
@@ -53,7 +54,7 @@ class KernelTable {
   float gradient_factor(float r2) const {
     if (r2 >= support_squared_) return 0.0f;
     const float x = r2 * inverse_step_;
-    const auto i = static_cast<std::size_t>(x);
+    const auto i = static_cast<std::int32_t>(x);  // 32-bit: one instruction each way
     const float t = x - static_cast<float>(i);
     return gradients_[i] + t * (gradients_[i + 1] - gradients_[i]);
   }
