@@ -1,0 +1,11 @@
+# surfrec-viewer: the GL-free application core, the 3D view layer, the renderer and the ImGui front end.
+add_subdirectory(core)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/view/CMakeLists.txt)
+  add_subdirectory(view)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt)
+  add_subdirectory(render)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/app/CMakeLists.txt AND TARGET surfrec_viewer_render AND TARGET surfrec_viewer_view)
+  add_subdirectory(app)
+endif()

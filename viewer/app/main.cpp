@@ -1,0 +1,390 @@
+// surfrec-viewer: GLFW window, input handling and the frame loop around the viewer core.
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <optional>
+
+#include "backends/imgui_impl_glfw.h"
+#include "backends/imgui_impl_opengl3.h"
+#include "imgui.h"
+#include "render/scene_renderer.hpp"
+#include "surfrec/core/error.hpp"
+#include "surfrec/core/platform.hpp"
+#include "surfrec/io/file_util.hpp"
+#include "view/color_map.hpp"
+#include "viewer_options.hpp"
+#include "viewer_ui.hpp"
+
+namespace sv = surfrec::viewer;
+namespace fs = std::filesystem;
+
+namespace {
+
+// Mouse drag state, fed by the GLFW callbacks.
+struct Input {
+  sv::ViewerUi* ui = nullptr;
+  bool orbiting = false, panning = false;
+  double last_x = 0, last_y = 0;
+};
+
+Input& input_of(GLFWwindow* window) { return *static_cast<Input*>(glfwGetWindowUserPointer(window)); }
+
+void on_mouse_button(GLFWwindow* window, int button, int action, int mods) {
+  Input& in = input_of(window);
+  if (action == GLFW_PRESS) {
+    if (ImGui::GetIO().WantCaptureMouse) return;
+    glfwGetCursorPos(window, &in.last_x, &in.last_y);
+    if (button == GLFW_MOUSE_BUTTON_LEFT && !(mods & GLFW_MOD_SHIFT)) in.orbiting = true;
+    if (button == GLFW_MOUSE_BUTTON_RIGHT || button == GLFW_MOUSE_BUTTON_MIDDLE ||
+        (button == GLFW_MOUSE_BUTTON_LEFT && (mods & GLFW_MOD_SHIFT)))
+      in.panning = true;
+  } else if (action == GLFW_RELEASE) {
+    in.orbiting = in.panning = false;
+  }
+}
+
+void on_cursor(GLFWwindow* window, double x, double y) {
+  Input& in = input_of(window);
+  const float dx = static_cast<float>(x - in.last_x), dy = static_cast<float>(y - in.last_y);
+  in.last_x = x;
+  in.last_y = y;
+  if (in.orbiting) in.ui->camera.orbit(dx, dy);
+  if (in.panning) {
+    int w = 0, h = 0;
+    glfwGetWindowSize(window, &w, &h);
+    in.ui->camera.pan(dx, dy, h);
+  }
+}
+
+void on_scroll(GLFWwindow* window, double /*x*/, double y) {
+  if (ImGui::GetIO().WantCaptureMouse) return;
+  input_of(window).ui->camera.zoom(static_cast<float>(y));
+}
+
+void on_key(GLFWwindow* window, int key, int /*scancode*/, int action, int /*mods*/) {
+  if (action == GLFW_RELEASE || ImGui::GetIO().WantCaptureKeyboard) return;
+  sv::ViewerUi& ui = *input_of(window).ui;
+  sv::DisplayOptions& d = ui.app.display();
+  const bool press = action == GLFW_PRESS;
+  switch (key) {
+    case GLFW_KEY_LEFT: ui.camera.key_orbit(-5.f, 0.f); break;
+    case GLFW_KEY_RIGHT: ui.camera.key_orbit(5.f, 0.f); break;
+    case GLFW_KEY_UP: ui.camera.key_orbit(0.f, 5.f); break;
+    case GLFW_KEY_DOWN: ui.camera.key_orbit(0.f, -5.f); break;
+    case GLFW_KEY_EQUAL:
+    case GLFW_KEY_KP_ADD: ui.camera.zoom(1.f); break;
+    case GLFW_KEY_MINUS:
+    case GLFW_KEY_KP_SUBTRACT: ui.camera.zoom(-1.f); break;
+    case GLFW_KEY_PAGE_UP: ui.app.step_frame(-1); break;
+    case GLFW_KEY_PAGE_DOWN: ui.app.step_frame(1); break;
+    default: break;
+  }
+  if (!press) return;  // the toggles do not auto-repeat
+  switch (key) {
+    case GLFW_KEY_W: d.wireframe = !d.wireframe; break;
+    case GLFW_KEY_F: d.flat_shading = !d.flat_shading; break;
+    case GLFW_KEY_M: d.show_mesh = !d.show_mesh; break;
+    case GLFW_KEY_R: ui.camera.reset(); break;
+    case GLFW_KEY_P: d.particles = static_cast<sv::ParticleMode>((static_cast<int>(d.particles) + 1) % 3); break;
+    case GLFW_KEY_SPACE: ui.app.rerun(); break;
+    case GLFW_KEY_ESCAPE: ui.app.cancel(); break;
+    case GLFW_KEY_H: ui.show_ui = !ui.show_ui; break;
+    default: break;
+  }
+}
+
+void on_drop(GLFWwindow* window, int count, const char** paths) {
+  if (count > 0) sv::handle_drop(*input_of(window).ui, fs::u8path(paths[0]));
+}
+
+void on_glfw_error(int code, const char* text) { std::fprintf(stderr, "surfrec-viewer: GLFW error %d: %s\n", code, text); }
+
+// Hands a new result and the colour attribute to the renderer.
+void sync_renderer(sv::ViewerUi& ui, sv::SceneRenderer& renderer) {
+  const auto r = ui.app.current();
+  if (!r) return;
+  sv::DisplayOptions& d = ui.app.display();
+  const bool new_result = r->id != ui.shown_result_id;
+  if (new_result) {
+    renderer.set_mesh(r->mesh);
+    ui.color_attributes.clear();
+    if (r->particles) ui.color_attributes = sv::colorable_attributes(*r->particles);
+    if (!r->densities.empty()) ui.color_attributes.push_back("density (SPH)");
+  }
+  const std::string key = std::to_string(r->id) + "/" + d.color_attribute;
+  if (key != ui.shown_color_key) {
+    ui.particle_values.clear();
+    if (r->particles) {
+      if (d.color_attribute == "density (SPH)" && r->densities.size() == r->particles->size()) {
+        ui.particle_values = r->densities;
+      } else {
+        try {
+          ui.particle_values = sv::particle_scalar(*r->particles, d.color_attribute);
+        } catch (const std::exception&) {
+          if (!ui.color_attributes.empty() && d.color_attribute != ui.color_attributes.front()) {
+            d.color_attribute = ui.color_attributes.front();
+            ui.particle_values = sv::particle_scalar(*r->particles, d.color_attribute);
+          }
+        }
+      }
+    }
+    renderer.set_particles(r->particles, ui.particle_values);
+    ui.shown_color_key = key;
+  }
+  if (d.auto_range && !ui.particle_values.empty()) {
+    const auto [lo, hi] = sv::finite_range(ui.particle_values);
+    d.range_min = lo;
+    d.range_max = hi;
+  }
+  if (new_result) {
+    ui.shown_result_id = r->id;
+    if (!ui.camera_fitted) ui.fit_camera();
+  }
+}
+
+class CameraLog {
+ public:
+  explicit CameraLog(const std::string& path) {
+    if (!path.empty()) out_.open(path, std::ios::app);
+  }
+  bool ok() const { return out_.is_open() && out_.good(); }
+  void record(const sv::ViewerUi& ui) {
+    if (!out_.is_open()) return;
+    nlohmann::json j = sv::to_json(ui.camera.state());
+    const auto& d = ui.app.display();
+    j["wireframe"] = d.wireframe;
+    j["flat"] = d.flat_shading;
+    j["particles"] = static_cast<int>(d.particles);
+    j["show_mesh"] = d.show_mesh;
+    const std::string line = j.dump();
+    if (line == last_) return;
+    last_ = line;
+    out_ << line << std::endl;
+  }
+
+ private:
+  std::ofstream out_;
+  std::string last_;
+};
+
+fs::path default_surfrec_binary() {
+  const fs::path self = surfrec::platform::executable_path();
+  std::error_code ec;
+  for (const char* name : {"surfrec", "surfrec.exe"}) {
+    const fs::path sibling = self.parent_path() / name;
+    if (!self.empty() && fs::exists(sibling, ec)) return sibling;
+  }
+#ifdef SURFREC_CLI_PATH
+  if (fs::exists(SURFREC_CLI_PATH, ec)) return SURFREC_CLI_PATH;
+#endif
+  return "surfrec";
+}
+
+int run(const sv::ViewerOptions& o) {
+  const bool screenshot_mode = !o.screenshot.empty();
+  sv::Application app;
+  sv::ViewerUi ui(app);
+  ui.show_ui = !o.no_ui;
+  app.surfrec_executable = default_surfrec_binary();
+  sv::DisplayOptions& d = app.display();
+  d.wireframe = o.wireframe;
+  d.flat_shading = o.flat;
+  d.show_mesh = !o.hide_mesh;
+  d.opacity = o.opacity;
+  d.particles = o.particles == "spheres" ? sv::ParticleMode::spheres
+                : o.particles == "gaussians" ? sv::ParticleMode::gaussians
+                                             : sv::ParticleMode::hidden;
+  if (!o.color_by.empty()) d.color_attribute = o.color_by;
+
+  if (!o.config.empty()) {
+    ui.config_field = o.config;
+    if (!app.load_config(o.config) && screenshot_mode) {
+      std::fprintf(stderr, "surfrec-viewer: error: %s\n", app.config().error().c_str());
+      return 2;
+    }
+  } else {
+    ui.config_field = "surfrec_viewer_config.json";
+  }
+  if (!o.folder.empty()) {
+    ui.folder_field = o.folder;
+    if (!app.open_folder(o.folder) && screenshot_mode) {
+      std::fprintf(stderr, "surfrec-viewer: error: %s\n", app.folder().error().c_str());
+      return 2;
+    }
+    ui.browser.folder = o.folder;
+  } else if (screenshot_mode) {
+    std::fprintf(stderr, "surfrec-viewer: error: --screenshot needs a simulation folder\n");
+    return 2;
+  }
+  if (o.frame && !app.select_frame(*o.frame) && screenshot_mode) {
+    std::fprintf(stderr, "surfrec-viewer: error: %s\n", app.folder().error().c_str());
+    return 2;
+  }
+  if (screenshot_mode) app.rerun();  // no debounce: start at once
+  ui.screenshot_field = screenshot_mode ? o.screenshot : "surfrec_viewer_screenshot.png";
+  std::optional<sv::CameraState> initial_camera;
+  if (!o.camera.empty()) {
+    try {
+      initial_camera = sv::camera_state_from_json(nlohmann::json::parse(o.camera));
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "surfrec-viewer: error: --camera: %s\n", e.what());
+      return 2;
+    }
+  }
+
+  glfwSetErrorCallback(on_glfw_error);
+  if (!glfwInit()) {
+    std::fprintf(stderr, "surfrec-viewer: error: cannot initialise GLFW (no display?)\n");
+    return 1;
+  }
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
+  glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
+  glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
+  GLFWwindow* window = glfwCreateWindow(o.width, o.height, "surfrec-viewer", nullptr, nullptr);
+  if (!window) {
+    std::fprintf(stderr, "surfrec-viewer: error: cannot create an OpenGL 3.3 core window\n");
+    glfwTerminate();
+    return 1;
+  }
+  glfwMakeContextCurrent(window);
+  glfwSwapInterval(screenshot_mode ? 0 : 1);
+
+  Input input;
+  input.ui = &ui;
+  glfwSetWindowUserPointer(window, &input);
+  // Our callbacks first: the ImGui backend installed afterwards calls them before its own.
+  glfwSetMouseButtonCallback(window, on_mouse_button);
+  glfwSetCursorPosCallback(window, on_cursor);
+  glfwSetScrollCallback(window, on_scroll);
+  glfwSetKeyCallback(window, on_key);
+  glfwSetDropCallback(window, on_drop);
+
+  IMGUI_CHECKVERSION();
+  ImGui::CreateContext();
+  ImGui::GetIO().IniFilename = nullptr;
+  ImGui::StyleColorsDark();
+  ImGui_ImplGlfw_InitForOpenGL(window, true);
+  ImGui_ImplOpenGL3_Init("#version 330 core");
+
+  int exit_code = 0;
+  {
+    std::optional<sv::SceneRenderer> renderer;
+    try {
+      renderer.emplace();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "surfrec-viewer: error: %s\n", e.what());
+      exit_code = 1;
+    }
+    CameraLog camera_log(o.camera_log);
+    if (!o.camera_log.empty() && !camera_log.ok()) app.post(sv::Message::Level::error, "cannot write the camera log " + o.camera_log);
+    const auto start = std::chrono::steady_clock::now();
+    int ready_frames = 0;
+    bool camera_applied = false;
+    while (renderer && !glfwWindowShouldClose(window)) {
+      if (screenshot_mode) glfwPollEvents();
+      else glfwWaitEventsTimeout(1.0 / 30.0);
+      app.update();
+      sync_renderer(ui, *renderer);
+      if (initial_camera && ui.camera_fitted && !camera_applied) {
+        ui.camera.set_state(*initial_camera);
+        camera_applied = true;
+      }
+      if (ui.fit_requested) {
+        ui.fit_camera();
+        ui.fit_requested = false;
+      }
+      ui.uploading = !renderer->upload_step();
+      ui.upload_fraction = renderer->upload_fraction();
+
+      int fb_width = 0, fb_height = 0;
+      glfwGetFramebufferSize(window, &fb_width, &fb_height);
+      ImGui_ImplOpenGL3_NewFrame();
+      ImGui_ImplGlfw_NewFrame();
+      ImGui::NewFrame();
+      if (ui.show_ui) sv::draw_panels(ui);
+      ImGui::Render();
+
+      sv::MeshStyle mesh_style;
+      mesh_style.visible = d.show_mesh;
+      mesh_style.wireframe = d.wireframe;
+      mesh_style.flat_shading = d.flat_shading;
+      mesh_style.opacity = d.opacity;
+      sv::ParticleDisplay particles;
+      particles.style = d.particles == sv::ParticleMode::spheres     ? sv::ParticleStyle::spheres
+                        : d.particles == sv::ParticleMode::gaussians ? sv::ParticleStyle::gaussians
+                                                                     : sv::ParticleStyle::hidden;
+      const auto radius = app.config().get("particle_radius");
+      particles.radius = radius.is_number() ? radius.get<float>() * d.particle_scale : 0.f;
+      particles.color_map = d.color_map;
+      particles.range_min = d.range_min;
+      particles.range_max = d.range_max > d.range_min ? d.range_max : d.range_min + 1e-6f;
+      renderer->render(ui.camera, mesh_style, particles, fb_width, fb_height, glm::vec3(0.12f, 0.12f, 0.14f));
+      ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+      camera_log.record(ui);
+
+      if (ui.screenshot_requested) {
+        ui.screenshot_requested = false;
+        try {
+          sv::write_framebuffer_png(ui.screenshot_field, fb_width, fb_height);
+          app.post(sv::Message::Level::info, "screenshot written to " + ui.screenshot_field);
+        } catch (const std::exception& e) {
+          app.post(sv::Message::Level::error, e.what());
+        }
+      }
+
+      if (screenshot_mode) {
+        const auto last = app.last_finished();
+        const bool idle = app.job().state() == sv::ReconstructionJob::State::idle;
+        if (idle && last && last->status != sv::ReconstructionResult::Status::done) {
+          std::fprintf(stderr, "surfrec-viewer: error: %s\n", last->error.c_str());
+          exit_code = 2;
+          break;
+        }
+        const bool shown = idle && app.current() && app.current()->id == ui.shown_result_id && !ui.uploading;
+        ready_frames = shown ? ready_frames + 1 : 0;
+        if (ready_frames >= 3) {  // a couple of complete frames, then this one is written
+          try {
+            sv::write_framebuffer_png(o.screenshot, fb_width, fb_height);
+            std::printf("screenshot  %s (%dx%d)\n", o.screenshot.c_str(), fb_width, fb_height);
+          } catch (const std::exception& e) {
+            std::fprintf(stderr, "surfrec-viewer: error: %s\n", e.what());
+            exit_code = 2;
+          }
+          break;
+        }
+        if (std::chrono::steady_clock::now() - start > std::chrono::duration<double>(o.timeout_seconds)) {
+          std::fprintf(stderr, "surfrec-viewer: error: timed out after %.0f s waiting for the reconstruction\n",
+                       o.timeout_seconds);
+          exit_code = 3;
+          break;
+        }
+      }
+      glfwSwapBuffers(window);
+    }
+    app.cancel();
+  }
+  ImGui_ImplOpenGL3_Shutdown();
+  ImGui_ImplGlfw_Shutdown();
+  ImGui::DestroyContext();
+  glfwDestroyWindow(window);
+  glfwTerminate();
+  return exit_code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  sv::ViewerOptions options;
+  if (const auto code = sv::parse_viewer_options(argc, argv, options)) return *code;
+  try {
+    return run(options);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "surfrec-viewer: error: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,61 @@
+#pragma once
+// State of the ImGui front end that is not application state: text fields being typed, the
+// folder browser, the camera and what was last handed to the renderer.
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/application.hpp"
+#include "core/folder_model.hpp"
+#include "view/camera.hpp"
+
+namespace surfrec::viewer {
+
+class SceneRenderer;
+
+// The ImGui folder browser's state.
+struct FolderBrowser {
+  bool open = false;
+  std::filesystem::path folder;
+  DirectoryListing listing;
+  std::vector<std::size_t> frame_counts;  // per sub-folder, computed when the listing changes
+  void show(const std::filesystem::path& dir);
+};
+
+struct ViewerUi {
+  explicit ViewerUi(Application& application) : app(application) {}
+  Application& app;
+  Camera camera;
+  bool camera_fitted = false;
+  bool show_ui = true;
+
+  // Text fields.
+  std::string folder_field, config_field, screenshot_field;
+  std::string modules_field;  // cluster modules, comma separated
+  FolderBrowser browser;
+
+  // What the renderer holds.
+  std::uint64_t shown_result_id = 0;
+  std::string shown_color_key;
+  std::vector<float> particle_values;
+  std::vector<std::string> color_attributes;  // offered in the combo
+  bool uploading = false;
+  float upload_fraction = 1.f;
+
+  // Requests from the panels, handled by the main loop after drawing.
+  bool screenshot_requested = false;
+  bool fit_requested = false;
+
+  // Fits the camera to the shown mesh (or the particles when there is no mesh).
+  void fit_camera();
+};
+
+// Draws every panel of the window.
+void draw_panels(ViewerUi& ui);
+// Handles a dropped path: a folder opens, a .json loads, a particle file opens its folder at that frame.
+void handle_drop(ViewerUi& ui, const std::filesystem::path& path);
+
+}  // namespace surfrec::viewer
