@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <unordered_map>
@@ -123,24 +124,52 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
     return s[static_cast<std::size_t>(((z + 1) * G + (y + 1)) * G + (x + 1))];
   };
 
+  // Per-thread scratch of pass 1: the gathered samples and their sign rows.
+  struct Scratch {
+    std::vector<float> samples;
+    std::vector<std::uint64_t> low, high;
+  };
+
   // Pass 1: vertices on the crossing edges each block owns (edges starting in the block).
   ctx.begin_stage("extraction", static_cast<std::uint64_t>(n_blocks));
   ctx.begin_stage("extraction", static_cast<std::uint64_t>(2 * n_blocks));
   std::atomic<std::size_t> surface_blocks{0};
   surfrec::detail::parallel_for(
-      n_blocks, ctx, [] { return std::vector<float>(); },  // scratch reused while blocks hold no surface
-      [&](std::vector<float>& scratch, std::int64_t b) {
+      n_blocks, ctx, [] { return Scratch(); },  // reused while blocks hold no surface
+      [&](Scratch& scratch_rows, std::int64_t b) {
+      std::vector<float>& scratch = scratch_rows.samples;
+      auto& rows = scratch_rows;
       Work& w = work[static_cast<std::size_t>(b)];
       const BlockCoord coord = SparseGrid::coord_from_key(keys[static_cast<std::size_t>(b)]);
       if (covering_state(coord) != 2) return;
       gather(coord, scratch);
-      bool any_in = false, any_out = false;
-      for (int z = 0; z <= B && !(any_in && any_out); ++z)
-        for (int y = 0; y <= B; ++y)
-          for (int x = 0; x <= B; ++x) (sample(scratch, x, y, z) > 0 ? any_in : any_out) = true;
-      if (!(any_in && any_out)) return;
-      surface_blocks.fetch_add(1, std::memory_order_relaxed);
       const std::vector<float>& samples = scratch;
+      // Signs as bit rows: for each (y, z) in 0 … B, bit x of `low` is "Φ > 0 at x" for x < B and
+      // `high` holds x = B. Crossing edges and cells are then found a row at a time, and only
+      // those are visited.
+      const int R = B + 1;
+      rows.low.assign(static_cast<std::size_t>(R) * R, 0);
+      rows.high.assign(static_cast<std::size_t>(R) * R, 0);
+      std::uint64_t any_in = 0, all_in = ~std::uint64_t{0};
+      const std::uint64_t full = B == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << B) - 1;
+      for (int z = 0; z <= B; ++z)
+        for (int y = 0; y <= B; ++y) {
+          std::uint64_t bits = 0;
+          for (int x = 0; x < B; ++x) bits |= std::uint64_t{sample(samples, x, y, z) > 0} << x;
+          const std::uint64_t last = sample(samples, B, y, z) > 0 ? 1 : 0;
+          rows.low[static_cast<std::size_t>(z * R + y)] = bits;
+          rows.high[static_cast<std::size_t>(z * R + y)] = last;
+          any_in |= bits | last;
+          all_in &= (bits == full && last) ? ~std::uint64_t{0} : 0;
+        }
+      if (!any_in || all_in) return;
+      // Row (y, z) seen from x + 1: bit x is the sign at x + 1.
+      auto low_at = [&](int y, int z) { return rows.low[static_cast<std::size_t>(z * R + y)]; };
+      auto next_at = [&](int y, int z) {
+        const auto row = static_cast<std::size_t>(z * R + y);
+        return (rows.low[row] >> 1) | (rows.high[row] << (B - 1));
+      };
+      surface_blocks.fetch_add(1, std::memory_order_relaxed);
       w.positions.reserve(static_cast<std::size_t>(4 * B * B));
       w.normals.reserve(static_cast<std::size_t>(4 * B * B));
       w.edge_ids.reserve(static_cast<std::size_t>(4 * B * B));
@@ -150,14 +179,24 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
                      (sample(samples, x, y + 1, z) - sample(samples, x, y - 1, z)) * inv,
                      (sample(samples, x, y, z + 1) - sample(samples, x, y, z - 1)) * inv};
       };
+      std::uint64_t crossing[D];
       for (int z = 0; z < B; ++z)
-        for (int y = 0; y < B; ++y)
-          for (int x = 0; x < B; ++x) {
+        for (int y = 0; y < B; ++y) {
+          const std::uint64_t here = low_at(y, z);
+          std::uint64_t any = 0;
+          for (int d = 0; d < D; ++d) {
+            const auto& o = Polygonizer::kOffsets[static_cast<std::size_t>(d)];
+            crossing[d] = here ^ (o[0] ? next_at(y + o[1], z + o[2]) : low_at(y + o[1], z + o[2]));
+            any |= crossing[d];
+          }
+          // Ascending x, then direction: the order of the edge ids the second pass searches.
+          for (std::uint64_t bits = any; bits; bits &= bits - 1) {
+            const int x = std::countr_zero(bits);
             const float a = sample(samples, x, y, z);
             for (int d = 0; d < D; ++d) {
+              if (!((crossing[d] >> x) & 1)) continue;
               const auto& o = Polygonizer::kOffsets[static_cast<std::size_t>(d)];
               const float v = sample(samples, x + o[0], y + o[1], z + o[2]);
-              if ((a > 0) == (v > 0)) continue;
               // α = Φa/(Φa − Φb); kept off the end points so vertices never coincide.
               const double alpha = std::clamp(static_cast<double>(a) / (static_cast<double>(a) - v), 1e-5, 1.0 - 1e-5);
               const double gx = static_cast<double>(coord[0]) * B + x, gy = static_cast<double>(coord[1]) * B + y,
@@ -170,18 +209,24 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
               w.normals.push_back(normalized((ga * (1 - t) + gb * t) * -1.0f));
             }
           }
+        }
       float v[8];
       for (int z = 0; z < B; ++z)
-        for (int y = 0; y < B; ++y)
-          for (int x = 0; x < B; ++x) {
-            int inside = 0;
-            for (int k = 0; k < 8; ++k) {
-              v[k] = sample(samples, x + (k & 1), y + ((k >> 1) & 1), z + ((k >> 2) & 1));
-              inside += v[k] > 0;
-            }
-            if (inside == 0 || inside == 8) continue;
+        for (int y = 0; y < B; ++y) {
+          // Corner k of cell x is at (x + (k & 1), y + (k >> 1 & 1), z + (k >> 2 & 1)).
+          std::uint64_t inside = ~std::uint64_t{0}, outside = ~std::uint64_t{0};
+          for (int k = 0; k < 8; k += 2) {
+            const int cy = y + ((k >> 1) & 1), cz = z + ((k >> 2) & 1);
+            const std::uint64_t l = low_at(cy, cz), n = next_at(cy, cz);
+            inside &= l & n;
+            outside &= ~l & ~n;
+          }
+          for (std::uint64_t bits = ~(inside | outside) & full; bits; bits &= bits - 1) {
+            const int x = std::countr_zero(bits);
+            for (int k = 0; k < 8; ++k) v[k] = sample(samples, x + (k & 1), y + ((k >> 1) & 1), z + ((k >> 2) & 1));
             w.cells.push_back({static_cast<std::uint32_t>((z * B + y) * B + x), polygonizer.cell_index(v)});
           }
+        }
       }, 8);
 
   std::uint32_t total_vertices = 0;
