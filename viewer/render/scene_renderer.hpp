@@ -12,9 +12,9 @@
 
 #include <glm/glm.hpp>
 
-#include "view/camera.hpp"
 #include "surfrec/core/particle_set.hpp"
 #include "surfrec/core/triangle_mesh.hpp"
+#include "view/camera.hpp"
 
 namespace surfrec::viewer {
 

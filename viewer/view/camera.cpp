@@ -11,7 +11,9 @@
 namespace surfrec::viewer {
 namespace {
 
-glm::vec3 to_glm(const surfrec::Vec3f& v) { return {v.x, v.y, v.z}; }
+glm::vec3 to_glm(const surfrec::Vec3f& v) {
+  return {v.x, v.y, v.z};
+}
 
 float wrap_degrees(float degrees) {
   float wrapped = std::fmod(degrees + 180.f, 360.f);
@@ -19,7 +21,9 @@ float wrap_degrees(float degrees) {
   return wrapped - 180.f;
 }
 
-bool finite(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+bool finite(const glm::vec3& v) {
+  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
 
 // Smallest distance allowed, relative to the scene size, and absolutely.
 constexpr float kMinDistanceFraction = 1e-4f;
@@ -86,7 +90,9 @@ void Camera::zoom(float wheel_steps) {
   set_state(s);
 }
 
-void Camera::fit(const surfrec::Vec3f& lo, const surfrec::Vec3f& hi) { fit(lo, hi, 1.f); }
+void Camera::fit(const surfrec::Vec3f& lo, const surfrec::Vec3f& hi) {
+  fit(lo, hi, 1.f);
+}
 
 void Camera::fit(const surfrec::Vec3f& lo, const surfrec::Vec3f& hi, float min_aspect) {
   glm::vec3 a = to_glm(lo), b = to_glm(hi);
@@ -117,7 +123,9 @@ void Camera::fit(const surfrec::Vec3f& lo, const surfrec::Vec3f& hi, float min_a
   fitted_state_.distance = distance_for(fitted_state_.fov_degrees);
 }
 
-void Camera::reset() { set_state(has_fit_ ? fitted_state_ : CameraState{}); }
+void Camera::reset() {
+  set_state(has_fit_ ? fitted_state_ : CameraState{});
+}
 
 glm::vec3 Camera::forward() const {
   const float yaw = glm::radians(state_.yaw_degrees);
@@ -127,7 +135,9 @@ glm::vec3 Camera::forward() const {
   return -to_eye;
 }
 
-glm::vec3 Camera::eye() const { return state_.target - state_.distance * forward(); }
+glm::vec3 Camera::eye() const {
+  return state_.target - state_.distance * forward();
+}
 
 glm::mat4 Camera::view_matrix() const {
   return glm::lookAt(eye(), state_.target, glm::vec3(0.f, 1.f, 0.f));
@@ -163,7 +173,8 @@ namespace {
 float finite_number(const nlohmann::json& value, const std::string& pointer) {
   if (!value.is_number()) throw ConfigError(pointer, "must be a number, got " + value.dump());
   const double d = value.get<double>();
-  if (!std::isfinite(d) || std::abs(d) > 1e30) throw ConfigError(pointer, "must be a finite number, got " + value.dump());
+  if (!std::isfinite(d) || std::abs(d) > 1e30)
+    throw ConfigError(pointer, "must be a finite number, got " + value.dump());
   return static_cast<float>(d);
 }
 
@@ -184,7 +195,8 @@ CameraState camera_state_from_json(const nlohmann::json& j) {
   const nlohmann::json& target = j.at("target");
   if (!target.is_array() || target.size() != 3)
     throw ConfigError("/target", "must be an array of three numbers [x, y, z], got " + target.dump());
-  for (int i = 0; i < 3; ++i) s.target[i] = finite_number(target[static_cast<std::size_t>(i)], "/target/" + std::to_string(i));
+  for (int i = 0; i < 3; ++i)
+    s.target[i] = finite_number(target[static_cast<std::size_t>(i)], "/target/" + std::to_string(i));
   s.distance = finite_number(j.at("distance"), "/distance");
   if (!(s.distance > 0.f)) throw ConfigError("/distance", "must be greater than 0, got " + j.at("distance").dump());
   s.yaw_degrees = finite_number(j.at("yaw"), "/yaw");

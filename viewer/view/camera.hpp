@@ -20,7 +20,7 @@ struct CameraState {
   float distance = 1.f;        ///< eye to target (world units, > 0)
   float yaw_degrees = 30.f;    ///< around +Y; kept in [-180, 180)
   float pitch_degrees = 20.f;  ///< elevation, clamped to [-Camera::max_pitch_degrees, Camera::max_pitch_degrees]
-  float fov_degrees = 45.f;    ///< vertical field of view, clamped to [Camera::min_fov_degrees, Camera::max_fov_degrees]
+  float fov_degrees = 45.f;  ///< vertical field of view, clamped to [Camera::min_fov_degrees, Camera::max_fov_degrees]
 };
 
 /// \brief Orbit/pan/zoom camera around a target point with +Y up.

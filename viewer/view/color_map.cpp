@@ -19,15 +19,24 @@ const std::vector<ColorMap>& all_maps() {
   static const std::vector<ColorMap> maps = {
       // Diverging: saturated blue, a light neutral grey in the middle, saturated red.
       {"cool_warm",
-       {{0.24f, 0.32f, 0.78f}, {0.52f, 0.63f, 0.93f}, {0.87f, 0.87f, 0.87f}, {0.94f, 0.58f, 0.46f},
+       {{0.24f, 0.32f, 0.78f},
+        {0.52f, 0.63f, 0.93f},
+        {0.87f, 0.87f, 0.87f},
+        {0.94f, 0.58f, 0.46f},
         {0.72f, 0.06f, 0.16f}}},
       // Black body like: black, dark red, orange, yellow, white.
       {"heat",
-       {{0.00f, 0.00f, 0.00f}, {0.55f, 0.05f, 0.00f}, {0.90f, 0.35f, 0.00f}, {1.00f, 0.80f, 0.15f},
+       {{0.00f, 0.00f, 0.00f},
+        {0.55f, 0.05f, 0.00f},
+        {0.90f, 0.35f, 0.00f},
+        {1.00f, 0.80f, 0.15f},
         {1.00f, 1.00f, 1.00f}}},
       // Sequential with steadily rising luminance: deep blue, blue, teal, green, yellow.
       {"blue_green_yellow",
-       {{0.15f, 0.10f, 0.35f}, {0.15f, 0.35f, 0.60f}, {0.10f, 0.58f, 0.55f}, {0.40f, 0.75f, 0.35f},
+       {{0.15f, 0.10f, 0.35f},
+        {0.15f, 0.35f, 0.60f},
+        {0.10f, 0.58f, 0.55f},
+        {0.40f, 0.75f, 0.35f},
         {0.98f, 0.90f, 0.20f}}},
       {"gray", {{0.f, 0.f, 0.f}, {1.f, 1.f, 1.f}}},
   };
@@ -76,7 +85,9 @@ std::vector<std::string> color_map_names() {
   return names;
 }
 
-glm::vec3 color_map_value(const std::string& name, float t) { return sample(find_map(name), t); }
+glm::vec3 color_map_value(const std::string& name, float t) {
+  return sample(find_map(name), t);
+}
 
 std::vector<std::array<std::uint8_t, 3>> color_map_table(const std::string& name) {
   const ColorMap& map = find_map(name);
@@ -90,7 +101,9 @@ std::vector<std::array<std::uint8_t, 3>> color_map_table(const std::string& name
   return table;
 }
 
-float luminance(const glm::vec3& rgb) { return 0.2126f * rgb.r + 0.7152f * rgb.g + 0.0722f * rgb.b; }
+float luminance(const glm::vec3& rgb) {
+  return 0.2126f * rgb.r + 0.7152f * rgb.g + 0.0722f * rgb.b;
+}
 
 std::vector<std::string> colorable_attributes(const surfrec::ParticleSet& particles) {
   std::vector<std::string> names;
