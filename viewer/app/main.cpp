@@ -2,6 +2,7 @@
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -285,7 +286,17 @@ int run(const sv::ViewerOptions& o) {
     const auto start = std::chrono::steady_clock::now();
     int ready_frames = 0;
     bool camera_applied = false;
+    // Screenshot mode reports how the UI frames went while the mesh was uploaded.
+    int upload_frames = 0;
+    double longest_upload_frame = 0;
+    auto frame_start = std::chrono::steady_clock::now();
     while (renderer && !glfwWindowShouldClose(window)) {
+      const auto now = std::chrono::steady_clock::now();
+      if (ui.uploading) {
+        ++upload_frames;
+        longest_upload_frame = std::max(longest_upload_frame, std::chrono::duration<double>(now - frame_start).count());
+      }
+      frame_start = now;
       if (screenshot_mode) glfwPollEvents();
       else glfwWaitEventsTimeout(1.0 / 30.0);
       app.update();
@@ -351,6 +362,9 @@ int run(const sv::ViewerOptions& o) {
           try {
             sv::write_framebuffer_png(o.screenshot, fb_width, fb_height);
             std::printf("screenshot  %s (%dx%d)\n", o.screenshot.c_str(), fb_width, fb_height);
+            if (const auto r = app.current(); r && r->mesh)
+              std::printf("upload      %zu triangles in %d UI frames, longest frame %.0f ms\n", r->mesh->triangle_count(),
+                          upload_frames, 1000 * longest_upload_frame);
           } catch (const std::exception& e) {
             std::fprintf(stderr, "surfrec-viewer: error: %s\n", e.what());
             exit_code = 2;

@@ -80,14 +80,38 @@ void param_editor(ConfigModel& config, const std::string& path, const config::Pa
   } else if (info.kind == "choice") {
     std::string s = value.is_string() ? value.get<std::string>() : "";
     if (combo(label.c_str(), s, info.choices)) config.set(path, s);
+  } else if (info.kind == "string_list") {
+    // Comma-separated names, committed with Enter; the "all" word alone stands for every name.
+    std::string text;
+    if (value.is_string()) text = value.get<std::string>();
+    if (value.is_array())
+      for (const auto& name : value) text += (text.empty() ? "" : ", ") + (name.is_string() ? name.get<std::string>() : name.dump());
+    if (ImGui::InputText(label.c_str(), &text, ImGuiInputTextFlags_EnterReturnsTrue)) {
+      json list = json::array();
+      std::stringstream in(text);
+      std::string name;
+      while (std::getline(in, name, ',')) {
+        const auto first = name.find_first_not_of(' '), last = name.find_last_not_of(' ');
+        if (first != std::string::npos) list.push_back(name.substr(first, last - first + 1));
+      }
+      if (list.size() == 1 && !info.all_value.empty() && list[0] == info.all_value) config.set(path, info.all_value);
+      else config.set(path, list);
+    }
   } else {
     ImGui::Text("%s = %s", info.key.c_str(), value.dump().c_str());
   }
   std::string help = info.description;
   if (info.kind == "number" || info.kind == "integer") {
     std::ostringstream range;
-    range << " [" << info.min << ", " << info.max << "], default " << info.default_value.dump();
+    range << " " << (info.min_exclusive ? "(" : "[") << info.min << ", " << info.max << "], default "
+          << info.default_value.dump();
     help += range.str();
+  }
+  if (info.kind == "string_list") {
+    std::string names;
+    for (const auto& c : info.choices) names += (names.empty() ? "" : ", ") + c;
+    help += "; comma-separated" + (names.empty() ? std::string() : ", from: " + names) +
+            (info.all_value.empty() ? std::string() : "; or \"" + info.all_value + "\"") + "; Enter to apply";
   }
   help_marker(help);
 }

@@ -108,6 +108,17 @@ TEST_CASE("config model: post-processing steps can be added, moved and removed")
   CHECK(model.post_step_type(0) == types.front());
   CHECK_FALSE(model.remove_post_step(5));
   CHECK_FALSE(model.add_post_step("no_such_step"));
+
+  // Every step type with its defaults is a valid configuration, and its params are its metadata's defaults.
+  for (const auto& type : types) {
+    ConfigModel m;
+    REQUIRE(m.add_post_step(type));
+    INFO(type, ": ", m.validation().message);
+    CHECK(m.validation().ok);
+    nlohmann::json expected = nlohmann::json::object();
+    for (const auto& info : m.post_step_params_at(0)) expected[info.key] = info.default_value;
+    CHECK(m.get("postprocess.0.params") == expected);
+  }
 }
 
 TEST_CASE("config model: save and load round trip") {
