@@ -67,6 +67,9 @@ static_assert(sizeof(std::array<std::uint32_t, 3>) == 3 * sizeof(std::uint32_t),
 
 constexpr std::size_t kVec3Bytes = 3 * sizeof(float);
 constexpr std::size_t kTriangleBytes = 3 * sizeof(std::uint32_t);
+// Triangle indices go into several buffers of at most 4 MiB (one draw call each), so that no single
+// allocation is large: some drivers clear new buffers, which costs as much as filling them.
+constexpr std::size_t kTrianglesPerIndexChunk = (std::size_t(4) << 20) / kTriangleBytes;
 
 // One GL buffer, allocated once at its full size and filled slice by slice.
 struct Buffer {
@@ -89,14 +92,18 @@ struct Buffer {
 // What the GPU holds for one mesh.
 struct MeshGpu {
   GLuint vao = 0;
-  Buffer positions, normals, indices;
+  Buffer positions, normals;
+  std::vector<Buffer> index_chunks;  // triangle indices, kTrianglesPerIndexChunk triangles per buffer
+  std::vector<GLsizei> chunk_index_counts;
   GLsizei index_count = 0;
   void release() {
     if (vao != 0) glDeleteVertexArrays(1, &vao);
     vao = 0;
     positions.release();
     normals.release();
-    indices.release();
+    for (Buffer& chunk : index_chunks) chunk.release();
+    index_chunks.clear();
+    chunk_index_counts.clear();
     index_count = 0;
   }
 };
@@ -219,6 +226,7 @@ struct SceneRenderer::Impl {
   std::size_t step_particles(std::size_t budget);
   void use_color_map(const std::string& name);
   void draw_mesh(const glm::mat4& view, const glm::mat4& projection, const MeshStyle& style);
+  void draw_mesh_triangles() const;
   void draw_particles(const glm::mat4& view, const glm::mat4& projection, const ParticleDisplay& display);
 };
 
@@ -330,24 +338,31 @@ std::size_t SceneRenderer::Impl::step_mesh(std::size_t budget) {
           u.gpu.normals.write(GL_ARRAY_BUFFER, first * kVec3Bytes, count * kVec3Bytes, &u.normal_sums[first]);
         });
         break;
-      case 3:
-        if (!allocate_in_step(u.gpu.indices, GL_ELEMENT_ARRAY_BUFFER, t * kTriangleBytes, u.gpu.vao, budget, spent,
-                              u.bytes_done, [] {}))
+      case 3: {
+        const std::size_t chunk = u.cursor / kTrianglesPerIndexChunk;
+        const std::size_t chunk_first = chunk * kTrianglesPerIndexChunk;
+        const std::size_t chunk_triangles = std::min(kTrianglesPerIndexChunk, t - chunk_first);
+        if (u.gpu.index_chunks.size() <= chunk) u.gpu.index_chunks.emplace_back();
+        // Written through the copy target, so that no VAO's element binding changes meanwhile.
+        if (!allocate_in_step(u.gpu.index_chunks[chunk], GL_COPY_WRITE_BUFFER, chunk_triangles * kTriangleBytes,
+                              u.gpu.vao, budget, spent, u.bytes_done, [] {}))
           return spent;
-        done = advance(u.cursor, t, kTriangleBytes, budget - spent, [&](std::size_t first, std::size_t count) {
-          for (std::size_t i = first; i < first + count; ++i) {
-            for (std::uint32_t k : m.triangles[i]) {
-              if (k < v) continue;
-              throw InvalidInput("cannot show the mesh: triangle " + std::to_string(i) + " refers to vertex " +
-                                 std::to_string(k) + " but the mesh has " + std::to_string(v) + " vertices");
-            }
-          }
-          glBindVertexArray(u.gpu.vao);  // the element buffer binding belongs to the VAO
-          u.gpu.indices.write(GL_ELEMENT_ARRAY_BUFFER, first * kTriangleBytes, count * kTriangleBytes,
-                              &m.triangles[first]);
-          glBindVertexArray(0);
-        });
+        std::size_t local = u.cursor - chunk_first;
+        done =
+            advance(local, chunk_triangles, kTriangleBytes, budget - spent, [&](std::size_t first, std::size_t count) {
+              for (std::size_t i = chunk_first + first; i < chunk_first + first + count; ++i) {
+                for (std::uint32_t k : m.triangles[i]) {
+                  if (k < v) continue;
+                  throw InvalidInput("cannot show the mesh: triangle " + std::to_string(i) + " refers to vertex " +
+                                     std::to_string(k) + " but the mesh has " + std::to_string(v) + " vertices");
+                }
+              }
+              u.gpu.index_chunks[chunk].write(GL_COPY_WRITE_BUFFER, first * kTriangleBytes, count * kTriangleBytes,
+                                              &m.triangles[chunk_first + first]);
+            });
+        u.cursor = chunk_first + local;
         break;
+      }
     }
     spent += done;
     u.bytes_done += done;
@@ -359,8 +374,11 @@ std::size_t SceneRenderer::Impl::step_mesh(std::size_t budget) {
     }
   }
   glBindBuffer(GL_ARRAY_BUFFER, 0);
+  glBindBuffer(GL_COPY_WRITE_BUFFER, 0);
   if (u.phase == 4) {
     u.gpu.index_count = static_cast<GLsizei>(t * 3);
+    for (std::size_t first = 0; first < t; first += kTrianglesPerIndexChunk)
+      u.gpu.chunk_index_counts.push_back(static_cast<GLsizei>(3 * std::min(kTrianglesPerIndexChunk, t - first)));
     mesh.release();
     mesh = u.gpu;
     mesh_upload.reset();
@@ -438,6 +456,7 @@ bool SceneRenderer::upload_step(std::size_t byte_budget) {
     s.mesh_upload.reset();
     glBindVertexArray(0);
     glBindBuffer(GL_ARRAY_BUFFER, 0);
+    glBindBuffer(GL_COPY_WRITE_BUFFER, 0);
     throw;
   }
   return !upload_pending();
@@ -474,6 +493,13 @@ void SceneRenderer::Impl::use_color_map(const std::string& name) {
   color_texture_map = name;
 }
 
+void SceneRenderer::Impl::draw_mesh_triangles() const {
+  for (std::size_t c = 0; c < mesh.index_chunks.size(); ++c) {
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, mesh.index_chunks[c].id);
+    glDrawElements(GL_TRIANGLES, mesh.chunk_index_counts[c], GL_UNSIGNED_INT, nullptr);
+  }
+}
+
 void SceneRenderer::Impl::draw_mesh(const glm::mat4& view, const glm::mat4& projection, const MeshStyle& style) {
   glUseProgram(mesh_program);
   glUniformMatrix4fv(uniform(mesh_program, "view"), 1, GL_FALSE, glm::value_ptr(view));
@@ -492,14 +518,14 @@ void SceneRenderer::Impl::draw_mesh(const glm::mat4& view, const glm::mat4& proj
     glDepthMask(GL_FALSE);
     glEnable(GL_CULL_FACE);
     glCullFace(GL_FRONT);
-    glDrawElements(GL_TRIANGLES, mesh.index_count, GL_UNSIGNED_INT, nullptr);
+    draw_mesh_triangles();
     glCullFace(GL_BACK);
-    glDrawElements(GL_TRIANGLES, mesh.index_count, GL_UNSIGNED_INT, nullptr);
+    draw_mesh_triangles();
     glDisable(GL_CULL_FACE);
     glDepthMask(GL_TRUE);
     glDisable(GL_BLEND);
   } else {
-    glDrawElements(GL_TRIANGLES, mesh.index_count, GL_UNSIGNED_INT, nullptr);
+    draw_mesh_triangles();
   }
   glPolygonMode(GL_FRONT_AND_BACK, GL_FILL);
 }
