@@ -106,6 +106,14 @@ Run add_generate_command(CLI::App& app) {
   cmd->add_option("--frames,-n", o->frames, "number of frames")->capture_default_str()->check(CLI::Range(1, 10000));
   cmd->add_option("--seed", o->seed, "random seed")->capture_default_str();
   return [o] {
+    // The scene fills about 0.38 cubic units at a spacing of 2r: refuse before allocating for it.
+    const double estimate = 0.38 / std::pow(2 * o->radius, 3);
+    constexpr double max_particles = 50e6;
+    if (estimate > max_particles)
+      throw InvalidInput("generate: --radius " + std::to_string(o->radius) + " would make about " +
+                         std::to_string(static_cast<long long>(estimate)) + " particles per frame, more than " +
+                         std::to_string(static_cast<long long>(max_particles)) + "; use a radius of at least " +
+                         std::to_string(0.5 * std::cbrt(0.38 / max_particles)));
     std::filesystem::create_directories(o->output_dir);
     for (int f = 1; f <= o->frames; ++f) {
       const ParticleSet set = make_splash_frame(o->radius, f - 1, o->frames, o->seed);

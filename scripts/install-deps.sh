@@ -20,7 +20,7 @@ for arg in "$@"; do
   case "$arg" in
     --bench)   packages+=(libopenvdb-dev libtbb-dev time) ;;
     --windows) packages+=(g++-mingw-w64-x86-64-posix libz-mingw-w64-dev wine wine64) ;;
-    --reliability) packages+=(clang llvm libclang-rt-14-dev) ;;
+    --reliability) packages+=(clang llvm libclang-rt-14-dev libomp-14-dev) ;;
     *) echo "install-deps: unknown option $arg" >&2; exit 2 ;;
   esac
 done

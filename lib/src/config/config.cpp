@@ -1,5 +1,6 @@
 #include "surfrec/config/config.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -32,17 +33,47 @@ json default_config() {
   };
 }
 
+namespace {
+
+constexpr int kMaxJsonDepth = 64;
+constexpr std::uintmax_t kMaxConfigBytes = 16u << 20;
+
+// The deepest nesting of objects and arrays in JSON text (brackets inside strings do not count).
+// The parsed values are later copied, compared and printed recursively, so depth is bounded first.
+int json_depth(std::string_view text) {
+  int depth = 0, max_depth = 0;
+  bool in_string = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char ch = text[i];
+    if (in_string) {
+      if (ch == '\\') ++i;
+      else if (ch == '"') in_string = false;
+    } else if (ch == '"') {
+      in_string = true;
+    } else if (ch == '{' || ch == '[') {
+      max_depth = std::max(max_depth, ++depth);
+    } else if (ch == '}' || ch == ']') {
+      --depth;
+    }
+  }
+  return max_depth;
+}
+
+}  // namespace
+
 json load_json_file(const std::filesystem::path& path) {
+  std::error_code ec;
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (!ec && size > kMaxConfigBytes)
+    throw IoError(path, "is " + std::to_string(size >> 20) + " MB; a configuration file may have at most " +
+                            std::to_string(kMaxConfigBytes >> 20) + " MB");
   const std::vector<std::uint8_t> bytes = io::read_file_bytes(path);
   const std::string text(bytes.begin(), bytes.end());
   try {
-    // Depth and size are bounded by the file itself; nlohmann's recursive parser is guarded here.
-    int depth = 0, max_depth = 0;
-    for (char ch : text) {
-      if (ch == '{' || ch == '[') max_depth = std::max(max_depth, ++depth);
-      else if (ch == '}' || ch == ']') --depth;
-    }
-    if (max_depth > 64) throw IoError(path, "JSON is nested " + std::to_string(max_depth) + " levels deep (at most 64)");
+    const int depth = json_depth(text);
+    if (depth > kMaxJsonDepth)
+      throw IoError(path, "JSON is nested " + std::to_string(depth) + " levels deep (at most " +
+                              std::to_string(kMaxJsonDepth) + ")");
     return json::parse(text);
   } catch (const json::parse_error& e) {
     // Turn the byte position into a line and column.
@@ -65,6 +96,19 @@ void apply_override(json& config, const std::string& assignment) {
   if (eq == std::string::npos || eq == 0)
     throw ConfigError("", "override \"" + assignment + "\" is not of the form path=value (e.g. kernel.type=poly6)");
   const std::string path = assignment.substr(0, eq), text = assignment.substr(eq + 1);
+  try {
+    (void)json(assignment).dump();  // JSON text must be UTF-8; the file parser checks that, here we must
+  } catch (const json::type_error&) {
+    throw ConfigError("", "override " + json(assignment).dump(-1, ' ', false, json::error_handler_t::replace) +
+                              " is not valid UTF-8 text");
+  }
+  const int depth = json_depth(text);
+  if (depth > kMaxJsonDepth) {
+    std::string where = "/" + path;
+    std::replace(where.begin(), where.end(), '.', '/');
+    throw ConfigError(where, "the value is nested " + std::to_string(depth) + " levels deep (at most " +
+                                 std::to_string(kMaxJsonDepth) + ")");
+  }
   json value;
   try {
     value = json::parse(text);

@@ -26,11 +26,14 @@ class BgeoFormat final : public ParticleFormat {
     return is_gzip(head) || head.substr(0, 4) == "Bgeo";
   }
 
-  ParticleSet read(const std::filesystem::path& path) const override {
-    std::vector<std::uint8_t> bytes = read_file_bytes(path);
+  ParticleSet read(const std::filesystem::path& path) const override { return parse(read_file_bytes(path), path); }
+
+  bool can_parse_memory() const override { return true; }
+  ParticleSet parse(std::span<const std::uint8_t> bytes, const std::filesystem::path& path) const override {
     const std::string_view head(reinterpret_cast<const char*>(bytes.data()), std::min<std::size_t>(bytes.size(), 4));
-    if (is_gzip(head)) bytes = gunzip(bytes, path, gzip_output_limit(bytes.size()));
-    return parse(bytes, path);
+    if (!is_gzip(head)) return parse_plain(bytes, path);
+    const std::vector<std::uint8_t> plain = gunzip(bytes, path, gzip_output_limit(bytes.size()));
+    return parse_plain(plain, path);
   }
 
   bool can_write() const override { return true; }
@@ -73,7 +76,7 @@ class BgeoFormat final : public ParticleFormat {
   }
 
  private:
-  static ParticleSet parse(const std::vector<std::uint8_t>& bytes, const std::filesystem::path& path) {
+  static ParticleSet parse_plain(std::span<const std::uint8_t> bytes, const std::filesystem::path& path) {
     ByteReader in(bytes.data(), bytes.size(), path);
     if (bytes.size() < 4 || std::string_view(reinterpret_cast<const char*>(bytes.data()), 4) != "Bgeo")
       in.fail("not a BGEO file: magic \"Bgeo\" not found");

@@ -4,9 +4,11 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <fstream>
 #include <random>
+#include <system_error>
 
 namespace surfrec::io {
 
@@ -67,24 +69,24 @@ bool is_gzip(std::string_view head) {
   return head.size() >= 2 && static_cast<unsigned char>(head[0]) == 0x1f && static_cast<unsigned char>(head[1]) == 0x8b;
 }
 
-std::vector<std::uint8_t> gunzip(const std::vector<std::uint8_t>& compressed, const fs::path& path,
+std::vector<std::uint8_t> gunzip(std::span<const std::uint8_t> compressed, const fs::path& path,
                                  std::uint64_t max_output) {
   z_stream zs{};
   if (inflateInit2(&zs, 15 + 32) != Z_OK) throw IoError(path, "cannot initialise gzip decompression");
+  // One byte beyond the bound tells "exactly at the bound" from "over it".
+  const std::uint64_t capacity = max_output + 1;
   std::vector<std::uint8_t> out;
-  out.resize(std::min<std::uint64_t>(max_output, std::max<std::size_t>(compressed.size() * 4, 1 << 16)));
+  out.resize(std::min<std::uint64_t>(capacity, std::max<std::size_t>(compressed.size() * 4, 1 << 16)));
   zs.next_in = const_cast<Bytef*>(compressed.data());
   std::size_t in_left = compressed.size();
   std::size_t produced = 0;
   int rc = Z_OK;
   while (true) {
-    if (produced == out.size()) {
-      if (out.size() >= max_output) {
-        inflateEnd(&zs);
-        throw IoError(path, "decompressed data exceeds the limit of " + std::to_string(max_output) + " bytes");
-      }
-      out.resize(static_cast<std::size_t>(std::min<std::uint64_t>(max_output, out.size() * 2)));
+    if (produced > max_output || (produced == out.size() && out.size() >= capacity)) {
+      inflateEnd(&zs);
+      throw IoError(path, "decompressed data exceeds the limit of " + std::to_string(max_output) + " bytes");
     }
+    if (produced == out.size()) out.resize(static_cast<std::size_t>(std::min<std::uint64_t>(capacity, out.size() * 2)));
     const auto in_chunk = static_cast<uInt>(std::min<std::size_t>(in_left, 1u << 30));
     const auto out_chunk = static_cast<uInt>(std::min<std::size_t>(out.size() - produced, 1u << 30));
     zs.avail_in = in_chunk;
@@ -107,6 +109,8 @@ std::vector<std::uint8_t> gunzip(const std::vector<std::uint8_t>& compressed, co
     }
   }
   inflateEnd(&zs);
+  if (produced > max_output)
+    throw IoError(path, "decompressed data exceeds the limit of " + std::to_string(max_output) + " bytes");
   out.resize(produced);
   return out;
 }
@@ -138,8 +142,27 @@ void write_atomically(const fs::path& path, const std::function<void(const fs::p
   const auto stamp = static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count());
   const fs::path temp = folder / (path.filename().u8string() + u8".tmp-" +
                                   fs::path(std::to_string(stamp ^ (counter++ * 0x9E3779B97F4A7C15ull))).u8string());
+  {
+    // Creating the file first tells a read-only or locked folder apart from a failed write.
+    errno = 0;
+    std::ofstream probe(temp, std::ios::binary);
+    if (!probe) {
+      const int err = errno;
+      throw IoError(path, "cannot create a file in the output folder " + display(folder) + ": " +
+                              (err ? std::generic_category().message(err) : std::string("not writable")));
+    }
+  }
   try {
     write_to(temp);
+  } catch (const IoError&) {
+    // A full disk is the usual reason for a failed write: say so, with the numbers.
+    const fs::space_info space = fs::space(folder, ec);
+    const bool full = !ec && space.available < (1u << 20);
+    fs::remove(temp, ec);
+    if (full)
+      throw IoError(path, "the disk is full (" + std::to_string(space.available) + " bytes free in " + display(folder) +
+                              "); nothing was written");
+    throw;
   } catch (...) {
     fs::remove(temp, ec);
     throw;

@@ -51,32 +51,45 @@ bool matches_pattern(const std::string& name, const std::string& pattern, long l
   return true;
 }
 
+std::vector<std::string> particle_extensions() {
+  std::vector<std::string> extensions;
+  for (const auto& name : particle_formats().names())
+    for (const auto& e : particle_formats().find(name)->extensions()) extensions.push_back(e);
+  return extensions;
+}
+
+std::optional<FrameName> frame_name(const std::string& name, const std::string& pattern,
+                                    const std::vector<std::string>& extensions) {
+  FrameName out;
+  if (!pattern.empty()) {
+    if (!matches_pattern(name, pattern, out.number)) return std::nullopt;
+    out.pattern = pattern;
+    return out;
+  }
+  const std::string ext = lower_extension(fs::path(name));
+  if (ext.empty() || std::find(extensions.begin(), extensions.end(), ext) == extensions.end()) return std::nullopt;
+  if (name.find(".tmp-") != std::string::npos) return std::nullopt;
+  if (!numbered_name(name, ext, out.pattern, out.number)) return std::nullopt;
+  return out;
+}
+
 }  // namespace
+
+std::optional<FrameName> parse_frame_name(const std::string& file_name, const std::string& pattern) {
+  return frame_name(file_name, pattern, particle_extensions());
+}
 
 FrameSequence find_frame_sequence(const fs::path& folder, const std::string& pattern) {
   std::error_code ec;
   if (!fs::is_directory(folder, ec)) throw IoError(folder, "is not a folder");
   if (!pattern.empty() && pattern.find("{}") == std::string::npos)
     throw IoError(folder, "frame pattern \"" + pattern + "\" has no \"{}\" for the frame number");
-  std::vector<std::string> extensions;
-  for (const auto& name : particle_formats().names())
-    for (const auto& e : particle_formats().find(name)->extensions()) extensions.push_back(e);
+  const std::vector<std::string> extensions = particle_extensions();
   std::map<std::string, std::vector<FrameFile>> groups;
   for (const auto& entry : fs::directory_iterator(folder, ec)) {
     if (!entry.is_regular_file(ec)) continue;
-    const std::string name = display(entry.path().filename());
-    long long number = 0;
-    std::string group;
-    if (!pattern.empty()) {
-      if (!matches_pattern(name, pattern, number)) continue;
-      group = pattern;
-    } else {
-      const std::string ext = lower_extension(entry.path());
-      if (ext.empty() || std::find(extensions.begin(), extensions.end(), ext) == extensions.end()) continue;
-      if (name.find(".tmp-") != std::string::npos) continue;
-      if (!numbered_name(name, ext, group, number)) continue;
-    }
-    groups[group].push_back({number, entry.path()});
+    const auto frame = frame_name(display(entry.path().filename()), pattern, extensions);
+    if (frame) groups[frame->pattern].push_back({frame->number, entry.path()});
   }
   if (groups.empty())
     throw IoError(folder, pattern.empty() ? "contains no numbered particle files (such as ParticleData_Fluid_1.bgeo)"
@@ -149,7 +162,12 @@ std::vector<FrameFile> select_frames(const std::vector<FrameFile>& frames, const
   if (first > last) throw ConfigError("--frames", "empty range \"" + range + "\" (first > last)");
   std::vector<FrameFile> out;
   for (const auto& f : frames)
-    if (f.number >= first && f.number <= last && (first == LLONG_MIN || (f.number - first) % step == 0)) out.push_back(f);
+    if (f.number >= first && f.number <= last &&
+        (first == LLONG_MIN ||  // the difference taken unsigned: it may exceed LLONG_MAX
+         (static_cast<unsigned long long>(f.number) - static_cast<unsigned long long>(first)) %
+                 static_cast<unsigned long long>(step) ==
+             0))
+      out.push_back(f);
   return out;
 }
 

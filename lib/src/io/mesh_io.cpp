@@ -49,4 +49,12 @@ void write_mesh(const TriangleMesh& mesh, const std::filesystem::path& path, con
 
 TriangleMesh read_mesh(const std::filesystem::path& path) { return mesh_formats().for_path(path, false).read(path); }
 
+TriangleMesh MeshFormat::parse(std::span<const std::uint8_t>, const std::filesystem::path& name) const {
+  throw IoError(name, "the " + this->name() + " format reads only from files, not from memory");
+}
+
+TriangleMesh read_mesh_from_memory(std::span<const std::uint8_t> bytes, const std::filesystem::path& name) {
+  return mesh_formats().for_path(name, false).parse(bytes, name);
+}
+
 }  // namespace surfrec::io

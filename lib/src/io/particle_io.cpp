@@ -59,8 +59,12 @@ void write_particles(const ParticleSet& particles, const std::filesystem::path& 
   throw IoError(path, "cannot write particles with extension \"" + ext + "\" (writable: .bgeo, .xyz)");
 }
 
-ParticleSet read_particles(const std::filesystem::path& path) {
-  ParticleSet set = particle_formats().detect(path).read(path);
+ParticleSet ParticleFormat::parse(std::span<const std::uint8_t>, const std::filesystem::path& name) const {
+  throw IoError(name, "the " + this->name() + " format reads only from files, not from memory");
+}
+
+namespace {
+ParticleSet checked(ParticleSet set, const std::filesystem::path& path) {
   if (set.positions.empty()) throw IoError(path, "contains no particles");
   for (std::size_t i = 0; i < set.positions.size(); ++i)
     if (!is_finite(set.positions[i]))
@@ -70,6 +74,19 @@ ParticleSet read_particles(const std::filesystem::path& path) {
       throw IoError(path, "attribute \"" + a.name + "\" has " + std::to_string(a.size()) + " values for " +
                               std::to_string(set.positions.size()) + " particles");
   return set;
+}
+}  // namespace
+
+ParticleSet read_particles(const std::filesystem::path& path) {
+  return checked(particle_formats().detect(path).read(path), path);
+}
+
+ParticleSet read_particles_from_memory(std::span<const std::uint8_t> bytes, std::string_view format,
+                                       const std::filesystem::path& name) {
+  const ParticleFormat* f = particle_formats().find(format);
+  if (!f) throw IoError(name, "unknown particle format \"" + std::string(format) + "\"; known: " +
+                                  join_names(particle_formats().names()));
+  return checked(f->parse(bytes, name), name);
 }
 
 }  // namespace surfrec::io

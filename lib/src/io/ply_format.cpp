@@ -2,6 +2,7 @@
 // ASCII, binary little-endian and binary big-endian. Multi-component attributes are stored as
 // properties "<name>_x", "<name>_y", "<name>_z", "<name>_w" and regrouped on reading.
 #include <charconv>
+#include <cstdint>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -96,7 +97,7 @@ double decode(const std::uint8_t* p, PlyType t, bool big) {
 // Cursor over ASCII body tokens with line numbers for messages.
 class AsciiTokens {
  public:
-  AsciiTokens(const std::vector<std::uint8_t>& bytes, std::size_t start, std::size_t line, std::filesystem::path path)
+  AsciiTokens(std::span<const std::uint8_t> bytes, std::size_t start, std::size_t line, std::filesystem::path path)
       : bytes_(bytes), pos_(start), line_(line), path_(std::move(path)) {}
   double number(const char* what) {
     while (pos_ < bytes_.size() && std::isspace(bytes_[pos_])) {
@@ -120,14 +121,13 @@ class AsciiTokens {
   std::size_t line() const { return line_; }
 
  private:
-  const std::vector<std::uint8_t>& bytes_;
+  std::span<const std::uint8_t> bytes_;
   std::size_t pos_;
   std::size_t line_;
   std::filesystem::path path_;
 };
 
-PlyData parse_ply(const std::filesystem::path& path) {
-  const std::vector<std::uint8_t> bytes = read_file_bytes(path);
+PlyData parse_ply(std::span<const std::uint8_t> bytes, const std::filesystem::path& path) {
   PlyData data;
   // Header: text lines up to "end_header".
   std::size_t pos = 0, line_no = 0;
@@ -227,7 +227,11 @@ PlyData parse_ply(const std::filesystem::path& path) {
             throw IoError::at_line(path, "invalid list length " + std::to_string(n), tokens.line());
           for (int j = 0; j < static_cast<int>(n); ++j) {
             const double v = tokens.number(p.name.c_str());
-            if (static_cast<int>(k) == e.list_property) e.list_values.push_back(static_cast<std::int64_t>(v));
+            if (static_cast<int>(k) != e.list_property) continue;
+            if (!(std::abs(v) < 1e18))
+              throw IoError::at_line(path, "list value " + std::to_string(v) + " of \"" + p.name + "\" is not an index",
+                                     tokens.line());
+            e.list_values.push_back(static_cast<std::int64_t>(v));
           }
         } else {
           if (!p.is_list) {
@@ -245,9 +249,13 @@ PlyData parse_ply(const std::filesystem::path& path) {
           const std::size_t len = static_cast<std::size_t>(n);
           if (pos + len * type_size(p.type) > bytes.size())
             throw IoError(path, "file ends early in a list of element \"" + e.name + "\" " + std::to_string(i), pos);
-          for (std::size_t j = 0; j < len; ++j, pos += type_size(p.type))
-            if (static_cast<int>(k) == e.list_property)
-              e.list_values.push_back(static_cast<std::int64_t>(decode(bytes.data() + pos, p.type, big)));
+          for (std::size_t j = 0; j < len; ++j, pos += type_size(p.type)) {
+            if (static_cast<int>(k) != e.list_property) continue;
+            const double v = decode(bytes.data() + pos, p.type, big);
+            if (!(std::abs(v) < 1e18))
+              throw IoError(path, "list value " + std::to_string(v) + " of \"" + p.name + "\" is not an index", pos);
+            e.list_values.push_back(static_cast<std::int64_t>(v));
+          }
         }
       }
       if (e.list_property >= 0) e.list_offsets.push_back(static_cast<std::uint32_t>(e.list_values.size()));
@@ -300,6 +308,9 @@ void vertex_columns(PlyElement& v, const std::filesystem::path& path, std::vecto
     for (std::size_t i = 0; i < v.count; ++i)
       for (std::size_t c = 0; c < cols.size(); ++c) {
         const double value = v.columns[cols[c]][i];
+        if (a.type == ScalarType::Int32 && !(value >= INT32_MIN && value <= INT32_MAX))
+          throw IoError(path, "vertex " + std::to_string(i) + ": integer property \"" + v.properties[cols[c]].name +
+                                  "\" has the value " + std::to_string(value) + ", outside the 32-bit range");
         if (a.type == ScalarType::Int32) a.ints[i * cols.size() + c] = static_cast<std::int32_t>(value);
         else a.floats[i * cols.size() + c] = static_cast<float>(value);
       }
@@ -312,8 +323,10 @@ class PlyParticleFormat final : public ParticleFormat {
   std::string name() const override { return "ply"; }
   std::vector<std::string> extensions() const override { return {".ply"}; }
   bool sniff(std::string_view head) const override { return head.substr(0, 4) == "ply\n" || head.substr(0, 5) == "ply\r\n"; }
-  ParticleSet read(const std::filesystem::path& path) const override {
-    PlyData data = parse_ply(path);
+  ParticleSet read(const std::filesystem::path& path) const override { return parse(read_file_bytes(path), path); }
+  bool can_parse_memory() const override { return true; }
+  ParticleSet parse(std::span<const std::uint8_t> bytes, const std::filesystem::path& path) const override {
+    PlyData data = parse_ply(bytes, path);
     PlyElement* v = data.find("vertex");
     if (!v) throw IoError(path, "PLY file has no vertex element");
     ParticleSet set;
@@ -335,8 +348,10 @@ class PlyMeshFormat final : public MeshFormat {
   bool can_read() const override { return true; }
   bool can_write() const override { return true; }
 
-  TriangleMesh read(const std::filesystem::path& path) const override {
-    PlyData data = parse_ply(path);
+  TriangleMesh read(const std::filesystem::path& path) const override { return parse(read_file_bytes(path), path); }
+  bool can_parse_memory() const override { return true; }
+  TriangleMesh parse(std::span<const std::uint8_t> bytes, const std::filesystem::path& path) const override {
+    PlyData data = parse_ply(bytes, path);
     PlyElement* v = data.find("vertex");
     if (!v) throw IoError(path, "PLY file has no vertex element");
     TriangleMesh mesh;

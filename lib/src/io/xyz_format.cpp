@@ -15,8 +15,10 @@ class XyzFormat final : public ParticleFormat {
   bool sniff(std::string_view) const override { return true; }
   bool has_signature() const override { return false; }
 
-  ParticleSet read(const std::filesystem::path& path) const override {
-    const std::vector<std::uint8_t> bytes = read_file_bytes(path);
+  ParticleSet read(const std::filesystem::path& path) const override { return parse(read_file_bytes(path), path); }
+
+  bool can_parse_memory() const override { return true; }
+  ParticleSet parse(std::span<const std::uint8_t> bytes, const std::filesystem::path& path) const override {
     if (bytes.size() % 12 != 0)
       throw IoError(path,
                     "size " + std::to_string(bytes.size()) +

@@ -7,6 +7,7 @@
 
 #include "surfrec/io/vtk_formats.hpp"
 #include "surfrec/io/vtk_reference_reader.hpp"
+#include "surfrec/io/file_util.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -293,6 +294,136 @@ void check_legacy_tail(const fs::path& path, std::uintmax_t file_size) {
   }
 }
 
+// ---------------------------------------------------------------------------------------------
+// Legacy cell sections
+
+/// Cursor over the integers of a legacy cell block, ASCII or big-endian binary.
+class LegacyIntegers {
+ public:
+  LegacyIntegers(const std::vector<std::uint8_t>& bytes, std::size_t pos, bool binary, std::size_t width)
+      : bytes_(bytes), pos_(pos), binary_(binary), width_(width) {}
+  /// The next value, or nullopt at the end of the file or a malformed token.
+  std::optional<std::int64_t> next() {
+    if (binary_) {
+      if (bytes_.size() - pos_ < width_) return std::nullopt;
+      std::uint64_t u = 0;
+      for (std::size_t k = 0; k < width_; ++k) u = (u << 8) | bytes_[pos_ + k];
+      pos_ += width_;
+      if (width_ == 4) return static_cast<std::int32_t>(static_cast<std::uint32_t>(u));
+      return static_cast<std::int64_t>(u);
+    }
+    while (pos_ < bytes_.size() && std::isspace(bytes_[pos_])) ++pos_;
+    const char* begin = reinterpret_cast<const char*>(bytes_.data()) + pos_;
+    const char* end = reinterpret_cast<const char*>(bytes_.data()) + bytes_.size();
+    std::int64_t v = 0;
+    const auto [ptr, ec] = std::from_chars(begin, end, v);
+    if (ec != std::errc{}) return std::nullopt;
+    pos_ += static_cast<std::size_t>(ptr - begin);
+    return v;
+  }
+  /// Moves past the rest of the current line (after a binary block: its newline).
+  void skip_line() {
+    while (pos_ < bytes_.size() && bytes_[pos_] != '\n') ++pos_;
+    if (pos_ < bytes_.size()) ++pos_;
+  }
+  std::size_t offset() const { return pos_; }
+
+ private:
+  const std::vector<std::uint8_t>& bytes_;
+  std::size_t pos_;
+  bool binary_;
+  std::size_t width_;
+};
+
+/// The text line starting at `pos` (without its newline), or empty if it is not text.
+std::string_view line_at(const std::vector<std::uint8_t>& bytes, std::size_t pos) {
+  std::size_t end = pos;
+  while (end < bytes.size() && bytes[end] != '\n' && end - pos < 256) ++end;
+  const std::string_view line(reinterpret_cast<const char*>(bytes.data()) + pos, end - pos);
+  return is_text_line(line) ? line : std::string_view{};
+}
+
+/// VTK's legacy reader (9.1) walks cell blocks by the point counts they contain without checking
+/// them against the block's declared size, and reads past its buffer when they disagree. Every
+/// CELLS, VERTICES, LINES, POLYGONS and TRIANGLE_STRIPS block is therefore checked here first:
+/// the data must be in the file, each cell's points must lie inside the block, and the cells must
+/// fill it exactly (files of version 5 and later: OFFSETS must start at 0, not decrease and end at
+/// the CONNECTIVITY size).
+void check_legacy_cells(const fs::path& path, const std::vector<std::uint8_t>& bytes, bool binary) {
+  static const char* const kCellBlocks[] = {"cells", "vertices", "lines", "polygons", "triangle_strips"};
+  const std::string_view first = line_at(bytes, 0);
+  const std::size_t version_at = first.find("Version ");
+  int major = 0;
+  if (version_at != std::string_view::npos)
+    std::from_chars(first.data() + version_at + 8, first.data() + first.size(), major);
+  const bool offsets_layout = major >= 5;  // as VTK decides
+  for (std::size_t pos = 0; pos < bytes.size(); ++pos) {
+    if (pos > 0 && bytes[pos - 1] != '\n') continue;
+    if (!std::isalpha(bytes[pos])) continue;
+    const std::string_view line = line_at(bytes, pos);
+    const std::vector<std::string> words = split_words(line);
+    if (words.size() != 3) continue;
+    const std::string keyword = lower(words[0]);
+    if (std::find(std::begin(kCellBlocks), std::end(kCellBlocks), keyword) == std::end(kCellBlocks)) continue;
+    std::uint64_t count = 0, size = 0;
+    if (std::from_chars(words[1].data(), words[1].data() + words[1].size(), count).ec != std::errc{} ||
+        std::from_chars(words[2].data(), words[2].data() + words[2].size(), size).ec != std::errc{})
+      continue;
+    const std::string what = words[0] + " " + words[1] + " " + words[2];
+    const std::uint64_t available = bytes.size() - std::min<std::uint64_t>(bytes.size(), pos + line.size() + 1);
+    auto fail = [&](const std::string& problem) { throw IoError(path, "the block \"" + what + "\" " + problem, pos); };
+    LegacyIntegers values(bytes, pos, binary, 4);
+    values.skip_line();
+    if (!offsets_layout) {
+      // count cells, each "n i1 ... in", size values in all (int32 when binary).
+      if (size > available / (binary ? 4 : 2) + 1) fail("declares more values than the file holds");
+      std::uint64_t used = 0;
+      for (std::uint64_t c = 0; c < count; ++c) {
+        const auto n = values.next();
+        if (!n) fail("ends after " + std::to_string(c) + " of its cells");
+        if (*n < 0 || static_cast<std::uint64_t>(*n) >= size - std::min(used, size))
+          fail("has cell " + std::to_string(c) + " with " + std::to_string(*n) + " points, more than the block holds");
+        used += 1 + static_cast<std::uint64_t>(*n);
+        for (std::int64_t k = 0; k < *n; ++k)
+          if (!values.next()) fail("ends inside cell " + std::to_string(c));
+      }
+      if (used != size) fail("holds " + std::to_string(used) + " values in its cells, not " + std::to_string(size));
+      pos = values.offset() - 1;
+      continue;
+    }
+    // Version 5: "CELLS <offsets> <connectivity>", then OFFSETS <type> and CONNECTIVITY <type> blocks.
+    auto typed_block = [&](const char* name, std::size_t at) {
+      const std::vector<std::string> w = split_words(line_at(bytes, at));
+      if (w.size() != 2 || lower(w[0]) != name) fail(std::string("is not followed by a ") + name + " line");
+      const std::uint64_t width = legacy_type_size(lower(w[1]));
+      if (width != 4 && width != 8)
+        fail(std::string("has ") + name + " of type " + w[1] + " (expected vtktypeint32 or vtktypeint64)");
+      LegacyIntegers block(bytes, at, binary, static_cast<std::size_t>(width));
+      block.skip_line();
+      return block;
+    };
+    LegacyIntegers offsets = typed_block("offsets", values.offset());
+    if (count > available / (binary ? 4 : 2) + 1 || size > available / (binary ? 4 : 2) + 1)
+      fail("declares more values than the file holds");
+    std::int64_t previous = 0;
+    for (std::uint64_t k = 0; k < count; ++k) {
+      const auto o = offsets.next();
+      if (!o) fail("ends after " + std::to_string(k) + " offsets");
+      if ((k == 0 && *o != 0) || *o < previous || static_cast<std::uint64_t>(*o) > size)
+        fail("has offset " + std::to_string(*o) + " at " + std::to_string(k) +
+             " (offsets must start at 0, never decrease and stay within " + std::to_string(size) + ")");
+      previous = *o;
+    }
+    if (count > 0 && static_cast<std::uint64_t>(previous) != size)
+      fail("has a last offset of " + std::to_string(previous) + ", not " + std::to_string(size));
+    offsets.skip_line();  // ASCII: the rest of the line; binary: the newline after the block
+    LegacyIntegers connectivity = typed_block("connectivity", offsets.offset());
+    for (std::uint64_t k = 0; k < size; ++k)
+      if (!connectivity.next()) fail("ends after " + std::to_string(k) + " connectivity values");
+    pos = connectivity.offset() - 1;
+  }
+}
+
 /// Checks the magic, the ASCII/BINARY line and the DATASET line; checks that the point block the
 /// header declares fits into the file (so VTK never allocates for points that are not there).
 LegacyHeader parse_legacy_header(const fs::path& path, std::uintmax_t file_size) {
@@ -439,6 +570,7 @@ auto run_reader(Reader* reader, const fs::path& path, std::string_view action) {
 vtkSmartPointer<vtkPointSet> read_legacy(const fs::path& path) {
   const std::uintmax_t size = require_regular_file(path);
   const LegacyHeader header = parse_legacy_header(path, size);
+  check_legacy_cells(path, read_file_bytes(path), header.binary);
   vtkSmartPointer<vtkPointSet> data;
   auto configure = [](vtkDataReader* reader) {
     reader->ReadAllScalarsOn();

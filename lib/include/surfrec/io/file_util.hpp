@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 #include <functional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -27,7 +28,7 @@ bool is_gzip(std::string_view head);
 
 /// \brief Decompresses a gzip stream; output is capped at `max_output` bytes.
 /// \throw IoError (naming `path`) if the stream is corrupt, truncated or exceeds the cap.
-std::vector<std::uint8_t> gunzip(const std::vector<std::uint8_t>& compressed, const std::filesystem::path& path,
+std::vector<std::uint8_t> gunzip(std::span<const std::uint8_t> compressed, const std::filesystem::path& path,
                                  std::uint64_t max_output);
 
 /// \brief Writes `data` gzip-compressed into `path` (not atomically; see write_atomically()).

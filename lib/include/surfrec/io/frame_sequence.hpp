@@ -3,6 +3,7 @@
 /// \brief Finding the frames of a simulation in a folder (`ParticleData_Fluid_1.bgeo` … `_20.bgeo`).
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,19 @@ struct FrameSequence {
   std::vector<long long> gaps;       ///< numbers missing between the first and the last frame
   std::vector<std::string> other_patterns;  ///< further numbered patterns in the folder (e.g. the same frames as .vtk)
 };
+
+/// \brief A file name split into its frame pattern and number.
+struct FrameName {
+  std::string pattern;  ///< the name with "{}" in place of the number
+  long long number = 0;
+};
+
+/// \brief How find_frame_sequence() reads one file name: with a `pattern`, the number if the name
+/// matches it; with an empty pattern, the pattern and number if the name is a numbered particle
+/// file (a registered particle extension, the number right before it; surfrec's own outputs and
+/// temporary files excluded). Numbers have at most 15 digits.
+/// \return std::nullopt if the name is not a frame
+std::optional<FrameName> parse_frame_name(const std::string& file_name, const std::string& pattern = "");
 
 /// \brief Detects the frame sequence in `folder`.
 ///

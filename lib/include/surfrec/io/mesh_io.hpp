@@ -2,8 +2,10 @@
 /// \file
 /// \brief Reading and writing triangle meshes; the format is chosen by the file extension.
 
+#include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -28,6 +30,11 @@ class MeshFormat {
   virtual bool can_write() const = 0;
   /// \throw IoError naming the file and the problem.
   virtual TriangleMesh read(const std::filesystem::path& path) const = 0;
+  /// \brief True if parse() reads file contents already in memory.
+  virtual bool can_parse_memory() const { return false; }
+  /// \brief Reads a mesh from the bytes of a file; `name` only appears in error messages.
+  /// \throw IoError naming `name` on any problem, or if the format reads only from files.
+  virtual TriangleMesh parse(std::span<const std::uint8_t> bytes, const std::filesystem::path& name) const;
   /// \brief Writes `mesh` into `path` (the caller handles the temporary name; see write_mesh()).
   virtual void write(const TriangleMesh& mesh, const std::filesystem::path& path,
                      const MeshWriteOptions& options) const = 0;
@@ -59,5 +66,9 @@ void write_mesh(const TriangleMesh& mesh, const std::filesystem::path& path, con
 
 /// \brief Reads a triangle mesh; format by extension.
 TriangleMesh read_mesh(const std::filesystem::path& path);
+
+/// \brief Reads a mesh from file contents in memory, the format chosen by the extension of `name`.
+/// \throw IoError naming `name` on any problem, or if that format reads only from files.
+TriangleMesh read_mesh_from_memory(std::span<const std::uint8_t> bytes, const std::filesystem::path& name);
 
 }  // namespace surfrec::io

@@ -3,7 +3,9 @@
 /// \brief Reading particle files; formats are looked up in a registry by content and extension.
 
 #include <filesystem>
+#include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -29,6 +31,11 @@ class ParticleFormat {
   /// \brief Reads the whole file.
   /// \throw IoError naming the file and the offset or line of the problem.
   virtual ParticleSet read(const std::filesystem::path& path) const = 0;
+  /// \brief True if parse() reads file contents already in memory.
+  virtual bool can_parse_memory() const { return false; }
+  /// \brief Reads particles from the bytes of a file; `name` only appears in error messages.
+  /// \throw IoError naming `name` on any problem, or if the format reads only from files.
+  virtual ParticleSet parse(std::span<const std::uint8_t> bytes, const std::filesystem::path& name) const;
   /// \brief True if write() is implemented.
   virtual bool can_write() const { return false; }
   /// \brief Writes `particles` into `path` (the caller handles atomic renaming; see write_particles()).
@@ -62,5 +69,11 @@ void write_particles(const ParticleSet& particles, const std::filesystem::path& 
 /// \brief Reads a particle file, detecting the format; checks for NaN/Inf positions and zero particles.
 /// \throw IoError on any problem, naming the file.
 ParticleSet read_particles(const std::filesystem::path& path);
+
+/// \brief Reads particles from file contents in memory with the registered format `format`
+/// (e.g. "bgeo", "ply", "xyz"), with the same checks as read_particles(); `name` is used in messages.
+/// \throw IoError on any problem, or if the format is unknown or reads only from files.
+ParticleSet read_particles_from_memory(std::span<const std::uint8_t> bytes, std::string_view format,
+                                       const std::filesystem::path& name);
 
 }  // namespace surfrec::io

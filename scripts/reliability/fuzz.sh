@@ -1,0 +1,76 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets (clang, ASan + UBSan, build-fuzz/) and runs them.
+#
+#   scripts/reliability/fuzz.sh --smoke [TARGET...]        each target for SMOKE_SECONDS (default 60) s
+#   scripts/reliability/fuzz.sh --runs N [TARGET...]       each target for exactly N executions (a campaign)
+#   scripts/reliability/fuzz.sh --seconds S [TARGET...]    each target for S seconds (a campaign)
+#   scripts/reliability/fuzz.sh --list                     the target names
+#
+# Targets: bgeo bgeo_gzip ply xyz vtk_legacy vtk_xml config frame_pattern (default: all).
+# Each run starts from the committed seeds (tests/fuzz/corpus/TARGET) plus the working corpus of
+# earlier runs (build-fuzz/corpus/TARGET, not committed); one process (a single job). Crashing inputs go to
+# build-fuzz/findings/TARGET/; the log of each run to build-fuzz/logs/. One line per target is appended
+# to build-fuzz/fuzz-results.tsv (date, target, mode, executions, seconds, result).
+# Exit code 1 if any target found a crash, leak, timeout or out-of-memory input.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+BUILD=${BUILD_FUZZ:-build-fuzz}
+all_targets="bgeo bgeo_gzip ply xyz vtk_legacy vtk_xml config frame_pattern"
+mode=""; runs=0; seconds=${SMOKE_SECONDS:-60}
+targets=()
+while (($#)); do
+  case "$1" in
+    --smoke) mode=smoke ;;
+    --runs) mode=runs; runs=$2; shift ;;
+    --seconds) mode=time; seconds=$2; shift ;;
+    --list) echo "$all_targets"; exit 0 ;;
+    -*) echo "fuzz.sh: unknown option $1" >&2; exit 2 ;;
+    *) targets+=("$1") ;;
+  esac
+  shift
+done
+[[ -n $mode ]] || { sed -n '2,15p' "$0"; exit 2; }
+((${#targets[@]})) || read -r -a targets <<< "$all_targets"
+
+scripts/install-deps.sh --reliability > /dev/null
+if [[ ! -f $BUILD/build.ninja ]]; then
+  CC=clang CXX=clang++ cmake -S . -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DSURFREC_SANITIZE=address,undefined -DSURFREC_FUZZ=ON -DSURFREC_BUILD_TESTS=OFF \
+    -DSURFREC_WITH_VIEWER=OFF -DSURFREC_BUILD_BENCHMARKS=OFF > /dev/null
+fi
+cmake --build "$BUILD" --parallel "${JOBS:-$(nproc 2>/dev/null || echo 2)}" --target fuzz_targets > /dev/null
+
+asan_options="detect_leaks=1:abort_on_error=1${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1${UBSAN_OPTIONS:+:$UBSAN_OPTIONS}"
+# Leak reports inside VTK are suppressed (justified in lsan.supp); their frames need full stacks.
+export LSAN_OPTIONS="suppressions=$PWD/scripts/reliability/lsan.supp:print_suppressions=0"
+mkdir -p "$BUILD/logs"
+failed=0
+printf "%-14s %12s %8s  %s\n" target executions seconds result
+for t in "${targets[@]}"; do
+  exe=$BUILD/tests/fuzz/fuzz_$t
+  [[ -x $exe ]] || { echo "fuzz.sh: no target $t (VTK missing?)"; failed=1; continue; }
+  work=$BUILD/corpus/$t findings=$BUILD/findings/$t
+  mkdir -p "$work" "$findings"
+  limit=(-max_total_time="$seconds")
+  [[ $mode == runs ]] && limit=(-runs="$runs")
+  dict=()
+  [[ -f tests/fuzz/dict/$t.dict ]] && dict=(-dict="tests/fuzz/dict/$t.dict")
+  export ASAN_OPTIONS=$asan_options
+  [[ $t == vtk_* ]] && export ASAN_OPTIONS=$asan_options:fast_unwind_on_malloc=0
+  log=$BUILD/logs/$t-$(date -u +%Y%m%dT%H%M%S).log
+  t0=$(date +%s)
+  touch "$BUILD/logs/.start-$t"
+  set +e
+  "$exe" "$work" "tests/fuzz/corpus/$t" "${dict[@]}" "${limit[@]}" -max_len=65536 -rss_limit_mb=2048 -timeout=30 \
+    -print_final_stats=1 -artifact_prefix="$findings/" > "$log" 2>&1
+  rc=$?
+  set -e
+  elapsed=$(( $(date +%s) - t0 ))
+  execs=$(grep -o 'stat::number_of_executed_units: [0-9]*' "$log" | tail -1 | grep -o '[0-9]*$' || echo 0)
+  found=$(find "$findings" -type f -newer "$BUILD/logs/.start-$t" 2>/dev/null | head -1 || true)
+  if [[ $rc -eq 0 && -z $found ]]; then result="ok"; else result="FOUND ${found:-exit $rc} (log $log)"; failed=1; fi
+  printf "%-14s %12s %8s  %s\n" "$t" "${execs:-0}" "$elapsed" "$result"
+  printf "%s\t%s\t%s\t%s\t%s\t%s\n" "$(date -u +%FT%TZ)" "$t" "$mode" "${execs:-0}" "$elapsed" "$result" >> "$BUILD/fuzz-results.tsv"
+done
+exit $failed

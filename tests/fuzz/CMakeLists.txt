@@ -1,0 +1,26 @@
+# libFuzzer targets, one per input parser (built only with -DSURFREC_FUZZ=ON and clang).
+# scripts/reliability/fuzz.sh builds and runs them; tests/CMakeLists.reliability.txt replays their
+# corpora in ordinary builds.
+set(SURFREC_FUZZ_TARGETS "")
+
+function(surfrec_add_fuzz_target name source)
+  cmake_parse_arguments(F "" "" "LIBS;DEFINITIONS" ${ARGN})
+  add_executable(fuzz_${name} ${source})
+  target_include_directories(fuzz_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(fuzz_${name} PRIVATE surfrec::core ${F_LIBS})
+  target_compile_definitions(fuzz_${name} PRIVATE ${F_DEFINITIONS})
+  target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
+  set(SURFREC_FUZZ_TARGETS ${SURFREC_FUZZ_TARGETS} fuzz_${name} PARENT_SCOPE)
+endfunction()
+
+surfrec_add_fuzz_target(bgeo bgeo_fuzz.cpp)
+surfrec_add_fuzz_target(bgeo_gzip bgeo_fuzz.cpp)
+surfrec_add_fuzz_target(ply ply_fuzz.cpp)
+surfrec_add_fuzz_target(xyz xyz_fuzz.cpp)
+surfrec_add_fuzz_target(config config_fuzz.cpp)
+surfrec_add_fuzz_target(frame_pattern frame_pattern_fuzz.cpp)
+if(TARGET surfrec::vtk)
+  surfrec_add_fuzz_target(vtk_legacy vtk_fuzz.cpp LIBS surfrec::vtk DEFINITIONS SURFREC_FUZZ_EXTENSION=".vtk")
+  surfrec_add_fuzz_target(vtk_xml vtk_fuzz.cpp LIBS surfrec::vtk DEFINITIONS SURFREC_FUZZ_EXTENSION=".vtu")
+endif()
+add_custom_target(fuzz_targets DEPENDS ${SURFREC_FUZZ_TARGETS})

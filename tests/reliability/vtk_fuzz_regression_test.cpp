@@ -1,0 +1,36 @@
+// Inputs the VTK fuzz targets found (tests/fuzz/vtk_fuzz.cpp), each with the behaviour fixed beside
+// it; the inputs are committed under tests/reliability/fuzz_findings/vtk_*/.
+#include <doctest/doctest.h>
+
+#include <filesystem>
+#include <string>
+
+#include "surfrec/core/error.hpp"
+#include "surfrec/io/mesh_io.hpp"
+#include "surfrec/io/particle_io.hpp"
+#include "surfrec/io/vtk_formats.hpp"
+
+using namespace surfrec;
+
+TEST_CASE("fuzz finding (vtk_legacy): a CELLS block whose cells overrun its size is rejected before VTK reads it") {
+  io::register_vtk_formats(io::particle_formats(), io::mesh_formats());
+  // Version 4.1 header with "CELLS 7 6" followed by a 5.x OFFSETS block: VTK 9.1's legacy reader
+  // took the offsets for cell sizes and read far past its buffer (SEGV in vtkCellArray::AppendLegacyFormat).
+  const std::filesystem::path input =
+      std::filesystem::path(SURFREC_FUZZ_FINDINGS) / "vtk_legacy" / "cells_size_disagrees.vtk";
+  std::string what;
+  try {
+    io::read_particles(input);
+  } catch (const IoError& e) {
+    what = e.what();
+  }
+  CHECK(what.find("cells_size_disagrees.vtk") != std::string::npos);
+  CHECK(what.find("the block \"CELLS 7 6\"") != std::string::npos);
+  std::string mesh_error;
+  try {
+    io::read_mesh(input);
+  } catch (const IoError& e) {
+    mesh_error = e.what();
+  }
+  CHECK(mesh_error.find("CELLS 7 6") != std::string::npos);
+}
