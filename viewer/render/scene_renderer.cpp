@@ -96,6 +96,7 @@ struct MeshGpu {
   std::vector<Buffer> index_chunks;  // triangle indices, kTrianglesPerIndexChunk triangles per buffer
   std::vector<GLsizei> chunk_index_counts;
   GLsizei index_count = 0;
+  GLuint vertex_count = 0;
   void release() {
     if (vao != 0) glDeleteVertexArrays(1, &vao);
     vao = 0;
@@ -377,6 +378,7 @@ std::size_t SceneRenderer::Impl::step_mesh(std::size_t budget) {
   glBindBuffer(GL_COPY_WRITE_BUFFER, 0);
   if (u.phase == 4) {
     u.gpu.index_count = static_cast<GLsizei>(t * 3);
+    u.gpu.vertex_count = static_cast<GLuint>(v);
     for (std::size_t first = 0; first < t; first += kTrianglesPerIndexChunk)
       u.gpu.chunk_index_counts.push_back(static_cast<GLsizei>(3 * std::min(kTrianglesPerIndexChunk, t - first)));
     mesh.release();
@@ -462,6 +464,10 @@ bool SceneRenderer::upload_step(std::size_t byte_budget) {
   return !upload_pending();
 }
 
+float SceneRenderer::automatic_particle_radius() const {
+  return impl_->particle_upload ? impl_->particle_upload->gpu.auto_radius : impl_->particles.auto_radius;
+}
+
 bool SceneRenderer::upload_pending() const {
   return impl_->mesh_upload.has_value() || impl_->particle_upload.has_value();
 }
@@ -496,7 +502,8 @@ void SceneRenderer::Impl::use_color_map(const std::string& name) {
 void SceneRenderer::Impl::draw_mesh_triangles() const {
   for (std::size_t c = 0; c < mesh.index_chunks.size(); ++c) {
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, mesh.index_chunks[c].id);
-    glDrawElements(GL_TRIANGLES, mesh.chunk_index_counts[c], GL_UNSIGNED_INT, nullptr);
+    // The index range is known (checked during the upload), so the driver need not scan the indices.
+    glDrawRangeElements(GL_TRIANGLES, 0, mesh.vertex_count - 1, mesh.chunk_index_counts[c], GL_UNSIGNED_INT, nullptr);
   }
 }
 

@@ -70,6 +70,9 @@ class SceneRenderer {
   bool upload_step(std::size_t byte_budget = std::size_t(8) << 20);
   /// \brief Fraction (0..1) of the pending uploads done so far; 1 if nothing is pending.
   float upload_fraction() const;
+  /// \brief The radius used when ParticleDisplay::radius is 0: half the mean particle spacing estimated
+  /// from the count and bounding box of the particles last given to set_particles() (0 if none).
+  float automatic_particle_radius() const;
   /// \brief True while an upload started by set_mesh() or set_particles() is not complete.
   bool upload_pending() const;
 

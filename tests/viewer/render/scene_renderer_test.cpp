@@ -159,6 +159,9 @@ TEST_CASE("a transparent mesh shows the background and what is inside it") {
 TEST_CASE("particles as spheres and as Gaussian splats") {
   surfrec::test::require_gl_context();
   Scene scene;
+  // The automatic radius: half the spacing of 48 particles spread over the ring's bounding box.
+  CHECK(scene.renderer.automatic_particle_radius() > 0.05f);
+  CHECK(scene.renderer.automatic_particle_radius() < 0.5f);
   const Image none = scene.draw(hidden_mesh());
   const Image spheres = scene.draw(hidden_mesh(), particle_style(ParticleStyle::spheres));
   const Image gaussians = scene.draw(hidden_mesh(), particle_style(ParticleStyle::gaussians));

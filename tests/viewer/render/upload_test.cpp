@@ -56,7 +56,8 @@ TEST_CASE("a 1M-triangle mesh uploads in bounded slices and looks like a one-sho
   }
   CHECK(renderer.upload_fraction() == 1.f);
   const std::size_t bytes = big->triangle_count() * 12 * 2 + big->vertex_count() * 12 * 2;
-  MESSAGE("1M-triangle upload: " << bytes / 1e6 << " MB in " << step_ms.size() << " steps of 8 MB");
+  MESSAGE("1M-triangle upload: " << bytes / 1e6 << " MB of vertex and index data in " << step_ms.size()
+                                 << " steps of 8 MB");
   CHECK(step_ms.size() >= bytes / budget);
   for (double ms : step_ms) std::printf(" %.1f", ms);
   std::printf(" ms per step\n");
@@ -64,7 +65,11 @@ TEST_CASE("a 1M-triangle mesh uploads in bounded slices and looks like a one-sho
   std::sort(sorted.begin(), sorted.end());
   std::printf("upload_step(8 MB) over %zu steps: median %.1f ms, max %.1f ms\n", sorted.size(),
               sorted[sorted.size() / 2], sorted.back());
+  const auto render_start = std::chrono::steady_clock::now();
   const surfrec::test::Image incremental = draw(renderer, camera);
+  std::printf("one %dx%d frame of the 1M-triangle mesh (render and read back): %.1f ms\n", surfrec::test::gl_width,
+              surfrec::test::gl_height,
+              std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - render_start).count());
   CHECK(surfrec::test::pixels_differing(incremental, small_image) > 1000);
 
   // One shot into a fresh renderer gives the same picture.
