@@ -46,14 +46,16 @@ def wait_for(predicate, what, seconds=120):
 
 
 def settle():
-    """The newest state once the log has stopped changing for a moment."""
-    count = -1
+    """The newest state once the log has not changed for two checks in a row (a busy machine may
+    take a while to process the queued X events)."""
+    count, stable = -1, 0
     while True:
-        time.sleep(0.6)
+        time.sleep(0.5)
         s = states()
-        if len(s) == count:
-            return s[-1]
+        stable = stable + 1 if len(s) == count else 0
         count = len(s)
+        if stable >= 2:
+            return s[-1]
 
 
 def xdo(*args):
