@@ -197,6 +197,10 @@ void describe_vec3_attribute(GLuint index) {
   glVertexAttribPointer(index, 3, GL_FLOAT, GL_FALSE, 0, nullptr);
 }
 
+float effective_opacity(const MeshStyle& style) {
+  return std::isfinite(style.opacity) ? std::clamp(style.opacity, 0.f, 1.f) : 1.f;
+}
+
 GLint uniform(GLuint program, const char* name) {
   return glGetUniformLocation(program, name);
 }
@@ -226,7 +230,9 @@ struct SceneRenderer::Impl {
   std::size_t step_mesh(std::size_t budget);
   std::size_t step_particles(std::size_t budget);
   void use_color_map(const std::string& name);
-  void draw_mesh(const glm::mat4& view, const glm::mat4& projection, const MeshStyle& style);
+  // A transparent mesh is drawn in two passes, its far side and then its near side.
+  enum class MeshPass { whole, far_side, near_side };
+  void draw_mesh(const glm::mat4& view, const glm::mat4& projection, const MeshStyle& style, MeshPass pass);
   void draw_mesh_triangles() const;
   void draw_particles(const glm::mat4& view, const glm::mat4& projection, const ParticleDisplay& display);
 };
@@ -507,12 +513,13 @@ void SceneRenderer::Impl::draw_mesh_triangles() const {
   }
 }
 
-void SceneRenderer::Impl::draw_mesh(const glm::mat4& view, const glm::mat4& projection, const MeshStyle& style) {
+void SceneRenderer::Impl::draw_mesh(const glm::mat4& view, const glm::mat4& projection, const MeshStyle& style,
+                                    MeshPass pass) {
   glUseProgram(mesh_program);
   glUniformMatrix4fv(uniform(mesh_program, "view"), 1, GL_FALSE, glm::value_ptr(view));
   glUniformMatrix4fv(uniform(mesh_program, "projection"), 1, GL_FALSE, glm::value_ptr(projection));
   glUniform3fv(uniform(mesh_program, "base_color"), 1, glm::value_ptr(style.color));
-  const float opacity = std::isfinite(style.opacity) ? std::clamp(style.opacity, 0.f, 1.f) : 1.f;
+  const float opacity = effective_opacity(style);
   glUniform1f(uniform(mesh_program, "opacity"), opacity);
   glUniform1i(uniform(mesh_program, "flat_shading"), style.flat_shading ? 1 : 0);
   glPolygonMode(GL_FRONT_AND_BACK, style.wireframe ? GL_LINE : GL_FILL);
@@ -524,10 +531,14 @@ void SceneRenderer::Impl::draw_mesh(const glm::mat4& view, const glm::mat4& proj
     glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
     glDepthMask(GL_FALSE);
     glEnable(GL_CULL_FACE);
-    glCullFace(GL_FRONT);
-    draw_mesh_triangles();
-    glCullFace(GL_BACK);
-    draw_mesh_triangles();
+    if (pass != MeshPass::near_side) {
+      glCullFace(GL_FRONT);
+      draw_mesh_triangles();
+    }
+    if (pass != MeshPass::far_side) {
+      glCullFace(GL_BACK);
+      draw_mesh_triangles();
+    }
     glDisable(GL_CULL_FACE);
     glDepthMask(GL_TRUE);
     glDisable(GL_BLEND);
@@ -588,12 +599,18 @@ void SceneRenderer::render(const Camera& camera, const MeshStyle& mesh_style, co
   const glm::mat4 projection =
       camera.projection_matrix(static_cast<float>(framebuffer_width) / static_cast<float>(framebuffer_height));
   const bool draw_mesh = mesh_style.visible && s.mesh.index_count > 0;
-  const bool transparent_mesh = !(mesh_style.opacity >= 1.f);
+  const bool transparent_mesh = effective_opacity(mesh_style) < 1.f;
 
-  // Opaque things first, blended ones after, the transparent mesh last so particles show through it.
-  if (draw_mesh && !transparent_mesh) s.draw_mesh(view, projection, mesh_style);
-  if (draw_particles) s.draw_particles(view, projection, particle_display);
-  if (draw_mesh && transparent_mesh) s.draw_mesh(view, projection, mesh_style);
+  // Opaque things first (the sphere impostors write depth), then the blended ones back to front as far
+  // as it is cheap: the far side of a transparent mesh, the Gaussian splats (particles are usually
+  // inside the surface), the near side.
+  using MeshPass = Impl::MeshPass;
+  const bool splats = particle_display.style == ParticleStyle::gaussians;
+  if (draw_mesh && !transparent_mesh) s.draw_mesh(view, projection, mesh_style, MeshPass::whole);
+  if (draw_particles && !splats) s.draw_particles(view, projection, particle_display);
+  if (draw_mesh && transparent_mesh) s.draw_mesh(view, projection, mesh_style, MeshPass::far_side);
+  if (draw_particles && splats) s.draw_particles(view, projection, particle_display);
+  if (draw_mesh && transparent_mesh) s.draw_mesh(view, projection, mesh_style, MeshPass::near_side);
 
   glBindVertexArray(0);
   glUseProgram(0);
