@@ -66,7 +66,7 @@ void on_scroll(GLFWwindow* window, double /*x*/, double y) {
   input_of(window).ui->camera.zoom(static_cast<float>(y));
 }
 
-void on_key(GLFWwindow* window, int key, int /*scancode*/, int action, int /*mods*/) {
+void handle_key(GLFWwindow* window, int key, int action) {
   if (action == GLFW_RELEASE || ImGui::GetIO().WantCaptureKeyboard) return;
   sv::ViewerUi& ui = *input_of(window).ui;
   sv::DisplayOptions& d = ui.app.display();
@@ -98,8 +98,22 @@ void on_key(GLFWwindow* window, int key, int /*scancode*/, int action, int /*mod
   }
 }
 
+void on_key(GLFWwindow* window, int key, int /*scancode*/, int action, int /*mods*/) {
+  try {  // nothing may propagate through GLFW's C code
+    handle_key(window, key, action);
+  } catch (const std::exception& e) {
+    input_of(window).ui->app.post(sv::Message::Level::error, e.what());
+  }
+}
+
 void on_drop(GLFWwindow* window, int count, const char** paths) {
-  if (count > 0) sv::handle_drop(*input_of(window).ui, fs::u8path(paths[0]));
+  if (count <= 0) return;
+  sv::ViewerUi& ui = *input_of(window).ui;
+  try {  // nothing may propagate through GLFW's C code
+    sv::handle_drop(ui, fs::u8path(paths[0]));
+  } catch (const std::exception& e) {
+    ui.app.post(sv::Message::Level::error, std::string("cannot open the dropped path: ") + e.what());
+  }
 }
 
 void on_glfw_error(int code, const char* text) { std::fprintf(stderr, "surfrec-viewer: GLFW error %d: %s\n", code, text); }
@@ -299,8 +313,16 @@ int run(const sv::ViewerOptions& o) {
       frame_start = now;
       if (screenshot_mode) glfwPollEvents();
       else glfwWaitEventsTimeout(1.0 / 30.0);
-      app.update();
-      sync_renderer(ui, *renderer);
+      try {
+        app.update();
+        sync_renderer(ui, *renderer);
+      } catch (const std::exception& e) {  // never end the session over one bad result
+        app.post(sv::Message::Level::error, e.what());
+        if (const auto r = app.current()) {  // do not retry the same result every frame
+          ui.shown_result_id = r->id;
+          ui.shown_color_key = std::to_string(r->id) + "/" + app.display().color_attribute;
+        }
+      }
       if (initial_camera && ui.camera_fitted && !camera_applied) {
         ui.camera.set_state(*initial_camera);
         camera_applied = true;

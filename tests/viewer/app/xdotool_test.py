@@ -123,6 +123,15 @@ try:
         failures.append("r did not reset yaw and pitch")
     if not abs(reset["distance"] - start["distance"]) < 1e-4 * start["distance"]:
         failures.append("r did not restore the fitted distance")
+    # A click on the "wireframe (W)" checkbox of the View panel (fixed layout: no ini file, fixed
+    # window size) switches it off again.
+    xdo("mousemove", "--window", wid, 1044, 224)
+    time.sleep(0.3)
+    xdo("click", 1)
+    clicked = settle()
+    print("after checkbox click", clicked)
+    if clicked["wireframe"] is not False:
+        failures.append("clicking the wireframe checkbox did not switch it off")
     if proc.poll() is not None:
         failures.append("the viewer exited")
 finally:
