@@ -103,3 +103,20 @@ TEST_CASE("slurm: the viewer writes the job-array scripts with the cluster setti
   request.frames.clear();
   CHECK_THROWS(surfrec::viewer::write_slurm_job(request));
 }
+
+TEST_CASE("batch job: cancel stops the batch; the frames not done are reported as cancelled") {
+  surfrec::viewer::register_optional_components();
+  const fs::path dir = surfrec::test::make_sequence("viewer_batch_cancel", 3, 0.9f);
+  nlohmann::json config = surfrec::test::small_config();
+  config["cube_size"] = 0.35;  // seconds per frame
+  surfrec::viewer::BatchJob job;
+  REQUIRE(job.start({dir, surfrec::io::find_frames(dir), config, 2, false}));
+  job.cancel();
+  REQUIRE(job.wait(120s));
+  const auto outcome = job.take_outcome();
+  REQUIRE(outcome);
+  CHECK(outcome->error.empty());
+  CHECK(outcome->cancelled);
+  CHECK(outcome->done < 3);
+  CHECK_FALSE(job.progress().running);
+}
