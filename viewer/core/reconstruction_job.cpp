@@ -8,31 +8,8 @@
 #include "surfrec/core/error.hpp"
 #include "surfrec/io/file_util.hpp"
 #include "surfrec/io/mesh_io.hpp"
-#include "surfrec/post/post_step.hpp"
 
 namespace surfrec::viewer {
-
-namespace {
-
-constexpr const char* capture_step_name = "viewer_display_copy";
-
-// Appended after the configured post-processing steps, outside the configuration (so the config
-// hash and the written mesh are exactly those of `surfrec frame`): keeps a copy of the final
-// mesh, the particles and their densities for display.
-class DisplayCapture final : public post::PostStep {
- public:
-  std::string name() const override { return capture_step_name; }
-  void apply(TriangleMesh& mesh, const post::PostInput& input, Context& /*ctx*/) const override {
-    mesh_ = std::make_shared<TriangleMesh>(mesh);
-    if (input.particles) particles_ = std::make_shared<ParticleSet>(*input.particles);
-    densities_.assign(input.densities.begin(), input.densities.end());
-  }
-  mutable std::shared_ptr<TriangleMesh> mesh_;
-  mutable std::shared_ptr<ParticleSet> particles_;
-  mutable std::vector<float> densities_;
-};
-
-}  // namespace
 
 ReconstructionJob::ReconstructionJob(Clock clock, std::chrono::milliseconds debounce)
     : clock_(std::move(clock)), debounce_(debounce), thread_([this] { worker(); }) {}
@@ -159,23 +136,17 @@ std::shared_ptr<ReconstructionResult> ReconstructionJob::run(const Reconstructio
     result->config_hash = config::config_hash(settings.effective);
     result->mesh_path = batch::mesh_path_for(request.input, "", result->config_hash, settings.output.format);
     io::mesh_formats().for_path(result->mesh_path, true);
-    auto capture_owner = std::make_unique<DisplayCapture>();
-    DisplayCapture* capture = capture_owner.get();
-    settings.pipeline.post_steps.push_back(std::move(capture_owner));
 
-    batch::FrameResult frame = batch::reconstruct_frame_to_file(request.input, result->mesh_path, settings, ctx);
+    batch::FrameData data;
+    batch::FrameResult frame = batch::reconstruct_frame_to_file(request.input, result->mesh_path, settings, ctx, &data);
     frame.number = request.frame;
-    auto& stages = frame.stats.stages;
-    const std::string capture_stage = std::string("post:") + capture_step_name;
-    stages.erase(std::remove_if(stages.begin(), stages.end(), [&](const recon::StageTime& s) { return s.name == capture_stage; }),
-                 stages.end());
     result->warnings = frame.stats.warnings;
     for (const auto& w : ctx.warnings()) result->warnings.push_back(w);
     result->metrics = batch::metrics_json(frame);
     result->frame_result = std::move(frame);
-    result->mesh = std::move(capture->mesh_);
-    result->particles = std::move(capture->particles_);
-    result->densities = std::move(capture->densities_);
+    result->mesh = std::make_shared<const TriangleMesh>(std::move(data.mesh));
+    result->particles = std::make_shared<const ParticleSet>(std::move(data.particles));
+    result->densities = std::move(data.densities);
     result->status = ReconstructionResult::Status::done;
   } catch (const Cancelled&) {
     result->status = ReconstructionResult::Status::cancelled;

@@ -81,10 +81,10 @@ json metrics_json(const FrameResult& r) {
 }
 
 FrameResult reconstruct_frame_to_file(const fs::path& input, const fs::path& mesh, const config::Settings& settings,
-                                      Context& ctx) {
+                                      Context& ctx, FrameData* keep) {
   const auto start = std::chrono::steady_clock::now();
   ctx.begin_stage("read", 0);
-  const ParticleSet particles = io::read_particles(input);
+  ParticleSet particles = io::read_particles(input);
   const double read_seconds = seconds_since(start);
   recon::Reconstruction rec = recon::reconstruct_surface(particles, settings.pipeline, ctx);
   FrameResult result;
@@ -117,6 +117,11 @@ FrameResult reconstruct_frame_to_file(const fs::path& input, const fs::path& mes
     out.flush();
     if (!out) throw IoError(side, "write failed (disk full?)");
   });
+  if (keep) {
+    keep->particles = std::move(particles);
+    keep->mesh = std::move(rec.mesh);
+    keep->densities = std::move(rec.densities);
+  }
   return result;
 }
 

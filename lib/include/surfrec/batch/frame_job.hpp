@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -38,13 +39,20 @@ struct FrameResult {
 /// \brief "done", "skipped", "failed" or "cancelled".
 const char* status_name(FrameResult::Status status);
 
+/// \brief What a caller may keep of a frame besides its statistics (the viewer shows them).
+struct FrameData {
+  ParticleSet particles;
+  TriangleMesh mesh;             ///< the mesh as written
+  std::vector<float> densities;  ///< per particle (empty if the level set computes none)
+};
+
 /// \brief Reads a particle file, reconstructs it and writes the mesh and then its sidecar, both
 /// atomically (a crash never leaves a partial file; a mesh without sidecar counts as not done).
-/// Stages "read" and "write" are added to the statistics.
+/// Stages "read" and "write" are added to the statistics. If `keep` is given, the particles,
+/// the mesh and the densities are moved into it (no copy) once the sidecar is written.
 /// \throw whatever reading, reconstruction or writing throws (IoError, InvalidInput, Cancelled …)
 FrameResult reconstruct_frame_to_file(const std::filesystem::path& input, const std::filesystem::path& mesh,
-                                      const config::Settings& settings, Context& ctx);
-
+                                      const config::Settings& settings, Context& ctx, FrameData* keep = nullptr);
 /// \brief True if `mesh` and its sidecar exist and the sidecar records the same config hash and
 /// the same input file (size and modification time) — the frame need not be redone.
 bool output_is_current(const std::filesystem::path& input, const std::filesystem::path& mesh,
