@@ -327,10 +327,6 @@ int run(const sv::ViewerOptions& o) {
         ui.camera.set_state(*initial_camera);
         camera_applied = true;
       }
-      if (ui.fit_requested) {
-        ui.fit_camera();
-        ui.fit_requested = false;
-      }
       ui.uploading = !renderer->upload_step();
       ui.upload_fraction = renderer->upload_fraction();
 
@@ -339,8 +335,16 @@ int run(const sv::ViewerOptions& o) {
       ImGui_ImplOpenGL3_NewFrame();
       ImGui_ImplGlfw_NewFrame();
       ImGui::NewFrame();
+      {
+        const ImVec2 size = ImGui::GetIO().DisplaySize;
+        ui.view_left = 0, ui.view_top = 0, ui.view_right = size.x, ui.view_bottom = size.y;
+      }
       if (ui.show_ui) sv::draw_panels(ui);
       ImGui::Render();
+      if (ui.fit_requested) {  // after the layout, so the fit knows the view's shape
+        ui.fit_requested = false;
+        ui.fit_camera();
+      }
 
       sv::MeshStyle mesh_style;
       mesh_style.visible = d.show_mesh;
@@ -356,7 +360,16 @@ int run(const sv::ViewerOptions& o) {
       particles.color_map = d.color_map;
       particles.range_min = d.range_min;
       particles.range_max = d.range_max > d.range_min ? d.range_max : d.range_min + 1e-6f;
-      renderer->render(ui.camera, mesh_style, particles, fb_width, fb_height, glm::vec3(0.12f, 0.12f, 0.14f));
+      // The view rectangle from window coordinates (top left origin) to framebuffer pixels (bottom left).
+      const ImVec2 window_size = ImGui::GetIO().DisplaySize;
+      const float sx = window_size.x > 0 ? static_cast<float>(fb_width) / window_size.x : 1.f;
+      const float sy = window_size.y > 0 ? static_cast<float>(fb_height) / window_size.y : 1.f;
+      sv::Viewport view;
+      view.x = static_cast<int>(ui.view_left * sx);
+      view.width = static_cast<int>(ui.view_right * sx) - view.x;
+      view.y = fb_height - static_cast<int>(ui.view_bottom * sy);
+      view.height = static_cast<int>(ui.view_bottom * sy) - static_cast<int>(ui.view_top * sy);
+      renderer->render(ui.camera, mesh_style, particles, fb_width, fb_height, view, glm::vec3(0.12f, 0.12f, 0.14f));
       ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
       camera_log.record(ui);
 

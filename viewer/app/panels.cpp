@@ -502,6 +502,11 @@ void FolderBrowser::show(const fs::path& dir) {
   for (const auto& e : listing.subfolders) frame_counts.push_back(count_frames(e.path));
 }
 
+float ViewerUi::view_aspect() const {
+  const float width = view_right - view_left, height = view_bottom - view_top;
+  return width > 0 && height > 0 ? width / height : 1.f;
+}
+
 void ViewerUi::fit_camera() {
   const auto r = app.current();
   if (!r) return;
@@ -512,7 +517,11 @@ void ViewerUi::fit_camera() {
     box = r->particles->bounds();
   }
   if (box.empty()) return;
-  camera.fit(box.min, box.max);
+  if (!(view_right > view_left && view_bottom > view_top)) {  // before the first layout: fit once it is known
+    fit_requested = true;
+    return;
+  }
+  camera.fit(box.min, box.max, view_aspect());
   camera_fitted = true;
 }
 
@@ -544,7 +553,11 @@ void draw_panels(ViewerUi& ui) {
 
   ImGui::SetNextWindowPos(ImVec2(0, 0), ImGuiCond_FirstUseEver);
   ImGui::SetNextWindowSize(ImVec2(left_width, display.y - status_height), ImGuiCond_FirstUseEver);
-  if (ImGui::Begin("surfrec")) {
+  // The 3D view fills the space between the two side panels (wherever the user moved them).
+  float left_edge = 0, right_edge = display.x;
+  const bool left_open = ImGui::Begin("surfrec");
+  left_edge = ImGui::GetWindowPos().x + ImGui::GetWindowSize().x;
+  if (left_open) {
     ImGui::PushItemWidth(-150.f);  // room for the labels
     if (ImGui::CollapsingHeader("Simulation", ImGuiTreeNodeFlags_DefaultOpen)) draw_simulation(ui);
     if (ImGui::CollapsingHeader("Parameters", ImGuiTreeNodeFlags_DefaultOpen)) draw_parameters(ui);
@@ -555,13 +568,21 @@ void draw_panels(ViewerUi& ui) {
 
   ImGui::SetNextWindowPos(ImVec2(display.x - right_width, 0), ImGuiCond_FirstUseEver);
   ImGui::SetNextWindowSize(ImVec2(right_width, display.y - status_height), ImGuiCond_FirstUseEver);
-  if (ImGui::Begin("View and metrics")) {
+  const bool right_open = ImGui::Begin("View and metrics");
+  right_edge = ImGui::GetWindowPos().x;
+  if (right_open) {
     ImGui::PushItemWidth(-100.f);
     if (ImGui::CollapsingHeader("View", ImGuiTreeNodeFlags_DefaultOpen)) draw_view(ui);
     if (ImGui::CollapsingHeader("Metrics", ImGuiTreeNodeFlags_DefaultOpen)) draw_metrics(ui);
     ImGui::PopItemWidth();
   }
   ImGui::End();
+
+  ui.view_left = std::max(0.f, left_edge);
+  ui.view_right = std::min(display.x, right_edge);
+  if (ui.view_right - ui.view_left < 100.f) ui.view_left = 0, ui.view_right = display.x;  // panels overlap
+  ui.view_top = 0;
+  ui.view_bottom = display.y - status_height;
 
   draw_messages(ui, display.y - status_height - messages_height, messages_height);
   draw_browser(ui);

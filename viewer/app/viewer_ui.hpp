@@ -45,6 +45,12 @@ struct ViewerUi {
   bool uploading = false;
   float upload_fraction = 1.f;
 
+  // The 3D view's rectangle in window coordinates (origin top left): the space between the left and
+  // right panels above the status bar, set by draw_panels(); the whole window without the UI.
+  float view_left = 0, view_top = 0, view_right = 0, view_bottom = 0;
+  // Width over height of that rectangle (the camera fit uses it).
+  float view_aspect() const;
+
   // Requests from the panels, handled by the main loop after drawing.
   bool screenshot_requested = false;
   bool fit_requested = false;

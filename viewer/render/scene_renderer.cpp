@@ -581,6 +581,12 @@ void SceneRenderer::Impl::draw_particles(const glm::mat4& view, const glm::mat4&
 
 void SceneRenderer::render(const Camera& camera, const MeshStyle& mesh_style, const ParticleDisplay& particle_display,
                            int framebuffer_width, int framebuffer_height, glm::vec3 background) {
+  render(camera, mesh_style, particle_display, framebuffer_width, framebuffer_height,
+         Viewport{0, 0, framebuffer_width, framebuffer_height}, background);
+}
+
+void SceneRenderer::render(const Camera& camera, const MeshStyle& mesh_style, const ParticleDisplay& particle_display,
+                           int framebuffer_width, int framebuffer_height, const Viewport& area, glm::vec3 background) {
   Impl& s = *impl_;
   if (framebuffer_width <= 0 || framebuffer_height <= 0) return;
   const bool draw_particles = particle_display.style != ParticleStyle::hidden && s.particles.count > 0;
@@ -590,6 +596,9 @@ void SceneRenderer::render(const Camera& camera, const MeshStyle& mesh_style, co
   glClearDepth(1.0);
   glDepthMask(GL_TRUE);
   glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  if (area.width <= 0 || area.height <= 0) return;
+  glViewport(area.x, area.y, area.width, area.height);
+  const int viewport_width = area.width, viewport_height = area.height;
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
   glDisable(GL_BLEND);
@@ -597,7 +606,7 @@ void SceneRenderer::render(const Camera& camera, const MeshStyle& mesh_style, co
 
   const glm::mat4 view = camera.view_matrix();
   const glm::mat4 projection =
-      camera.projection_matrix(static_cast<float>(framebuffer_width) / static_cast<float>(framebuffer_height));
+      camera.projection_matrix(static_cast<float>(viewport_width) / static_cast<float>(viewport_height));
   const bool draw_mesh = mesh_style.visible && s.mesh.index_count > 0;
   const bool transparent_mesh = effective_opacity(mesh_style) < 1.f;
 

@@ -48,6 +48,11 @@ struct ParticleDisplay {
 ///
 /// All member functions must be called on the thread whose GL 3.3 (or later) core context is current,
 /// the same context for the object's whole life.
+/// \brief A rectangle of the framebuffer in pixels, origin at the bottom left (as glViewport takes it).
+struct Viewport {
+  int x = 0, y = 0, width = 0, height = 0;
+};
+
 class SceneRenderer {
  public:
   /// \brief Loads the GL functions (once per process) and builds the shaders.
@@ -80,6 +85,10 @@ class SceneRenderer {
   /// particles. Leaves blending, culling and depth writes in their default state and fill polygon mode.
   void render(const Camera& camera, const MeshStyle& mesh, const ParticleDisplay& particles, int framebuffer_width,
               int framebuffer_height, glm::vec3 background);
+  /// \brief As above, but the scene is drawn into `area` only (e.g. the space between the UI panels),
+  /// with the projection's aspect ratio taken from it; the whole framebuffer is cleared.
+  void render(const Camera& camera, const MeshStyle& mesh, const ParticleDisplay& particles, int framebuffer_width,
+              int framebuffer_height, const Viewport& area, glm::vec3 background);
 
  private:
   struct Impl;
