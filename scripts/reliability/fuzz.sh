@@ -57,13 +57,21 @@ for t in "${targets[@]}"; do
   dict=()
   [[ -f tests/fuzz/dict/$t.dict ]] && dict=(-dict="tests/fuzz/dict/$t.dict")
   export ASAN_OPTIONS=$asan_options
-  [[ $t == vtk_* ]] && export ASAN_OPTIONS=$asan_options:fast_unwind_on_malloc=0
+  extra=()
+  if [[ $t == vtk_* ]]; then
+    # VTK's XML parser allocates from sizes in the file (compression headers) that surfrec cannot
+    # check without parsing the appended data itself. An impossible size fails as std::bad_alloc,
+    # which surfrec turns into an IoError, as in a normal build; so huge single allocations may
+    # return null here, while -rss_limit_mb still catches memory that is really used.
+    export ASAN_OPTIONS=$asan_options:fast_unwind_on_malloc=0:allocator_may_return_null=1
+    extra=(-malloc_limit_mb=1048576)
+  fi
   log=$BUILD/logs/$t-$(date -u +%Y%m%dT%H%M%S).log
   t0=$(date +%s)
   touch "$BUILD/logs/.start-$t"
   set +e
   "$exe" "$work" "tests/fuzz/corpus/$t" "${dict[@]}" "${limit[@]}" -max_len=65536 -rss_limit_mb=2048 -timeout=30 \
-    -print_final_stats=1 -artifact_prefix="$findings/" > "$log" 2>&1
+    "${extra[@]}" -print_final_stats=1 -artifact_prefix="$findings/" > "$log" 2>&1
   rc=$?
   set -e
   elapsed=$(( $(date +%s) - t0 ))

@@ -15,7 +15,9 @@ jobs=${JOBS:-$(nproc 2>/dev/null || echo 2)}
 scripts/install-deps.sh --reliability
 
 # Reports abort the process (exit code != 0), so any report fails its test.
-export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
+# Full malloc stacks (fast_unwind_on_malloc=0): the fast unwinder stops inside VTK (built without
+# frame pointers), and the leak suppressions for VTK match frames further up.
+export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1:fast_unwind_on_malloc=0${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1${UBSAN_OPTIONS:+:$UBSAN_OPTIONS}"
 # Leak reports inside VTK only, each justified in the file.
 export LSAN_OPTIONS="suppressions=$PWD/scripts/reliability/lsan.supp:print_suppressions=0"

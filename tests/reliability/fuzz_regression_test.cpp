@@ -72,3 +72,25 @@ TEST_CASE("fuzz finding (config): an override that is not UTF-8 is a ConfigError
   // The configuration is untouched and still builds and hashes.
   CHECK(config::config_hash(config::build_settings(config).effective).size() == 8);
 }
+
+TEST_CASE("fuzz finding (config): a number beyond double in the file or in --set is a clean error") {
+  std::string what;
+  try {
+    config::load_json_file(std::filesystem::path(SURFREC_FUZZ_FINDINGS) / "config" / "number_overflow.json");
+  } catch (const IoError& e) {
+    what = e.what();
+  }
+  CHECK(what.find("number_overflow.json") != std::string::npos);
+  CHECK(what.find("number overflow") != std::string::npos);
+  // As an override the text is taken as a string, which validation then rejects as not a number.
+  nlohmann::json config = config::default_config();
+  config::apply_override(config, "cube_size=1e309");
+  CHECK(config["cube_size"] == "1e309");
+  std::string invalid;
+  try {
+    config::build_settings(config);
+  } catch (const ConfigError& e) {
+    invalid = e.what();
+  }
+  CHECK(invalid.find("/cube_size") != std::string::npos);
+}

@@ -34,3 +34,22 @@ TEST_CASE("fuzz finding (vtk_legacy): a CELLS block whose cells overrun its size
   }
   CHECK(mesh_error.find("CELLS 7 6") != std::string::npos);
 }
+
+TEST_CASE("fuzz finding (vtk_legacy): a garbled version line is rejected before VTK reads the file") {
+  io::register_vtk_formats(io::particle_formats(), io::mesh_formats());
+  // "# vtk DataFile Version 5.LINES 1": VTK 9.1's reader crashed (null read in vtkDataReader::ReadString).
+  const std::filesystem::path input =
+      std::filesystem::path(SURFREC_FUZZ_FINDINGS) / "vtk_legacy" / "garbled_version_line.vtk";
+  for (bool as_mesh : {false, true}) {
+    CAPTURE(as_mesh);
+    std::string what;
+    try {
+      if (as_mesh) io::read_mesh(input);
+      else io::read_particles(input);
+    } catch (const IoError& e) {
+      what = e.what();
+    }
+    CHECK(what.find("line 1") != std::string::npos);
+    CHECK(what.find("Version 5.LINES 1") != std::string::npos);
+  }
+}

@@ -75,6 +75,11 @@ json load_json_file(const std::filesystem::path& path) {
       throw IoError(path, "JSON is nested " + std::to_string(depth) + " levels deep (at most " +
                               std::to_string(kMaxJsonDepth) + ")");
     return json::parse(text);
+  } catch (const json::out_of_range& e) {
+    // Numbers beyond double ("1e309") are the parser's out_of_range 406, not a parse_error.
+    const std::string what = e.what();
+    const auto at = what.find("number overflow");
+    throw IoError(path, "invalid JSON: " + (at == std::string::npos ? what : what.substr(at)));
   } catch (const json::parse_error& e) {
     // Turn the byte position into a line and column.
     const std::size_t at = std::min<std::size_t>(e.byte, text.size());
@@ -112,7 +117,7 @@ void apply_override(json& config, const std::string& assignment) {
   json value;
   try {
     value = json::parse(text);
-  } catch (const json::parse_error&) {
+  } catch (const json::exception&) {  // not JSON (parse_error) or a number beyond double (out_of_range)
     value = text;
   }
   std::string pointer;

@@ -431,6 +431,22 @@ LegacyHeader parse_legacy_header(const fs::path& path, std::uintmax_t file_size)
   if (!std::string_view(head).starts_with(kLegacyMagic))
     throw IoError(path, "not a legacy VTK file: it does not start with \"# vtk DataFile\"", 0);
 
+  // "# vtk DataFile Version <major>.<minor>" and nothing else: VTK 9.1 reads its version with
+  // sscanf and crashed (null read in vtkDataReader::ReadString) on a garbled line such as
+  // "# vtk DataFile Version 5.LINES 1".
+  {
+    const std::string_view first = std::string_view(head).substr(0, head.find('\n'));
+    const std::string_view prefix = "# vtk DataFile Version ";
+    std::string_view rest = first.starts_with(prefix) ? first.substr(prefix.size()) : std::string_view{};
+    while (!rest.empty() && (rest.back() == '\r' || rest.back() == ' ')) rest.remove_suffix(1);
+    const std::size_t dot = rest.find('.');
+    auto digits = [](std::string_view d) {
+      return !d.empty() && d.size() <= 3 && std::all_of(d.begin(), d.end(), [](char c) { return c >= '0' && c <= '9'; });
+    };
+    if (dot == std::string_view::npos || !digits(rest.substr(0, dot)) || !digits(rest.substr(dot + 1)))
+      throw IoError::at_line(path, "the first line must be \"# vtk DataFile Version <major>.<minor>\", found \"" +
+                                       trim(first.substr(0, 80)) + "\"", 1);
+  }
   LegacyHeader header;
   std::size_t pos = 0;
   std::size_t line_number = 0;
