@@ -59,10 +59,10 @@ for t in "${targets[@]}"; do
   export ASAN_OPTIONS=$asan_options
   extra=()
   if [[ $t == vtk_* ]]; then
-    # VTK's XML parser allocates from sizes in the file (compression headers) that surfrec cannot
-    # check without parsing the appended data itself. An impossible size fails as std::bad_alloc,
-    # which surfrec turns into an IoError, as in a normal build; so huge single allocations may
-    # return null here, while -rss_limit_mb still catches memory that is really used.
+    # VTK allocates from sizes in the file that surfrec does not check yet (XML compression
+    # headers, docs/reliability.md). Huge malloc calls may fail here as in a normal build and
+    # -rss_limit_mb still catches memory really used; a failing throwing operator new is still
+    # fatal under ASan, so such inputs are still reported.
     export ASAN_OPTIONS=$asan_options:fast_unwind_on_malloc=0:allocator_may_return_null=1
     extra=(-malloc_limit_mb=1048576)
   fi
