@@ -155,7 +155,8 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
       for (int z = 0; z <= B; ++z)
         for (int y = 0; y <= B; ++y) {
           std::uint64_t bits = 0;
-          for (int x = 0; x < B; ++x) bits |= std::uint64_t{sample(samples, x, y, z) > 0} << x;
+          for (int x = 0; x < B; ++x)  // a branch, not a shifted comparison (GCC 12 UBSan miscompiles that)
+            if (sample(samples, x, y, z) > 0) bits |= std::uint64_t{1} << x;
           const std::uint64_t last = sample(samples, B, y, z) > 0 ? 1 : 0;
           rows.low[static_cast<std::size_t>(z * R + y)] = bits;
           rows.high[static_cast<std::size_t>(z * R + y)] = last;

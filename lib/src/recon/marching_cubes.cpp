@@ -25,7 +25,10 @@ class McPolygonizer {
 
   std::uint16_t cell_index(const float (&v)[8]) const {
     int index = 0;
-    for (int k = 0; k < 8; ++k) index |= (v[k] > 0 ? 1 : 0) << k;
+    // Written with a branch: GCC 12 with -fsanitize=undefined miscompiles `index |= (v[k] > 0) << k`
+    // here to 0 (docs/reliability.md); any compiler turns this form into branch-free code as well.
+    for (int k = 0; k < 8; ++k)
+      if (v[k] > 0) index |= 1 << k;
     if (decider_) {
       const auto& faces = detail::mc_faces();
       for (int f = 0; f < 6; ++f) {

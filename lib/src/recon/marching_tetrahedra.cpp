@@ -30,7 +30,8 @@ class MtPolygonizer {
 
   std::uint16_t cell_index(const float (&v)[8]) const {
     int index = 0;
-    for (int k = 0; k < 8; ++k) index |= (v[k] > 0 ? 1 : 0) << k;
+    for (int k = 0; k < 8; ++k)  // a branch, not a shifted comparison: see McPolygonizer::cell_index
+      if (v[k] > 0) index |= 1 << k;
     return static_cast<std::uint16_t>(index);
   }
 
