@@ -53,3 +53,31 @@ TEST_CASE("fuzz finding (vtk_legacy): a garbled version line is rejected before 
     CHECK(what.find("Version 5.LINES 1") != std::string::npos);
   }
 }
+
+TEST_CASE("fuzz finding (vtk_xml): a compression header claiming huge blocks is rejected before VTK allocates") {
+  io::register_vtk_formats(io::particle_formats(), io::mesh_formats());
+  // A 16 KB .vtu whose appended, zlib-compressed points array starts with a block count and block
+  // size of hundreds of GB: VTK 9.1's vtkXMLDataParser::ReadCompressionHeader allocated what it says.
+  const std::filesystem::path input =
+      std::filesystem::path(SURFREC_FUZZ_FINDINGS) / "vtk_xml" / "compression_header_claims_huge_blocks.vtu";
+  std::string what;
+  try {
+    io::read_particles(input);
+  } catch (const IoError& e) {
+    what = e.what();
+  }
+  CHECK(what.find("compression_header_claims_huge_blocks.vtu") != std::string::npos);
+  CHECK(what.find("compressed blocks of") != std::string::npos);
+  CHECK(what.find("more than a file of 16525 bytes can hold") != std::string::npos);
+}
+
+TEST_CASE("vtk_xml: the size checks accept every valid file of the shared data and the seeds") {
+  io::register_vtk_formats(io::particle_formats(), io::mesh_formats());
+  // Compressed appended (raw), base64 inline and ASCII arrays, UInt64 headers.
+  for (const char* name : {"fluid_250_particles.vtu", "fluid_encoded_250_particles.vtu", "ascii_grid.vtu"}) {
+    const std::filesystem::path input = std::filesystem::path(SURFREC_FUZZ_FINDINGS) / ".." / ".." / "fuzz" /
+                                        "corpus" / "vtk_xml" / name;
+    CAPTURE(name);
+    CHECK(io::read_particles(input).size() > 0);
+  }
+}

@@ -546,6 +546,142 @@ bool looks_like_xml(std::string_view head) {
   return head.starts_with("<?xml") || head.starts_with("<VTKFile");
 }
 
+// VTK's XML readers allocate from sizes in the file before reading the data those sizes describe:
+// the Piece element's counts, and the header in front of every binary array (compressed: block
+// count, block size, size of the last block; uncompressed: the byte count). A 16 KB file can claim
+// terabytes that way. These are checked here against what a file of its size can hold.
+
+/// The start tags named `name` (e.g. "<DataArray") in `xml`, each as the text up to its '>'.
+std::vector<std::string_view> xml_start_tags(std::string_view xml, std::string_view name) {
+  std::vector<std::string_view> tags;
+  std::size_t pos = 0;
+  while ((pos = xml.find(name, pos)) != std::string_view::npos) {
+    const std::size_t end = xml.find('>', pos);
+    if (end == std::string_view::npos) break;
+    tags.push_back(xml.substr(pos, end - pos));
+    pos = end;
+  }
+  return tags;
+}
+
+/// Decodes the base64 text at the start of `text` (whitespace skipped) into up to `count` bytes.
+std::vector<std::uint8_t> decode_base64_prefix(std::string_view text, std::size_t count) {
+  auto value = [](char c) -> int {
+    if (c >= 'A' && c <= 'Z') return c - 'A';
+    if (c >= 'a' && c <= 'z') return c - 'a' + 26;
+    if (c >= '0' && c <= '9') return c - '0' + 52;
+    if (c == '+') return 62;
+    if (c == '/') return 63;
+    return -1;
+  };
+  std::vector<std::uint8_t> out;
+  std::uint32_t bits = 0;
+  int held = 0;
+  for (char c : text) {
+    if (out.size() >= count || c == '<' || c == '=') break;
+    const int v = value(c);
+    if (v < 0) continue;  // whitespace
+    bits = (bits << 6) | static_cast<std::uint32_t>(v);
+    held += 6;
+    if (held >= 8) {
+      held -= 8;
+      out.push_back(static_cast<std::uint8_t>((bits >> held) & 0xffu));
+    }
+  }
+  return out;
+}
+
+/// Word k of a binary header of `word_size`-byte unsigned integers.
+std::uint64_t header_word(const std::vector<std::uint8_t>& header, int k, int word_size, bool big_endian) {
+  std::uint64_t v = 0;
+  for (int b = 0; b < word_size; ++b) {
+    const std::uint8_t byte = header[static_cast<std::size_t>(k * word_size + (big_endian ? b : word_size - 1 - b))];
+    v = (v << 8) | byte;
+  }
+  return v;
+}
+
+/// Throws IoError if a count or a binary array header of the XML file claims more data than
+/// `bytes` (the whole file) can hold, before VTK allocates for it.
+void check_xml_sizes(const fs::path& path, std::string_view bytes) {
+  const double file_size = static_cast<double>(bytes.size());
+  // zlib cannot expand data by more than about 1032:1; the slack covers tiny files.
+  const double most_data = 1032.0 * file_size + 1048576.0;
+  const std::size_t appended_tag = bytes.find("<AppendedData");
+  const std::string_view xml = bytes.substr(0, appended_tag);  // binary data may follow
+  const auto vtkfile = xml_start_tags(xml, "<VTKFile");
+  if (vtkfile.empty()) return;
+  const std::string header_type = xml_attribute(vtkfile.front(), "header_type");
+  const int word_size = header_type == "UInt64" ? 8 : 4;
+  if (!header_type.empty() && header_type != "UInt64" && header_type != "UInt32")
+    throw IoError(path, "VTK XML header_type \"" + header_type + "\" is not supported (UInt32 or UInt64)");
+  const bool compressed = !xml_attribute(vtkfile.front(), "compressor").empty();
+  const bool big_endian = xml_attribute(vtkfile.front(), "byte_order") == "BigEndian";
+
+  for (std::string_view piece : xml_start_tags(xml, "<Piece")) {
+    for (const char* key : {"NumberOfPoints", "NumberOfCells", "NumberOfVerts", "NumberOfLines", "NumberOfStrips",
+                            "NumberOfPolys"}) {
+      const std::string text = xml_attribute(piece, key);
+      double count = 0;
+      if (text.empty() || std::from_chars(text.data(), text.data() + text.size(), count).ec != std::errc()) continue;
+      if (count * 4 > most_data)
+        throw IoError(path, std::string("the Piece declares ") + key + "=\"" + text + "\", more than a file of " +
+                                std::to_string(bytes.size()) + " bytes can hold");
+    }
+  }
+
+  std::size_t appended_start = std::string_view::npos;
+  bool appended_base64 = false;
+  if (appended_tag != std::string_view::npos) {
+    const std::size_t tag_end = bytes.find('>', appended_tag);
+    const std::size_t underscore = tag_end == std::string_view::npos ? tag_end : bytes.find('_', tag_end);
+    if (underscore != std::string_view::npos) appended_start = underscore + 1;
+    appended_base64 =
+        tag_end != std::string_view::npos &&
+        xml_attribute(bytes.substr(appended_tag, tag_end - appended_tag), "encoding") != "raw";
+  }
+  const int words = compressed ? 3 : 1;
+  const auto header_bytes = static_cast<std::size_t>(words * word_size);
+  for (std::string_view array : xml_start_tags(xml, "<DataArray")) {
+    const std::string format = xml_attribute(array, "format");
+    std::vector<std::uint8_t> header;
+    if (format == "binary") {
+      const std::size_t content = static_cast<std::size_t>(array.data() - bytes.data()) + array.size() + 1;
+      if (content >= bytes.size()) continue;
+      header = decode_base64_prefix(bytes.substr(content), header_bytes);
+    } else if (format == "appended" && appended_start != std::string_view::npos) {
+      const std::string offset_text = xml_attribute(array, "offset");
+      std::uint64_t offset = 0;
+      if (std::from_chars(offset_text.data(), offset_text.data() + offset_text.size(), offset).ec != std::errc()) continue;
+      if (offset >= bytes.size() - appended_start)
+        throw IoError(path, "a DataArray's appended data offset " + offset_text + " lies beyond the end of the file");
+      const std::string_view data = bytes.substr(appended_start + static_cast<std::size_t>(offset));
+      if (appended_base64) {
+        header = decode_base64_prefix(data, header_bytes);
+      } else {
+        const std::size_t n = std::min(header_bytes, data.size());
+        header.assign(data.begin(), data.begin() + static_cast<std::ptrdiff_t>(n));
+      }
+    } else {
+      continue;
+    }
+    const std::string name = xml_attribute(array, "Name");
+    const std::string what = "the binary header of DataArray \"" + name + "\"";
+    if (header.size() < header_bytes) throw IoError(path, what + " is cut short (the file is truncated or malformed)");
+    if (compressed) {
+      const double blocks = static_cast<double>(header_word(header, 0, word_size, big_endian));
+      const double block_size = static_cast<double>(header_word(header, 1, word_size, big_endian));
+      if (blocks * word_size > file_size || blocks * block_size > most_data || block_size > most_data)
+        throw IoError(path, what + " claims " + std::to_string(header_word(header, 0, word_size, big_endian)) +
+                                " compressed blocks of " + std::to_string(header_word(header, 1, word_size, big_endian)) +
+                                " bytes, more than a file of " + std::to_string(bytes.size()) + " bytes can hold");
+    } else if (static_cast<double>(header_word(header, 0, word_size, big_endian)) > file_size) {
+      throw IoError(path, what + " claims " + std::to_string(header_word(header, 0, word_size, big_endian)) +
+                              " bytes of data, more than the file's " + std::to_string(bytes.size()));
+    }
+  }
+}
+
 /// Checks that the file is a VTK XML file of a supported type that ends with its closing tag
 /// (VTK stops parsing at appended data, so it would not notice a cut there); returns the type.
 std::string parse_xml_header(const fs::path& path, std::uintmax_t file_size) {
@@ -620,6 +756,10 @@ vtkSmartPointer<vtkPointSet> read_legacy(const fs::path& path) {
 vtkSmartPointer<vtkPointSet> read_xml(const fs::path& path) {
   const std::uintmax_t size = require_regular_file(path);
   const std::string type = parse_xml_header(path, size);
+  {
+    const std::vector<std::uint8_t> bytes = read_file_bytes(path);
+    check_xml_sizes(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+  }
   if (type == "UnstructuredGrid") {
     vtkNew<vtkXMLUnstructuredGridReader> reader;
     return run_reader(reader.Get(), path, "VTK's XML reader");
