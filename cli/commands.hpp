@@ -19,7 +19,4 @@ Run add_summarize_command(CLI::App& app);
 Run add_slurm_command(CLI::App& app);
 Run add_config_command(CLI::App& app);
 
-/// Registers the optional format adapters (VTK) with the library's registries.
-void register_optional_formats();
-
 }  // namespace surfrec::cli

@@ -4,27 +4,8 @@
 #include <map>
 
 #include "commands.hpp"
+#include "surfrec/components.hpp"
 #include "surfrec/core/error.hpp"
-
-#if SURFREC_HAVE_VTK
-#include "surfrec/io/vtk_formats.hpp"
-#endif
-#if SURFREC_HAVE_OPENMESH
-#include "surfrec/post/openmesh_steps.hpp"
-#endif
-
-namespace surfrec::cli {
-
-void register_optional_formats() {
-#if SURFREC_HAVE_VTK
-  io::register_vtk_formats(io::particle_formats(), io::mesh_formats());
-#endif
-#if SURFREC_HAVE_OPENMESH
-  post::register_post_steps(post::post_step_registry());
-#endif
-}
-
-}  // namespace surfrec::cli
 
 int main(int argc, char** argv) {
   CLI::App app{"surfrec: surface meshes from SPH particle simulations"};
@@ -45,7 +26,7 @@ int main(int argc, char** argv) {
     return app.exit(e);
   }
   try {
-    surfrec::cli::register_optional_formats();
+    surfrec::register_optional_components();
     for (auto* sub : app.get_subcommands()) return runs.at(sub->get_name())();
   } catch (const surfrec::Cancelled&) {
     std::cerr << "surfrec: cancelled\n";

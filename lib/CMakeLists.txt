@@ -51,3 +51,7 @@ endif()
 if(SURFREC_WITH_OPENMESH)
   add_subdirectory(post)
 endif()
+
+# surfrec_components: registers whichever optional modules this build has (VTK formats, OpenMesh
+# steps), so the CLI and the viewer accept the same files and configurations.
+add_subdirectory(components)

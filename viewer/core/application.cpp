@@ -9,28 +9,11 @@
 #include "surfrec/io/particle_io.hpp"
 #include "surfrec/post/post_step.hpp"
 
-#if SURFREC_HAVE_VTK
-#include "surfrec/io/vtk_formats.hpp"
-#endif
-#if SURFREC_HAVE_OPENMESH
-#include "surfrec/post/openmesh_steps.hpp"
-#endif
 
 namespace surfrec::viewer {
 
 namespace fs = std::filesystem;
 
-void register_optional_components() {
-  static std::once_flag once;
-  std::call_once(once, [] {
-#if SURFREC_HAVE_VTK
-    io::register_vtk_formats(io::particle_formats(), io::mesh_formats());
-#endif
-#if SURFREC_HAVE_OPENMESH
-    post::register_post_steps(post::post_step_registry());
-#endif
-  });
-}
 
 namespace {
 

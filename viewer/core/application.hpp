@@ -16,13 +16,12 @@
 #include "core/batch_job.hpp"
 #include "core/config_model.hpp"
 #include "core/folder_model.hpp"
+#include "surfrec/components.hpp"
 #include "core/reconstruction_job.hpp"
 
 namespace surfrec::viewer {
 
-/// \brief Registers the optional formats and post-processing steps this build has (VTK files,
-/// OpenMesh steps), like the CLI does, so both accept the same files and configurations.
-void register_optional_components();
+using surfrec::register_optional_components;  ///< the same registration as the CLI's (surfrec/components.hpp)
 
 /// \brief One line in the message panel.
 struct Message {

@@ -1,0 +1,13 @@
+#pragma once
+/// \file
+/// \brief Registering the optional modules a build has, for front ends.
+
+namespace surfrec {
+
+/// \brief Adds the VTK formats (if built with VTK) and the OpenMesh post-processing steps (if
+/// built with OpenMesh) to their registries. Safe to call more than once and from any thread;
+/// only the first call registers.
+/// \ingroup core
+void register_optional_components();
+
+}  // namespace surfrec
