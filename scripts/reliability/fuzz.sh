@@ -40,7 +40,10 @@ if [[ ! -f $BUILD/build.ninja ]]; then
 fi
 cmake --build "$BUILD" --parallel "${JOBS:-$(nproc 2>/dev/null || echo 2)}" --target fuzz_targets > /dev/null
 
-asan_options="detect_leaks=1:abort_on_error=1${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
+# A small quarantine and short allocation stacks: the targets allocate on every input, and the
+# defaults (256 MB quarantine, 30 frames per allocation) cost a third of their time. A finding is
+# replayed with full stacks by running its target on the saved input.
+asan_options="detect_leaks=1:abort_on_error=1:quarantine_size_mb=16:malloc_context_size=4${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1${UBSAN_OPTIONS:+:$UBSAN_OPTIONS}"
 # Leak reports inside VTK are suppressed (justified in lsan.supp); their frames need full stacks.
 export LSAN_OPTIONS="suppressions=$PWD/scripts/reliability/lsan.supp:print_suppressions=0"

@@ -1,4 +1,4 @@
-// The JSON configuration: loading a file (depth and size limits, syntax errors), validating it and
+// The JSON configuration: parsing it (depth and size limits, syntax errors), validating it and
 // building the pipeline, then `--set` overrides. Input layout: lines starting with "#set " come
 // first and are overrides (the rest of the line is the assignment); the remainder is the file.
 #include <cstdint>
@@ -10,7 +10,6 @@
 #include "surfrec/core/error.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static const std::filesystem::path path = surfrec::fuzz::scratch_file(".json");
   const std::string text(reinterpret_cast<const char*>(data), size);
   std::vector<std::string> overrides;
   std::size_t pos = 0;
@@ -21,10 +20,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     pos = eol == std::string::npos ? text.size() : eol + 1;
   }
   const std::string_view file(text.data() + pos, text.size() - pos);
-  surfrec::fuzz::write_bytes(path, {reinterpret_cast<const std::uint8_t*>(file.data()), file.size()});
   nlohmann::json config;
   try {
-    config = surfrec::config::load_json_file(path);
+    config = surfrec::config::parse_json_text(file, "fuzz.json");
   } catch (const surfrec::Error&) {
     config = nlohmann::json::object();
   }

@@ -68,7 +68,13 @@ json load_json_file(const std::filesystem::path& path) {
     throw IoError(path, "is " + std::to_string(size >> 20) + " MB; a configuration file may have at most " +
                             std::to_string(kMaxConfigBytes >> 20) + " MB");
   const std::vector<std::uint8_t> bytes = io::read_file_bytes(path);
-  const std::string text(bytes.begin(), bytes.end());
+  return parse_json_text(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), path);
+}
+
+json parse_json_text(std::string_view text, const std::filesystem::path& path) {
+  if (text.size() > kMaxConfigBytes)
+    throw IoError(path, "is " + std::to_string(text.size() >> 20) + " MB; a configuration file may have at most " +
+                            std::to_string(kMaxConfigBytes >> 20) + " MB");
   try {
     const int depth = json_depth(text);
     if (depth > kMaxJsonDepth)

@@ -11,6 +11,7 @@
 
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -39,6 +40,11 @@ nlohmann::json default_config();
 /// \brief Reads a JSON file.
 /// \throw IoError naming the file and the line/column of a syntax error.
 nlohmann::json load_json_file(const std::filesystem::path& path);
+
+/// \brief Parses JSON text with the same limits and messages as load_json_file; `origin` names
+/// the text in errors (the file it came from, or a description such as "the editor").
+/// \throw IoError naming `origin`, for text over the size or depth limit or with a syntax error.
+nlohmann::json parse_json_text(std::string_view text, const std::filesystem::path& origin);
 
 /// \brief Applies an override `dotted.path=value` (e.g. `kernel.type=wendland_c2`); the value is
 /// parsed as JSON when it is valid JSON, otherwise taken as a string.
