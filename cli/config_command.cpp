@@ -132,7 +132,7 @@ void print_reference(std::ostream& out) {
       << "\"}` | the surface extractor (see below) |\n";
   out << "| `postprocess` | `[]` | list of post-processing steps `{\"type\", \"params\"}`, run in order (see below) |\n";
   out << "| `output` | `" << cell(d["output"].dump())
-      << "` | `format`: mesh file extension (`vtk`, `ply`; `vtp` in builds with VTK); `binary`: binary or ASCII |\n";
+      << "` | `format`: mesh file extension (`vtk`, `ply`, `vtp`); `binary`: binary or ASCII |\n";
   out << "| `cluster` | see below | settings of `surfrec slurm` jobs |\n";
   out << "| `comment`, `$schema` | | free text, ignored |\n\n";
   out << "A component may also be given by its name alone (`\"kernel\": \"poly6\"`); its `params` then take "

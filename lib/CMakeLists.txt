@@ -12,6 +12,9 @@ add_library(surfrec_core
   src/io/ply_format.cpp
   src/io/xyz_format.cpp
   src/io/vtk_legacy_writer.cpp
+  src/io/vtp_writer.cpp
+  src/io/vtk_legacy_format.cpp
+  src/io/vtk_xml_format.cpp
   src/io/register_builtin_formats.cpp
   src/io/frame_sequence.cpp
   src/config/param_reader.cpp

@@ -9,9 +9,6 @@
 
 #include "surfrec/io/mesh_io.hpp"
 #include "surfrec/io/particle_io.hpp"
-#if SURFREC_HAVE_VTK
-#include "surfrec/io/vtk_formats.hpp"
-#endif
 
 namespace surfrec::bench {
 
@@ -20,14 +17,5 @@ inline std::filesystem::path data_dir() {
   return SURFREC_BENCH_DATA;
 }
 
-inline void register_formats() {
-#if SURFREC_HAVE_VTK
-  static const bool done = [] {
-    io::register_vtk_formats(io::particle_formats(), io::mesh_formats());
-    return true;
-  }();
-  (void)done;
-#endif
-}
 
 }  // namespace surfrec::bench

@@ -171,11 +171,13 @@ TEST_CASE("vtk: sniffing and registration") {
   CHECK(meshes.for_path("a.vtp", true).name() == "vtp");
   CHECK_THROWS_AS((void)meshes.for_path("a.vtk", true), IoError);  // writing .vtk is the core's job
 
-  // In the process-wide registries the core's legacy writer keeps .vtk.
+  // In the process-wide registries the core's own VTK formats come first: these VTK-backed ones
+  // add nothing there.
   ensure_registered();
-  CHECK(surfrec::io::mesh_formats().for_path("a.vtk", true).name() != "vtp");
+  CHECK(surfrec::io::mesh_formats().for_path("a.vtk", true).name() == "vtk");
+  CHECK(surfrec::io::mesh_formats().for_path("a.vtk", false).name() == "vtk");
   CHECK(surfrec::io::mesh_formats().for_path("a.vtp", true).name() == "vtp");
-  CHECK(surfrec::io::mesh_formats().for_path("a.vtp", false).name() == "vtk_mesh");
+  CHECK(surfrec::io::mesh_formats().for_path("a.vtp", false).name() == "vtp_reader");
 }
 
 TEST_CASE("vtk: every damsmall frame reads 27,000 particles with id, velocity and density") {

@@ -5,7 +5,6 @@
 #include "surfrec/config/config.hpp"
 #include "surfrec/io/frame_sequence.hpp"
 #include "surfrec/io/particle_io.hpp"
-#include "surfrec/io/vtk_formats.hpp"
 #include "surfrec/recon/reconstruct.hpp"
 
 using namespace surfrec;
@@ -13,11 +12,6 @@ using nlohmann::json;
 
 namespace {
 recon::Reconstruction reconstruct(const std::filesystem::path& file, double r, double c) {
-  static const bool registered = [] {
-    io::register_vtk_formats(io::particle_formats(), io::mesh_formats());
-    return true;
-  }();
-  (void)registered;
   json cfg = config::default_config();
   cfg["particle_radius"] = r;
   cfg["smoothing_length"] = 2.0;

@@ -2,11 +2,6 @@
 
 #include <mutex>
 
-#if SURFREC_HAVE_VTK
-#include "surfrec/io/mesh_io.hpp"
-#include "surfrec/io/particle_io.hpp"
-#include "surfrec/io/vtk_formats.hpp"
-#endif
 #if SURFREC_HAVE_OPENMESH
 #include "surfrec/post/openmesh_steps.hpp"
 #include "surfrec/post/post_step.hpp"
@@ -17,9 +12,6 @@ namespace surfrec {
 void register_optional_components() {
   static std::once_flag once;
   std::call_once(once, [] {
-#if SURFREC_HAVE_VTK
-    io::register_vtk_formats(io::particle_formats(), io::mesh_formats());
-#endif
 #if SURFREC_HAVE_OPENMESH
     post::register_post_steps(post::post_step_registry());
 #endif

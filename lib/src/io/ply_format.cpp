@@ -337,8 +337,9 @@ class PlyParticleFormat final : public ParticleFormat {
 
 // Writes one value in the file's encoding.
 template <class T>
-void put_binary(std::ostream& out, T value) {
-  out.write(reinterpret_cast<const char*>(&value), sizeof(T));  // little-endian hosts only (x86, ARM)
+char* put_binary(char* at, T value) {
+  std::memcpy(at, &value, sizeof(T));  // little-endian hosts only (x86, ARM)
+  return at + sizeof(T);
 }
 
 class PlyMeshFormat final : public MeshFormat {
@@ -388,20 +389,27 @@ class PlyMeshFormat final : public MeshFormat {
     }
     out << "element face " << mesh.triangles.size() << "\nproperty list uchar uint vertex_indices\nend_header\n";
     if (options.binary) {
+      // The body is built in memory and written at once: one stream call per value costs more
+      // than the rest of the writing.
+      std::size_t vertex_bytes = normals ? 24 : 12;
+      for (const auto& a : mesh.attributes) vertex_bytes += 4 * static_cast<std::size_t>(a.components);
+      std::vector<char> body(mesh.vertices.size() * vertex_bytes + mesh.triangles.size() * 13);
+      char* at = body.data();
       for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
-        put_binary(out, mesh.vertices[i].x); put_binary(out, mesh.vertices[i].y); put_binary(out, mesh.vertices[i].z);
-        if (normals) { put_binary(out, mesh.normals[i].x); put_binary(out, mesh.normals[i].y); put_binary(out, mesh.normals[i].z); }
+        at = put_binary(at, mesh.vertices[i].x); at = put_binary(at, mesh.vertices[i].y); at = put_binary(at, mesh.vertices[i].z);
+        if (normals) { at = put_binary(at, mesh.normals[i].x); at = put_binary(at, mesh.normals[i].y); at = put_binary(at, mesh.normals[i].z); }
         for (const auto& a : mesh.attributes)
           for (int c = 0; c < a.components; ++c) {
             const std::size_t k = i * a.components + c;
-            if (a.type == ScalarType::Int32) put_binary(out, a.ints[k]);
-            else put_binary(out, a.floats[k]);
+            if (a.type == ScalarType::Int32) at = put_binary(at, a.ints[k]);
+            else at = put_binary(at, a.floats[k]);
           }
       }
       for (const auto& t : mesh.triangles) {
-        put_binary(out, std::uint8_t{3});
-        put_binary(out, t[0]); put_binary(out, t[1]); put_binary(out, t[2]);
+        at = put_binary(at, std::uint8_t{3});
+        at = put_binary(at, t[0]); at = put_binary(at, t[1]); at = put_binary(at, t[2]);
       }
+      out.write(body.data(), static_cast<std::streamsize>(body.size()));
     } else {
       out.precision(9);
       for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {

@@ -1,5 +1,7 @@
 // The one place where the core's built-in file formats are registered.
 #include "formats.hpp"
+#include "vtk_legacy_format.hpp"
+#include "vtk_xml_format.hpp"
 #include "surfrec/core/registry.hpp"
 
 namespace surfrec {
@@ -18,6 +20,8 @@ ParticleFormatRegistry& particle_formats() {
     r.add(detail::make_bgeo_particle_format());
     r.add(detail::make_ply_particle_format());
     r.add(detail::make_xyz_particle_format());
+    r.add(detail::make_vtk_legacy_particle_format());
+    r.add(detail::make_vtk_xml_particle_format());
     return r;
   }();
   return registry;
@@ -26,8 +30,10 @@ ParticleFormatRegistry& particle_formats() {
 MeshFormatRegistry& mesh_formats() {
   static MeshFormatRegistry registry = [] {
     MeshFormatRegistry r;
-    r.add(detail::make_vtk_legacy_mesh_writer());
+    r.add(detail::make_vtk_legacy_mesh_format());
     r.add(detail::make_ply_mesh_format());
+    r.add(detail::make_vtp_mesh_writer());
+    r.add(detail::make_vtp_mesh_reader());
     return r;
   }();
   return registry;

@@ -1259,5 +1259,9 @@ ReferenceMesh read_with_vtk_reference_reader(const fs::path& path) {
   throw IoError(path, "no VTK reference reader for extension \"" + ext + "\" (expected .vtk, .ply or .vtp)");
 }
 
+ParticleSet read_particles_with_vtk(const fs::path& path) { return to_particles(read_any(path), path); }
+
+TriangleMesh read_mesh_with_vtk(const fs::path& path) { return to_mesh(read_any(path), path); }
+
 }  // namespace detail
 }  // namespace surfrec::io

@@ -4,8 +4,8 @@
 
 namespace surfrec {
 
-/// \brief Adds the VTK formats (if built with VTK) and the OpenMesh post-processing steps (if
-/// built with OpenMesh) to their registries. Safe to call more than once and from any thread;
+/// \brief Adds the OpenMesh post-processing steps (if built with OpenMesh) to their registry.
+/// (Every file format, VTK's included, is built into the core library.) Safe to call more than once and from any thread;
 /// only the first call registers.
 /// \ingroup core
 void register_optional_components();

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "surfrec/core/particle_set.hpp"
+#include "surfrec/core/triangle_mesh.hpp"
 #include "surfrec/core/types.hpp"
 
 namespace surfrec::io::detail {
@@ -27,5 +29,17 @@ struct ReferenceMesh {
 /// \throw IoError naming the file if it is missing, VTK reports an error, or a cell index is out
 /// of range.
 ReferenceMesh read_with_vtk_reference_reader(const std::filesystem::path& path);
+
+/// \brief Reads particles from a legacy (`.vtk`) or XML (`.vtu`, `.vtp`) VTK file through VTK's
+/// readers, converted as surfrec converts them (points, every numeric point array with 1-4
+/// components, floating types as Float32, integer types as Int32): the oracle that surfrec's own
+/// VTK readers are tested against.
+/// \throw IoError naming the file if VTK cannot read it or a value does not convert.
+ParticleSet read_particles_with_vtk(const std::filesystem::path& path);
+
+/// \brief Reads a triangle mesh from a `.vtk` or `.vtp` file through VTK's readers, converted as
+/// surfrec converts meshes (polygons fanned, strips split, normals, point arrays).
+/// \throw IoError naming the file if VTK cannot read it or it holds volume cells.
+TriangleMesh read_mesh_with_vtk(const std::filesystem::path& path);
 
 }  // namespace surfrec::io::detail
