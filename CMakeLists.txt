@@ -9,7 +9,7 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
-option(SURFREC_WITH_VTK "Build the VTK IO adapter (.vtk/.vtu/.vtp reading)" ON)
+option(SURFREC_WITH_VTK "Build the VTK reference readers that the tests compare surfrec's VTK formats with" ON)
 option(SURFREC_WITH_OPENMESH "Build the OpenMesh post-processing module" ON)
 option(SURFREC_WITH_VIEWER "Build the ImGui/GLFW viewer" ON)
 option(SURFREC_BUILD_TESTS "Build the doctest unit tests" ON)

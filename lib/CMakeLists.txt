@@ -44,7 +44,8 @@ if(WIN32)
   target_link_libraries(surfrec_core PRIVATE psapi)
 endif()
 
-# surfrec_vtk: reading .vtk/.vtu/.vtp through the VTK library; the only target that sees VTK.
+# surfrec_vtk: VTK's readers and writer wrapped for surfrec, the reference its own VTK formats are
+# tested against (tests and benchmarks link it); the only target that sees VTK.
 if(SURFREC_WITH_VTK)
   add_subdirectory(vtk)
 endif()
@@ -55,6 +56,6 @@ if(SURFREC_WITH_OPENMESH)
   add_subdirectory(post)
 endif()
 
-# surfrec_components: registers whichever optional modules this build has (VTK formats, OpenMesh
-# steps), so the CLI and the viewer accept the same files and configurations.
+# surfrec_components: registers whichever optional modules this build has (the OpenMesh steps), so
+# the CLI and the viewer accept the same configurations.
 add_subdirectory(components)

@@ -20,8 +20,8 @@ Binaries: surfrec from build/cli/surfrec (build: ninja -C build surfrec),
 peers and meshcheck from ../peers-build beside the checkout (build: cmake -S ../shared/peers
 -B ../peers-build -G Ninja -DCMAKE_BUILD_TYPE=Release && ninja -C ../peers-build).
 
-Input formats: surfrec reads .vtk only when built with its VTK adapter
-(SURFREC_WITH_VTK). If it cannot read a .vtk input, the same frame's .bgeo is
+Input formats: surfrec reads .vtk itself (older builds needed VTK for it). If
+it cannot read a .vtk input, the same frame's .bgeo is
 used where one exists (noted); with --xyz-fallback the .vtk positions are
 converted to raw .xyz instead (noted). The peers read .vtk and raw .bin but not
 .bgeo, so .bgeo inputs are converted to raw .bin for them (positions only; noted).
@@ -435,8 +435,8 @@ class Bench:
             self.note(case, f"surfrec read {xyz.name} (positions converted from the .vtk by e2e.py): it could not "
                             f"read the .vtk ({why})")
             return xyz, None
-        return None, (f"surfrec cannot read {src.suffix} (built without the VTK adapter?) and no .bgeo of this "
-                      f"frame exists; build surfrec with SURFREC_WITH_VTK=ON or pass --xyz-fallback. surfrec said: {why}")
+        return None, (f"surfrec cannot read {src.suffix} and no .bgeo of this frame exists; "
+                      f"pass --xyz-fallback to convert its positions. surfrec said: {why}")
 
     # -- commands
     def surfrec_cmd(self, case, inp, out, threads):
