@@ -102,3 +102,17 @@ TEST_CASE("vtk_xml: the shared files and the seeds read through both readers ali
     CHECK(ours.attributes.size() == theirs.attributes.size());
   }
 }
+
+TEST_CASE("fuzz findings from the VTK-backed reading: surfrec's own readers reject them with the numbers") {
+  // Inputs on which VTK 9.1 leaked (a garbled CELL_TYPES count) or allocated from the compression
+  // header (blocks counts of 8.5e9 and 9.1e18 in a 16 KB file).
+  CHECK(error_of([] {
+          io::read_particles(finding("vtk_legacy", "cell_types_count_garbled.vtk"));
+        }).find("(byte 368): expected the number of cells after CELL_TYPES") != std::string::npos);
+  CHECK(error_of([] { io::read_particles(finding("vtk_xml", "compression_header_claims_8e9_blocks.vtu")); })
+            .find("DataArray \"velocity\" (appended, offset 6561) claims 8506083707 compressed blocks but the "
+                  "appended data holds only 8730 more bytes") != std::string::npos);
+  CHECK(error_of([] {
+          io::read_particles(finding("vtk_xml", "compression_header_claims_9e18_blocks.vtu"));
+        }).find("claims 9094999099394588183 compressed blocks") != std::string::npos);
+}
