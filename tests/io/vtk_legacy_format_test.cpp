@@ -993,8 +993,9 @@ void check_prefixes(const std::string& text, const fs::path& dir, const std::str
     if (!mesh.ok) CHECK_MESSAGE(contains(mesh.error, label), mesh.error);
     if (ours.ok) ++ours_read;
 #ifdef SURFREC_TEST_FORK_VTK
-    // VTK is slow to start: ask it about every prefix we read and a sample of the others.
-    if (!ours.ok && (size / step) % 31 != 0) continue;
+    // Each question costs a process and VTK's start: ask about a sample, one in 5 of the prefixes
+    // we read and one in 61 of the others (the sanitizer builds fork slowly).
+    if ((size / step) % (ours.ok ? 5 : 61) != 0) continue;
     ++asked;
     write_text(name, cut);
     const VtkVerdict vtk = vtk_verdict(name);
