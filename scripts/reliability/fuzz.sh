@@ -88,7 +88,9 @@ for t in "${targets[@]}"; do
   elapsed=$(( $(date +%s) - t0 ))
   execs=$(grep -o 'stat::number_of_executed_units: [0-9]*' "$log" | tail -1 | grep -o '[0-9]*$' || echo 0)
   found=$(find "$findings" -type f -newer "$BUILD/logs/.start-$t" 2>/dev/null | head -1 || true)
-  if [[ $rc -eq 0 && -z $found ]]; then result="ok"; else result="FOUND ${found:-exit $rc} (log $log)"; failed=1; fi
+  if [[ $rc -eq 0 && -z $found ]]; then result="ok"
+  elif [[ $rc -eq 72 && -z $found ]]; then result="interrupted (log $log)"  # libFuzzer's exit code on SIGINT
+  else result="FOUND ${found:-exit $rc} (log $log)"; failed=1; fi
   printf "%-14s %12s %8s  %s\n" "$t" "${execs:-0}" "$elapsed" "$result"
   printf "%s\t%s\t%s\t%s\t%s\t%s\n" "$(date -u +%FT%TZ)" "$t" "$mode" "${execs:-0}" "$elapsed" "$result" >> "$BUILD/fuzz-results.tsv"
 done
