@@ -145,7 +145,7 @@ class VtpMeshWriter final : public MeshFormat {
 
   void write(const TriangleMesh& mesh, const std::filesystem::path& path,
              const MeshWriteOptions& options) const override {
-    check(mesh, path);
+    check_mesh_for_writing(mesh, path);
     const std::size_t nv = mesh.vertices.size(), nt = mesh.triangles.size();
     static_assert(sizeof(Vec3f) == 12, "Vec3f must be three packed floats");
     Array points{"Points", "Float32", 3, to_bytes(reinterpret_cast<const float*>(mesh.vertices.data()), 3 * nv), {}};
@@ -244,28 +244,6 @@ class VtpMeshWriter final : public MeshFormat {
     connectivity.type = offsets.type = type;
     connectivity.bytes = to_bytes(ids.data(), ids.size());
     offsets.bytes = to_bytes(ends.data(), ends.size());
-  }
-
-  static void check(const TriangleMesh& mesh, const std::filesystem::path& path) {
-    const std::size_t n = mesh.vertices.size();
-    for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
-      for (const std::uint32_t v : mesh.triangles[t])
-        if (v >= n)
-          throw IoError(path, "cannot write the mesh: triangle " + std::to_string(t) + " refers to vertex " +
-                                  std::to_string(v) + " of " + std::to_string(n));
-    if (!mesh.normals.empty() && mesh.normals.size() != n)
-      throw IoError(path, "cannot write the mesh: it has " + std::to_string(mesh.normals.size()) + " normals for " +
-                              std::to_string(n) + " vertices");
-    for (const Attribute& a : mesh.attributes) {
-      const std::size_t values = a.type == ScalarType::Float32 ? a.floats.size() : a.ints.size();
-      if (a.name.empty()) throw IoError(path, "cannot write the mesh: an attribute has no name");
-      if (a.components < 1 || a.components > 4 || values != n * static_cast<std::size_t>(a.components))
-        throw IoError(path, "cannot write the mesh: attribute \"" + a.name + "\" has " + std::to_string(values) +
-                                " values, expected " + std::to_string(a.components) + " per vertex for " +
-                                std::to_string(n) + " vertices");
-      if (a.name == "Normals" && !mesh.normals.empty())
-        throw IoError(path, "cannot write the mesh: attribute name \"Normals\" clashes with the vertex normals");
-    }
   }
 };
 

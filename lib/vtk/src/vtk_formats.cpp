@@ -1026,32 +1026,6 @@ TriangleMesh to_mesh(vtkPointSet* data, const fs::path& path) {
 // ---------------------------------------------------------------------------------------------
 // Writing .vtp
 
-void check_mesh_for_writing(const TriangleMesh& mesh, const fs::path& path) {
-  const std::size_t n = mesh.vertices.size();
-  if (n > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()))
-    throw IoError(path, "cannot write a mesh with more than 2^31 - 1 vertices");
-  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
-    for (const std::uint32_t v : mesh.triangles[t]) {
-      if (v >= n)
-        throw IoError(path, "cannot write the mesh: triangle " + std::to_string(t) + " refers to vertex " +
-                                std::to_string(v) + " of " + std::to_string(n));
-    }
-  }
-  if (!mesh.normals.empty() && mesh.normals.size() != n)
-    throw IoError(path, "cannot write the mesh: it has " + std::to_string(mesh.normals.size()) + " normals for " +
-                            std::to_string(n) + " vertices");
-  for (const Attribute& a : mesh.attributes) {
-    const std::size_t values = a.type == ScalarType::Float32 ? a.floats.size() : a.ints.size();
-    if (a.name.empty()) throw IoError(path, "cannot write the mesh: an attribute has no name");
-    if (a.components < 1 || a.components > 4 || values != n * static_cast<std::size_t>(a.components))
-      throw IoError(path, "cannot write the mesh: attribute \"" + a.name + "\" has " + std::to_string(values) +
-                              " values, expected " + std::to_string(a.components) + " per vertex for " +
-                              std::to_string(n) + " vertices");
-    if (a.name == "Normals" && !mesh.normals.empty())
-      throw IoError(path, "cannot write the mesh: attribute name \"Normals\" clashes with the vertex normals");
-  }
-}
-
 vtkSmartPointer<vtkFloatArray> float_array(const char* name, int components, std::size_t tuples) {
   auto array = vtkSmartPointer<vtkFloatArray>::New();
   array->SetName(name);

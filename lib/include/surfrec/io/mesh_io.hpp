@@ -59,6 +59,12 @@ class MeshFormatRegistry {
 /// \brief The process-wide mesh format registry, with the built-in formats registered.
 MeshFormatRegistry& mesh_formats();
 
+/// \brief Checks that `mesh` can be written: at most 2^31 - 1 vertices, every triangle index in
+/// range, one normal per vertex (or none), every attribute named, with 1-4 components per vertex,
+/// and none called "Normals" beside vertex normals.
+/// \throw IoError naming `path` and the first problem.
+void check_mesh_for_writing(const TriangleMesh& mesh, const std::filesystem::path& path);
+
 /// \brief Writes a mesh atomically: into a temporary file in the target folder, then renamed.
 /// A failure (full disk, crash) never leaves a half-written file under `path`.
 /// \throw IoError naming the file.
