@@ -6,6 +6,7 @@
 #include "commands.hpp"
 #include "surfrec/components.hpp"
 #include "surfrec/core/error.hpp"
+#include "surfrec/core/platform.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"surfrec: surface meshes from SPH particle simulations"};
@@ -25,6 +26,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
+  // Reconstructions touch most of their memory once: restart with huge-page malloc (see platform.hpp).
+  for (auto* sub : app.get_subcommands())
+    if (sub->get_name() == "frame" || sub->get_name() == "batch") surfrec::platform::restart_with_tuned_allocator(argv);
   try {
     surfrec::register_optional_components();
     for (auto* sub : app.get_subcommands()) return runs.at(sub->get_name())();

@@ -428,6 +428,8 @@ int run(const sv::ViewerOptions& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // The viewer reconstructs frame after frame: huge-page malloc as in the CLI (see platform.hpp).
+  surfrec::platform::restart_with_tuned_allocator(argv);
   sv::ViewerOptions options;
   if (const auto code = sv::parse_viewer_options(argc, argv, options)) return *code;
   try {

@@ -2,6 +2,8 @@
 #include "surfrec/core/platform.hpp"
 
 #include <cstdio>
+#include <cstdlib>
+#include <string_view>
 
 #if defined(_WIN32)
 #ifndef NOMINMAX  // MinGW's libstdc++ config already defines it
@@ -99,6 +101,44 @@ std::filesystem::path executable_path() {
   std::error_code ec;
   auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
   return ec ? std::filesystem::path() : p;
+#endif
+}
+
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define SURFREC_SANITIZED_BUILD 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
+#define SURFREC_SANITIZED_BUILD 1
+#endif
+#endif
+
+void restart_with_tuned_allocator(char** argv) {
+#if defined(__linux__) && defined(__GLIBC__) && !defined(SURFREC_SANITIZED_BUILD)
+  if (argv == nullptr || argv[0] == nullptr) return;
+  if (const char* choice = std::getenv("SURFREC_MALLOC"); choice && std::string(choice) == "default") return;
+  const char* given = std::getenv("GLIBC_TUNABLES");
+  const bool had_tunables = given != nullptr;
+  const std::string original = given ? given : "";
+  std::string tunables = original;
+  // Present once we have restarted (or if the user chose): never restart twice.
+  if (tunables.find("glibc.malloc.hugetlb") != std::string::npos) return;
+  {
+    std::ifstream thp("/sys/kernel/mm/transparent_hugepage/enabled");
+    std::string modes;
+    if (!std::getline(thp, modes) || modes.find("[never]") != std::string::npos) return;
+  }
+  tunables += std::string(tunables.empty() ? "" : ":") + "glibc.malloc.hugetlb=1";
+  for (const char* setting : {"glibc.malloc.top_pad=67108864", "glibc.malloc.mmap_threshold=67108864"}) {
+    const std::string_view key(setting, std::string_view(setting).find('='));
+    if (tunables.find(key) == std::string::npos) tunables += std::string(":") + setting;  // else the user's value wins
+  }
+  if (setenv("GLIBC_TUNABLES", tunables.c_str(), 1) != 0) return;
+  execv("/proc/self/exe", argv);
+  // Still here: the restart failed (no /proc, say); run as we are, with the environment as it was.
+  if (had_tunables) setenv("GLIBC_TUNABLES", original.c_str(), 1);
+  else unsetenv("GLIBC_TUNABLES");
+#else
+  (void)argv;
 #endif
 }
 

@@ -25,4 +25,16 @@ int run_command(const std::string& command, std::string& output);
 /// \brief Absolute path of the running executable (empty if unknown).
 std::filesystem::path executable_path();
 
+/// \brief Restarts the program once with the C allocator tuned for a reconstruction's large,
+/// short-lived buffers, if that helps on this system; returns if it does not.
+///
+/// On Linux with glibc, a frame's memory is mostly touched once: with 4 KB pages every page costs a
+/// fault (a third of a small frame's time in a virtual machine). The restarted process runs with
+/// `GLIBC_TUNABLES` asking malloc for transparent huge pages (`glibc.malloc.hugetlb=1`), a 64 MB
+/// heap pad and a 64 MB mmap threshold. Settings the user already gave in `GLIBC_TUNABLES` are
+/// kept; nothing happens if they name `glibc.malloc.hugetlb`, if `SURFREC_MALLOC=default` is set,
+/// if transparent huge pages are off, in sanitizer builds and on other systems. Call it first in
+/// `main`, before any thread starts or anything is printed; `argv` is passed on unchanged.
+void restart_with_tuned_allocator(char** argv);
+
 }  // namespace surfrec::platform
