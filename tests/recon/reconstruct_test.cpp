@@ -1,6 +1,7 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <cstring>
 #include <random>
 
 #include "helpers/brute_force.hpp"
@@ -55,6 +56,43 @@ TEST_CASE("level set: grid values equal a brute-force evaluation of eq. 12") {
   }
   MESSAGE("max |Phi - brute force| at 3000 grid points: " << max_error);
   CHECK(max_error < 2e-5);
+}
+
+TEST_CASE("level set: the SIMD splat gives the scalar splat's values bit for bit") {
+  const float r = 0.025f;
+  const ParticleSet particles = test::jittered_sphere(0.15f, r, {0.013f, -0.4f, 1.1f}, 0.2f, 5);
+  for (const double cube : {1.0, 0.5, 0.3, 0.12}) {  // blocks of 8, 8, 14 and 34 points: rows in 1 to 5 chunks
+    CAPTURE(cube);
+    levelset::SparseGrid grids[2];
+    for (int simd = 0; simd < 2; ++simd) {
+      auto s = settings({{"particle_radius", r}, {"cube_size", cube},
+                         {"level_set", {{"type", "sph"}, {"params", {{"simd", simd == 1}}}}}});
+      const auto& p = s.pipeline;
+      const kernels::KernelTable table = p.kernel->make_table(p.params.smoothing_length);
+      p.neighbor_search->build(particles.positions, table.support(), null_context());
+      levelset::LevelSetInput input{particles.positions, &table, p.neighbor_search.get(), r, p.params.cube_size,
+                                    p.params.iso_value};
+      grids[simd] = p.level_set->evaluate(input, null_context()).grid;
+    }
+    REQUIRE(grids[0].blocks().size() == grids[1].blocks().size());
+    REQUIRE(grids[0].blocks().size() > 0);
+    std::size_t differing = 0, values = 0;
+    for (std::size_t b = 0; b < grids[0].blocks().size(); ++b) {
+      const auto& x = grids[0].blocks()[b];
+      const auto& y = grids[1].blocks()[b];
+      REQUIRE(x.coord == y.coord);
+      REQUIRE(x.values.size() == y.values.size());
+      for (std::size_t i = 0; i < x.values.size(); ++i, ++values)
+        differing += std::memcmp(&x.values[i], &y.values[i], sizeof(float)) != 0;
+    }
+    MESSAGE("cube " << cube << ": " << values << " values in " << grids[0].blocks().size() << " blocks, "
+                    << differing << " differ");
+    CHECK(differing == 0);
+  }
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
+  const bool avx2 = __builtin_cpu_supports("avx2");
+  MESSAGE((avx2 ? "AVX2 splat compared with the scalar one" : "no AVX2 on this processor: both runs were scalar"));
+#endif
 }
 
 TEST_CASE("reconstruction: a jittered sphere is one closed outward component at the radius of Phi = 0") {

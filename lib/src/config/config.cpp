@@ -267,6 +267,9 @@ std::string config_hash(const json& effective) {
   relevant.erase("cluster");
   relevant.erase("comment");
   relevant.erase("memory_budget_mb");
+  // A setting that changes the speed, never the values (level_set.params.simd).
+  if (auto level_set = relevant.find("level_set"); level_set != relevant.end() && level_set->is_object())
+    if (auto params = level_set->find("params"); params != level_set->end() && params->is_object()) params->erase("simd");
   const std::string text = relevant.dump();
   std::uint64_t h = 1469598103934665603ull;  // FNV-1a
   for (unsigned char ch : text) h = (h ^ ch) * 1099511628211ull;

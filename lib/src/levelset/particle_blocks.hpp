@@ -38,51 +38,91 @@ class ParticleBlocks {
   /// Calls f(first, last) for the sorted-particle ranges of the 27 bins around `block`.
   template <class F>
   void for_each_source_range(const BlockCoord& block, F&& f) const {
+    std::array<std::pair<std::uint32_t, std::uint32_t>, 27> ranges;
+    const int n = source_ranges(block, ranges);
+    for (int r = 0; r < n; ++r) f(ranges[static_cast<std::size_t>(r)].first, ranges[static_cast<std::size_t>(r)].second);
+  }
+  /// The sorted-particle ranges [first, last) of the occupied bins among the 27 around `block`;
+  /// returns how many there are.
+  int source_ranges(const BlockCoord& block, std::array<std::pair<std::uint32_t, std::uint32_t>, 27>& out) const {
+    int n = 0;
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
           auto it = bins_.find(SparseGrid::key({block[0] + dx, block[1] + dy, block[2] + dz}));
-          if (it != bins_.end()) f(it->second.first, it->second.second);
+          if (it != bins_.end()) out[static_cast<std::size_t>(n++)] = it->second;
         }
+    return n;
+  }
+
+  /// The lattice points of a block around one particle, in the particle's bounding range: local
+  /// indices lo[a] … lo[a]+n[a]−1 per axis, with separable squared distances: the point (i, j, k)
+  /// is at r² = dx2[i] + (dy2[j] + dz2[k]) from the particle.
+  struct SupportBox {
+    int lo[3], n[3];
+    float dx2[64 + 8];  // dx2[n[0] … n[0]+7] hold H² (outside the support), for 8-wide loops
+    float dy2[64], dz2[64];
+    bool reached;  // some point of the box is strictly within the support
+  };
+  /// Fills `box` for sorted particle s; false if its bounding range misses `block`.
+  bool support_box(const BlockCoord& block, std::uint32_t s, SupportBox& box) const {
+    const int B = block_size_;
+    const float H2 = support_ * support_;
+    const auto& range = ranges_[s];
+    for (int a = 0; a < 3; ++a) {
+      const std::int32_t base = block[a] * B;
+      box.lo[a] = std::max(range[a] - base, 0);
+      box.n[a] = std::min(range[3 + a] - base, B - 1) - box.lo[a] + 1;  // ≤ B ≤ 64
+      if (box.n[a] <= 0) return false;
+    }
+    const Vec3f x = sorted_[s];
+    const double c = cube_size_;
+    float nearest[3] = {H2, H2, H2};
+    float* const out[3] = {box.dx2, box.dy2, box.dz2};
+    for (int a = 0; a < 3; ++a) {
+      const double base = static_cast<double>(block[a]) * B + box.lo[a];
+      for (int i = 0; i < box.n[a]; ++i) {
+        const auto d = static_cast<float>((base + i) * c - x[a]);
+        out[a][i] = d * d;
+        nearest[a] = std::min(nearest[a], out[a][i]);
+      }
+    }
+    for (int i = box.n[0]; i < box.n[0] + 8; ++i) box.dx2[i] = H2;
+    // Float addition is monotone, so the smallest sum is the sum of the smallest terms.
+    box.reached = nearest[0] + (nearest[1] + nearest[2]) < H2;
+    return true;
+  }
+
+  /// Calls f(row, dx2, n, dyz) for every row of `block` (fixed y and z) that may hold lattice points
+  /// strictly within the support of sorted particle s: the row's points at local indices row … row+n−1
+  /// have squared distances dx2[i] + dyz to the particle, some of them possibly ≥ H² (callers
+  /// compare); dx2[n … n+7] hold H². Returns false if no point of the block is within the support.
+  template <class F>
+  bool for_each_row_in_support(const BlockCoord& block, std::uint32_t s, F&& f) const {
+    SupportBox box;
+    if (!support_box(block, s, box)) return false;
+    const int B = block_size_;
+    const float H2 = support_ * support_;
+    for (int k = 0; k < box.n[2]; ++k)
+      for (int j = 0; j < box.n[1]; ++j) {
+        const float dyz = box.dy2[j] + box.dz2[k];
+        if (dyz >= H2) continue;
+        f(((box.lo[2] + k) * B + box.lo[1] + j) * B + box.lo[0], static_cast<const float*>(box.dx2), box.n[0], dyz);
+      }
+    return box.reached;
   }
 
   /// Calls f(local_index, r2) for every lattice point of `block` strictly within the support of
   /// sorted particle s.
   template <class F>
   void for_each_point_in_support(const BlockCoord& block, std::uint32_t s, F&& f) const {
-    const int B = block_size_;
     const float H2 = support_ * support_;
-    const auto& range = ranges_[s];
-    int lo[3], hi[3];
-    for (int a = 0; a < 3; ++a) {
-      const std::int32_t base = block[a] * B;
-      lo[a] = std::max(range[a] - base, 0);
-      hi[a] = std::min(range[3 + a] - base, B - 1);
-      if (lo[a] > hi[a]) return;
-    }
-    const Vec3f x = sorted_[s];
-    const double c = cube_size_;
-    float dx2[64];
-    const int nx = hi[0] - lo[0] + 1;  // ≤ B ≤ 64
-    const double bx = static_cast<double>(block[0]) * B, by = static_cast<double>(block[1]) * B,
-                 bz = static_cast<double>(block[2]) * B;
-    for (int i = 0; i < nx; ++i) {
-      const auto d = static_cast<float>((bx + lo[0] + i) * c - x.x);
-      dx2[i] = d * d;
-    }
-    for (int k = lo[2]; k <= hi[2]; ++k) {
-      const auto dz = static_cast<float>((bz + k) * c - x.z);
-      for (int j = lo[1]; j <= hi[1]; ++j) {
-        const auto dy = static_cast<float>((by + j) * c - x.y);
-        const float dyz = dy * dy + dz * dz;
-        if (dyz >= H2) continue;
-        const int row = (k * B + j) * B + lo[0];
-        for (int i = 0; i < nx; ++i) {
-          const float r2 = dx2[i] + dyz;
-          if (r2 < H2) f(row + i, r2);
-        }
+    for_each_row_in_support(block, s, [&](int row, const float* dx2, int n, float dyz) {
+      for (int i = 0; i < n; ++i) {
+        const float r2 = dx2[i] + dyz;
+        if (r2 < H2) f(row + i, r2);
       }
-    }
+    });
   }
 
  private:

@@ -1,6 +1,13 @@
 // The SPH level set of spec eq. 12: Φ(x) = Σ_j W(x − x_j; h)/ρ_j − c, splatted particle → grid.
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstdint>
+#include <vector>
+
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 #include "../builtins.hpp"
 #include "particle_blocks.hpp"
@@ -12,8 +19,95 @@
 namespace surfrec::levelset {
 namespace {
 
+// Adds one particle's kernel values to a row of a block. A point outside the support adds exactly
+// 0 (its sample position is clamped into the table and its term masked), so the sums equal those
+// of adding only the points within the support, in the same order, bit for bit.
+struct RowSplat {
+  const float* table;
+  float inverse_step;
+  float last_position;  // the largest sample position below n − 1
+  float support_squared;
+};
+
+struct ScalarRows {
+  RowSplat k;
+  void operator()(float* o, const float* dx2, int n, float dyz, float v) const {
+    for (int i = 0; i < n; ++i) {
+      const float r2 = dx2[i] + dyz;
+      const float x = std::min(r2 * k.inverse_step, k.last_position);
+      const auto j = static_cast<std::int32_t>(x);
+      const float t = x - static_cast<float>(j);
+      const float w = k.table[j] + t * (k.table[j + 1] - k.table[j]);
+      o[i] += r2 < k.support_squared ? v * w : 0.0f;
+    }
+  }
+};
+
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
+#define SURFREC_SPLAT_AVX2 1
+// splat_block with AVX2, eight points of a row at a time (gathers from the table): the same
+// operations as ScalarRows, no fused multiply-add, so the same bits. The whole loop lives in this
+// one function so that nothing AVX2 is called across a function boundary.
+__attribute__((target("avx2"))) bool splat_block_avx2(const detail::ParticleBlocks& blocks, const BlockCoord& coord,
+                                                      const std::vector<float>& volumes, const RowSplat& k, float* out) {
+  std::array<std::pair<std::uint32_t, std::uint32_t>, 27> ranges;
+  const int n_ranges = blocks.source_ranges(coord, ranges);
+  const int B = blocks.block_size();
+  const __m256 inv = _mm256_set1_ps(k.inverse_step), last = _mm256_set1_ps(k.last_position),
+               h2 = _mm256_set1_ps(k.support_squared);
+  detail::ParticleBlocks::SupportBox box;
+  bool reached = false;
+  for (int r = 0; r < n_ranges; ++r)
+    for (std::uint32_t p = ranges[static_cast<std::size_t>(r)].first; p < ranges[static_cast<std::size_t>(r)].second; ++p) {
+      if (!blocks.support_box(coord, p, box)) continue;
+      reached = reached || box.reached;
+      const __m256 v = _mm256_set1_ps(volumes[p]);
+      for (int z = 0; z < box.n[2]; ++z)
+        for (int y = 0; y < box.n[1]; ++y) {
+          const float dyz = box.dy2[y] + box.dz2[z];
+          if (dyz >= k.support_squared) continue;
+          float* const o = out + ((box.lo[2] + z) * B + box.lo[1] + y) * B + box.lo[0];
+          const __m256 yz = _mm256_set1_ps(dyz);
+          for (int i = 0; i < box.n[0]; i += 8) {  // writes past the row add 0 (dx2 is padded with H²)
+            const __m256 r2 = _mm256_add_ps(_mm256_loadu_ps(box.dx2 + i), yz);
+            const __m256 x = _mm256_min_ps(_mm256_mul_ps(r2, inv), last);
+            const __m256i j = _mm256_cvttps_epi32(x);
+            const __m256 t = _mm256_sub_ps(x, _mm256_cvtepi32_ps(j));
+            const __m256 a = _mm256_i32gather_ps(k.table, j, 4), b = _mm256_i32gather_ps(k.table + 1, j, 4);
+            const __m256 w = _mm256_add_ps(a, _mm256_mul_ps(t, _mm256_sub_ps(b, a)));
+            const __m256 term = _mm256_and_ps(_mm256_mul_ps(v, w), _mm256_cmp_ps(r2, h2, _CMP_LT_OQ));
+            _mm256_storeu_ps(o + i, _mm256_add_ps(_mm256_loadu_ps(o + i), term));
+          }
+        }
+    }
+  return reached;
+}
+
+bool cpu_has_avx2() {
+  static const bool has = __builtin_cpu_supports("avx2");
+  return has;
+}
+#endif
+
+// Fills one block's values (zeroed, with at least 8 floats of padding) from the particles around it.
+template <class Rows>
+bool splat_block(const detail::ParticleBlocks& blocks, const BlockCoord& coord, const std::vector<float>& volumes,
+                 const Rows& rows, float* out) {
+  bool reached = false;
+  blocks.for_each_source_range(coord, [&](std::uint32_t first, std::uint32_t last) {
+    for (std::uint32_t p = first; p < last; ++p) {
+      const float v = volumes[p];
+      reached |= blocks.for_each_row_in_support(coord, p, [&](int row, const float* dx2, int n, float dyz) {
+        rows(out + row, dx2, n, dyz, v);
+      });
+    }
+  });
+  return reached;
+}
+
 class SphLevelSet final : public LevelSet {
  public:
+  explicit SphLevelSet(bool simd) : simd_(simd) {}
   std::string name() const override { return "sph"; }
   bool needs_neighbor_search() const override { return true; }
 
@@ -30,27 +124,23 @@ class SphLevelSet final : public LevelSet {
     std::vector<float> volumes(blocks.order().size());
     for (std::size_t s = 0; s < volumes.size(); ++s) volumes[s] = 1.0f / result.densities[blocks.order()[s]];
 
+    const RowSplat row_splat{kernel.samples(), kernel.inverse_step(),
+                             std::nextafter(static_cast<float>(kernel.size() - 1), 0.0f),
+                             kernel.support() * kernel.support()};
+#ifdef SURFREC_SPLAT_AVX2
+    const bool avx2 = simd_ && cpu_has_avx2();
+#else
+    const bool avx2 = false;
+#endif
     auto made = detail::splat_blocks(blocks, "level set", ctx, [&](const BlockCoord& coord, std::vector<float>& values) {
       std::fill(values.begin(), values.end(), 0.0f);
-      bool reached = false;
-      // Locals, so the compiler need not reload them after every store into the block.
-      float* const out = values.data();
-      const float* const table = kernel.samples();
-      const float inverse_step = kernel.inverse_step();
-      blocks.for_each_source_range(coord, [&](std::uint32_t first, std::uint32_t last) {
-        for (std::uint32_t p = first; p < last; ++p) {
-          const float v = volumes[p];
-          bool hit = false;
-          blocks.for_each_point_in_support(coord, p, [out, table, inverse_step, v, &hit](int index, float r2) {
-            const float x = r2 * inverse_step;
-            const auto i = static_cast<std::int32_t>(x);
-            const float t = x - static_cast<float>(i);
-            out[index] += v * (table[i] + t * (table[i + 1] - table[i]));
-            hit = true;
-          });
-          reached = reached || hit;
-        }
-      });
+#ifdef SURFREC_SPLAT_AVX2
+      const bool reached = avx2 ? splat_block_avx2(blocks, coord, volumes, row_splat, values.data())
+                                : splat_block(blocks, coord, volumes, ScalarRows{row_splat}, values.data());
+#else
+      (void)avx2;
+      const bool reached = splat_block(blocks, coord, volumes, ScalarRows{row_splat}, values.data());
+#endif
       for (float& value : values) value -= c;
       return reached;
     });
@@ -58,13 +148,19 @@ class SphLevelSet final : public LevelSet {
     result.grid.set_blocks(std::move(made));
     return result;
   }
+
+ private:
+  bool simd_;
 };
 
 }  // namespace
 }  // namespace surfrec::levelset
 
 namespace surfrec::detail {
-std::unique_ptr<levelset::LevelSet> make_sph_level_set(config::ParamReader&) {
-  return std::make_unique<levelset::SphLevelSet>();
+std::unique_ptr<levelset::LevelSet> make_sph_level_set(config::ParamReader& reader) {
+  const bool simd = reader.boolean("simd", true,
+                                   "splat eight grid points at a time with AVX2 where the processor has it; the "
+                                   "values are the same bit for bit either way");
+  return std::make_unique<levelset::SphLevelSet>(simd);
 }
 }  // namespace surfrec::detail

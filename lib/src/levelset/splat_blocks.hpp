@@ -11,7 +11,11 @@
 
 namespace surfrec::levelset::detail {
 
-/// fill(block_coord, values) fills one block's B³ values and returns false if no particle reached it.
+/// Floats after a block's B³ values in the scratch handed to fill: room for 8-wide row stores.
+inline constexpr std::size_t kScratchPadding = 16;
+
+/// fill(block_coord, values) fills one block's B³ values (values.size() is B³ + kScratchPadding;
+/// the padding is not kept) and returns false if no particle reached it.
 template <class Fill>
 std::vector<SparseGrid::Block> splat_blocks(const ParticleBlocks& blocks, const char* stage, Context& ctx,
                                             const Fill& fill) {
@@ -21,13 +25,13 @@ std::vector<SparseGrid::Block> splat_blocks(const ParticleBlocks& blocks, const 
   std::vector<SparseGrid::Block> made(static_cast<std::size_t>(n));
   ctx.begin_stage(stage, static_cast<std::uint64_t>(n));
   surfrec::detail::parallel_for(
-      n, ctx, [&] { return std::vector<float>(points); },  // scratch: most candidates are never reached
+      n, ctx, [&] { return std::vector<float>(points + kScratchPadding); },  // scratch: most candidates are never reached
       [&](std::vector<float>& scratch, std::int64_t b) {
         const BlockCoord coord = candidates[static_cast<std::size_t>(b)];
         if (!fill(coord, scratch)) return;
         SparseGrid::Block& block = made[static_cast<std::size_t>(b)];
         block.coord = coord;
-        block.values.assign(scratch.begin(), scratch.end());
+        block.values.assign(scratch.begin(), scratch.begin() + static_cast<std::ptrdiff_t>(points));
       });
   std::vector<SparseGrid::Block> out;
   for (auto& b : made)

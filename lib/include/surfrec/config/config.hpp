@@ -57,7 +57,8 @@ void apply_override(nlohmann::json& config, const std::string& assignment);
 Settings build_settings(const nlohmann::json& config);
 
 /// \brief Eight hex digits identifying everything in the effective config that changes the mesh
-/// (not `output`, not `cluster`); used in output file names.
+/// (not `output`, `cluster`, `comment`, `memory_budget_mb` or `level_set.params.simd`); used in
+/// output file names.
 std::string config_hash(const nlohmann::json& effective);
 
 }  // namespace surfrec::config
