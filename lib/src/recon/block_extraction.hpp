@@ -253,31 +253,34 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
             SparseGrid::key({coord[0] + (d & 1), coord[1] + ((d >> 1) & 1), coord[2] + ((d >> 2) & 1)}));
         upper[d] = it == block_index.end() ? nullptr : &work[it->second];
       }
-      // Global vertex id of a crossing edge, with its position and normal.
+      // Global vertex id of a crossing edge, and where its position and normal are (read only for
+      // the rare cells with a loop centre).
       struct CellVertex {
         std::uint32_t id;
-        Vec3f position, normal;
+        const Work* owner;
+        std::uint32_t local;
+        Vec3f position() const { return owner->positions[local]; }
+        Vec3f normal() const { return owner->normals[local]; }
       };
       auto vertex_of = [&](int x, int y, int z, EdgeRef e) -> CellVertex {
-        if (e.corner & EdgeRef::kCentre) return {kCentreId - (e.corner & 0x0f), {}, {}};
+        if (e.corner & EdgeRef::kCentre) return {kCentreId - (e.corner & 0x0f), nullptr, 0};
         int ox = x + (e.corner & 1), oy = y + ((e.corner >> 1) & 1), oz = z + ((e.corner >> 2) & 1);
         const int which = (ox >= B ? 1 : 0) | (oy >= B ? 2 : 0) | (oz >= B ? 4 : 0);
         ox -= (which & 1) ? B : 0;
         oy -= (which & 2) ? B : 0;
         oz -= (which & 4) ? B : 0;
         const Work* owner = upper[which];
-        if (!owner) return {UINT32_MAX, {}, {}};
+        if (!owner) return {UINT32_MAX, nullptr, 0};
         const auto id = static_cast<std::uint32_t>(((oz * B + oy) * B + ox) * D + e.direction);
         if (which == 0) {
           const std::int32_t l = own[id];
-          if (l < 0) return {UINT32_MAX, {}, {}};
-          const auto k = static_cast<std::size_t>(l);
-          return {w.first_vertex + static_cast<std::uint32_t>(l), w.positions[k], w.normals[k]};
+          if (l < 0) return {UINT32_MAX, nullptr, 0};
+          return {w.first_vertex + static_cast<std::uint32_t>(l), &w, static_cast<std::uint32_t>(l)};
         }
         const auto it = std::lower_bound(owner->edge_ids.begin(), owner->edge_ids.end(), id);
-        if (it == owner->edge_ids.end() || *it != id) return {UINT32_MAX, {}, {}};
-        const auto l = static_cast<std::size_t>(it - owner->edge_ids.begin());
-        return {owner->first_vertex + static_cast<std::uint32_t>(l), owner->positions[l], owner->normals[l]};
+        if (it == owner->edge_ids.end() || *it != id) return {UINT32_MAX, nullptr, 0};
+        const auto l = static_cast<std::uint32_t>(it - owner->edge_ids.begin());
+        return {owner->first_vertex + l, owner, l};
       };
       std::vector<std::array<CellVertex, 3>> cell;
       cell.reserve(16);
@@ -285,11 +288,18 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
       for (const auto& [local_cell, index] : w.cells) {
             const int x = static_cast<int>(local_cell % B), y = static_cast<int>((local_cell / B) % B),
                       z = static_cast<int>(local_cell / (B * B));
-            cell.clear();
+            // Fast path: ids only. A cell with a loop centre (rare) is redone below with positions.
+            const std::size_t before = w.triangles.size();
             bool has_centre = false;
             polygonizer.triangles(index, [&](EdgeRef e0, EdgeRef e1, EdgeRef e2) {
-              cell.push_back({vertex_of(x, y, z, e0), vertex_of(x, y, z, e1), vertex_of(x, y, z, e2)});
               has_centre = has_centre || ((e0.corner | e1.corner | e2.corner) & EdgeRef::kCentre);
+              w.triangles.push_back({vertex_of(x, y, z, e0).id, vertex_of(x, y, z, e1).id, vertex_of(x, y, z, e2).id});
+            });
+            if (!has_centre) continue;
+            w.triangles.resize(before);
+            cell.clear();
+            polygonizer.triangles(index, [&](EdgeRef e0, EdgeRef e1, EdgeRef e2) {
+              cell.push_back({vertex_of(x, y, z, e0), vertex_of(x, y, z, e1), vertex_of(x, y, z, e2)});
             });
             if (has_centre) {
               // Each loop centre becomes a new vertex at the mean of the loop's vertices.
@@ -298,7 +308,8 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
                 int count = 0;
                 for (const auto& t : cell)
                   if (t[0].id == kCentreId - loop)
-                    for (int k = 1; k < 3; ++k) sum_p += t[k].position, sum_n += t[k].normal, ++count;
+                    for (int k = 1; k < 3; ++k)
+                      if (t[k].owner) sum_p += t[k].position(), sum_n += t[k].normal(), ++count;
                 if (count == 0) continue;
                 const auto id = kExtraBit | static_cast<std::uint32_t>(w.extra_positions.size());
                 w.extra_positions.push_back(sum_p * (1.0f / static_cast<float>(count)));

@@ -1,8 +1,9 @@
 // Marching Cubes (Lorensen & Cline 1987) over the sparse grid, with a generated case table and
 // face-consistent resolution of ambiguous faces (so neighbouring cells always agree: the mesh is
 // closed). By default ("ambiguity": "separate") the two inside corners of an ambiguous face are
-// always kept apart: the plain 256-case table, which gives the same triangles as the classic
-// tables other tools use. "asymptotic_decider" decides each such face by its bilinear saddle value
+// always kept apart: the plain 256-case table, with the same polygons in every cell as the classic
+// tables other tools use (split into triangles along other diagonals in many cases, as the table is
+// generated, not transcribed). "asymptotic_decider" decides each such face by its bilinear saddle value
 // (Nielson & Hamann 1991), which follows thin sheets better.
 #include "../builtins.hpp"
 #include "block_extraction.hpp"
