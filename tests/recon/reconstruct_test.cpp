@@ -247,6 +247,14 @@ TEST_CASE("config: --set overrides by dotted path, and the effective config has 
   json sparse = {{"particle_radius", 0.016}};
   config::apply_override(sparse, "kernel.type=poly6");
   CHECK(config::build_settings(sparse).pipeline.kernel->name() == "poly6");
+  // So can a parameter alone: it belongs to the default component of that block.
+  json params_only = {{"particle_radius", 0.016}};
+  config::apply_override(params_only, "extractor.params.ambiguity=asymptotic_decider");
+  const auto with_params = config::build_settings(params_only);
+  CHECK(with_params.effective["extractor"]["type"] == "marching_cubes");
+  CHECK(with_params.effective["extractor"]["params"]["ambiguity"] == "asymptotic_decider");
+  config::apply_override(params_only, "extractor.params.no_such_key=1");
+  CHECK_THROWS_AS(config::build_settings(params_only), ConfigError);
   CHECK(config::config_hash(s.effective) != config::config_hash(config::build_settings(config::default_config()).effective));
 }
 

@@ -166,7 +166,12 @@ json merged_with_defaults(const json& config) {
       continue;
     }
     if (!out.contains(it.key())) throw ConfigError("/" + it.key(), "unknown key; valid: " + join_names(valid));
-    out[it.key()] = it.value();
+    json value = it.value();
+    // A component block without "type" (e.g. made by --set extractor.params.ambiguity=...) sets
+    // parameters of the default component.
+    if (value.is_object() && !value.contains("type") && out[it.key()].is_object() && out[it.key()].contains("type"))
+      value["type"] = out[it.key()]["type"];
+    out[it.key()] = std::move(value);
   }
   return out;
 }
