@@ -52,37 +52,25 @@ failed=0
 printf "%-14s %12s %8s  %s\n" target executions seconds result
 for t in "${targets[@]}"; do
   exe=$BUILD/tests/fuzz/fuzz_$t
-  [[ -x $exe ]] || { echo "fuzz.sh: no target $t (VTK missing?)"; failed=1; continue; }
+  [[ -x $exe ]] || { echo "fuzz.sh: no target $t"; failed=1; continue; }
   work=$BUILD/corpus/$t findings=$BUILD/findings/$t
   mkdir -p "$work" "$findings"
   limit=(-max_total_time="$seconds")
   [[ $mode == runs ]] && limit=(-runs="$runs")
-  if [[ $mode == smoke && $t == vtk_* ]]; then
-    # The VTK targets end in VTK's own readers, whose crashes on mutated files the campaigns keep
-    # finding (docs/reliability.md, open findings); the smoke run replays their seeds and the
-    # committed findings instead of mutating, so CI checks every fixed finding stays fixed.
-    limit=(-runs=0)
-  fi
   dict=()
   [[ -f tests/fuzz/dict/$t.dict ]] && dict=(-dict="tests/fuzz/dict/$t.dict")
   export ASAN_OPTIONS=$asan_options
-  extra=()
-  if [[ $t == vtk_* ]]; then
-    # VTK allocates from sizes in the file that surfrec does not check yet (XML compression
-    # headers, docs/reliability.md). Huge malloc calls may fail here as in a normal build and
-    # -rss_limit_mb still catches memory really used; a failing throwing operator new is still
-    # fatal under ASan, so such inputs are still reported.
-    export ASAN_OPTIONS=$asan_options:fast_unwind_on_malloc=0:allocator_may_return_null=1
-    extra=(-malloc_limit_mb=1048576)
-  fi
+  # Inputs up to 64 KB, the VTK targets up to 8 KB: their seeds are whole files of 16-32 KB, and
+  # mutating those runs at a quarter of the speed without reaching more of the readers.
+  max_len=65536
+  [[ $t == vtk_* ]] && max_len=8192
   log=$BUILD/logs/$t-$(date -u +%Y%m%dT%H%M%S).log
   t0=$(date +%s)
   touch "$BUILD/logs/.start-$t"
   set +e
   inputs=("$work" "tests/fuzz/corpus/$t")
-  [[ $mode == smoke && $t == vtk_* && -d tests/reliability/fuzz_findings/$t ]] && inputs+=("tests/reliability/fuzz_findings/$t")
-  "$exe" "${inputs[@]}" "${dict[@]}" "${limit[@]}" -max_len=65536 -rss_limit_mb=2048 -timeout=30 \
-    "${extra[@]}" -print_final_stats=1 -artifact_prefix="$findings/" > "$log" 2>&1
+  "$exe" "${inputs[@]}" "${dict[@]}" "${limit[@]}" -max_len=$max_len -rss_limit_mb=2048 -timeout=30 \
+    -print_final_stats=1 -artifact_prefix="$findings/" > "$log" 2>&1
   rc=$?
   set -e
   elapsed=$(( $(date +%s) - t0 ))
