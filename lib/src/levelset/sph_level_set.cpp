@@ -19,9 +19,9 @@
 namespace surfrec::levelset {
 namespace {
 
-// Adds one particle's kernel values to a row of a block. A point outside the support adds exactly
-// 0 (its sample position is clamped into the table and its term masked), so the sums equal those
-// of adding only the points within the support, in the same order, bit for bit.
+// The kernel table as the splat loops read it. Their rows are branch-free: a point outside the
+// support adds exactly 0 (its sample position is clamped into the table and its term masked), so
+// the sums equal those of adding only the points within the support, in the same order, bit for bit.
 struct RowSplat {
   const float* table;
   float inverse_step;
@@ -29,24 +29,10 @@ struct RowSplat {
   float support_squared;
 };
 
-struct ScalarRows {
-  RowSplat k;
-  void operator()(float* o, const float* dx2, int n, float dyz, float v) const {
-    for (int i = 0; i < n; ++i) {
-      const float r2 = dx2[i] + dyz;
-      const float x = std::min(r2 * k.inverse_step, k.last_position);
-      const auto j = static_cast<std::int32_t>(x);
-      const float t = x - static_cast<float>(j);
-      const float w = k.table[j] + t * (k.table[j + 1] - k.table[j]);
-      o[i] += r2 < k.support_squared ? v * w : 0.0f;
-    }
-  }
-};
-
 #if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
 #define SURFREC_SPLAT_AVX2 1
-// splat_block with AVX2, eight points of a row at a time (gathers from the table): the same
-// operations as ScalarRows, no fused multiply-add, so the same bits. The whole loop lives in this
+// splat_block_scalar with AVX2, eight points of a row at a time (gathers from the table): the same
+// operations, no fused multiply-add, so the same bits. The whole loop lives in this
 // one function so that nothing AVX2 is called across a function boundary.
 __attribute__((target("avx2"))) bool splat_block_avx2(const detail::ParticleBlocks& blocks, const BlockCoord& coord,
                                                       const std::vector<float>& volumes, const RowSplat& k, float* out) {
@@ -83,26 +69,44 @@ __attribute__((target("avx2"))) bool splat_block_avx2(const detail::ParticleBloc
   return reached;
 }
 
-bool cpu_has_avx2() {
-  static const bool has = __builtin_cpu_supports("avx2");
-  return has;
-}
 #endif
 
-// Fills one block's values (zeroed, with at least 8 floats of padding) from the particles around it.
-template <class Rows>
-bool splat_block(const detail::ParticleBlocks& blocks, const BlockCoord& coord, const std::vector<float>& volumes,
-                 const Rows& rows, float* out) {
+// Fills one block's values (zeroed, with at least 8 floats of padding) from the particles around
+// it; returns false if none reached it.
+using SplatBlock = bool (*)(const detail::ParticleBlocks&, const BlockCoord&, const std::vector<float>&,
+                            const RowSplat&, float*);
+
+bool splat_block_scalar(const detail::ParticleBlocks& blocks, const BlockCoord& coord,
+                        const std::vector<float>& volumes, const RowSplat& k, float* out) {
   bool reached = false;
   blocks.for_each_source_range(coord, [&](std::uint32_t first, std::uint32_t last) {
     for (std::uint32_t p = first; p < last; ++p) {
       const float v = volumes[p];
       reached |= blocks.for_each_row_in_support(coord, p, [&](int row, const float* dx2, int n, float dyz) {
-        rows(out + row, dx2, n, dyz, v);
+        float* const o = out + row;
+        for (int i = 0; i < n; ++i) {
+          const float r2 = dx2[i] + dyz;
+          const float x = std::min(r2 * k.inverse_step, k.last_position);
+          const auto j = static_cast<std::int32_t>(x);
+          const float t = x - static_cast<float>(j);
+          const float w = k.table[j] + t * (k.table[j + 1] - k.table[j]);
+          o[i] += r2 < k.support_squared ? v * w : 0.0f;
+        }
       });
     }
   });
   return reached;
+}
+
+// The AVX2 block function where it is compiled and the processor has AVX2, else the scalar one.
+SplatBlock choose_splat_block(bool simd) {
+#ifdef SURFREC_SPLAT_AVX2
+  static const bool has_avx2 = __builtin_cpu_supports("avx2");
+  if (simd && has_avx2) return splat_block_avx2;
+#else
+  (void)simd;
+#endif
+  return splat_block_scalar;
 }
 
 class SphLevelSet final : public LevelSet {
@@ -127,20 +131,10 @@ class SphLevelSet final : public LevelSet {
     const RowSplat row_splat{kernel.samples(), kernel.inverse_step(),
                              std::nextafter(static_cast<float>(kernel.size() - 1), 0.0f),
                              kernel.support() * kernel.support()};
-#ifdef SURFREC_SPLAT_AVX2
-    const bool avx2 = simd_ && cpu_has_avx2();
-#else
-    const bool avx2 = false;
-#endif
+    const SplatBlock splat_block = choose_splat_block(simd_);
     auto made = detail::splat_blocks(blocks, "level set", ctx, [&](const BlockCoord& coord, std::vector<float>& values) {
       std::fill(values.begin(), values.end(), 0.0f);
-#ifdef SURFREC_SPLAT_AVX2
-      const bool reached = avx2 ? splat_block_avx2(blocks, coord, volumes, row_splat, values.data())
-                                : splat_block(blocks, coord, volumes, ScalarRows{row_splat}, values.data());
-#else
-      (void)avx2;
-      const bool reached = splat_block(blocks, coord, volumes, ScalarRows{row_splat}, values.data());
-#endif
+      const bool reached = splat_block(blocks, coord, volumes, row_splat, values.data());
       for (float& value : values) value -= c;
       return reached;
     });

@@ -301,22 +301,20 @@ TriangleMesh extract_blocks(const levelset::SparseGrid& grid, const Polygonizer&
             polygonizer.triangles(index, [&](EdgeRef e0, EdgeRef e1, EdgeRef e2) {
               cell.push_back({vertex_of(x, y, z, e0), vertex_of(x, y, z, e1), vertex_of(x, y, z, e2)});
             });
-            if (has_centre) {
-              // Each loop centre becomes a new vertex at the mean of the loop's vertices.
-              for (std::uint32_t loop = 0; loop < 4; ++loop) {
-                Vec3f sum_p{}, sum_n{};
-                int count = 0;
-                for (const auto& t : cell)
-                  if (t[0].id == kCentreId - loop)
-                    for (int k = 1; k < 3; ++k)
-                      if (t[k].owner) sum_p += t[k].position(), sum_n += t[k].normal(), ++count;
-                if (count == 0) continue;
-                const auto id = kExtraBit | static_cast<std::uint32_t>(w.extra_positions.size());
-                w.extra_positions.push_back(sum_p * (1.0f / static_cast<float>(count)));
-                w.extra_normals.push_back(normalized(sum_n));
-                for (auto& t : cell)
-                  if (t[0].id == kCentreId - loop) t[0].id = id;
-              }
+            // Each loop centre becomes a new vertex at the mean of the loop's vertices.
+            for (std::uint32_t loop = 0; loop < 4; ++loop) {
+              Vec3f sum_p{}, sum_n{};
+              int count = 0;
+              for (const auto& t : cell)
+                if (t[0].id == kCentreId - loop)
+                  for (int k = 1; k < 3; ++k)
+                    if (t[k].owner) sum_p += t[k].position(), sum_n += t[k].normal(), ++count;
+              if (count == 0) continue;
+              const auto id = kExtraBit | static_cast<std::uint32_t>(w.extra_positions.size());
+              w.extra_positions.push_back(sum_p * (1.0f / static_cast<float>(count)));
+              w.extra_normals.push_back(normalized(sum_n));
+              for (auto& t : cell)
+                if (t[0].id == kCentreId - loop) t[0].id = id;
             }
             for (const auto& t : cell) w.triangles.push_back({t[0].id, t[1].id, t[2].id});
       }
