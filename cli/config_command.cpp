@@ -121,7 +121,7 @@ void print_reference(std::ostream& out) {
   row("cube_size", "grid spacing in multiples of r; in (0, 100] (0.5–1.0 typical; smaller keeps thin sheets and spray); "
                    "the kernel support may span at most 64 cubes");
   row("iso_value", "c of the level set Φ = Σ_j W/ρ_j − c; in (0, 1) (0.6 is usual)");
-  row("memory_budget_mb", "largest level-set grid allowed, in MB; in [1, 1e9]; larger grids fail before allocating");
+  row("memory_budget_mb", "largest working set of one frame, in MB (0: 80 % of physical memory, or of the Slurm job's); in [0, 1e9]; a frame that would need more fails before allocating, naming what and the parameter to change");
   out << "| `kernel` | `{\"type\": \"" << d["kernel"]["type"].get<std::string>()
       << "\"}` | the SPH smoothing kernel W (see below) |\n";
   out << "| `neighbor_search` | `{\"type\": \"" << d["neighbor_search"]["type"].get<std::string>()

@@ -5,6 +5,7 @@ add_library(surfrec_core
   src/core/attribute.cpp
   src/core/triangle_mesh.cpp
   src/core/platform.cpp
+  src/core/memory_budget.cpp
   src/io/file_util.cpp
   src/io/particle_io.cpp
   src/io/mesh_io.cpp
@@ -26,6 +27,8 @@ add_library(surfrec_core
   src/levelset/density.cpp
   src/levelset/sparse_grid.cpp
   src/levelset/particle_blocks.cpp
+  src/levelset/interior_bound.cpp
+  src/levelset/field.cpp
   src/levelset/sph_level_set.cpp
   src/levelset/zhu_bridson_level_set.cpp
   src/recon/mc_table.cpp

@@ -64,7 +64,7 @@ void BM_LevelSet(benchmark::State& state) {  // densities + splatting
   const auto& p = f.settings.pipeline;
   const surfrec::levelset::LevelSetInput input = f.level_set_input();
   std::size_t blocks = 0;
-  for (auto _ : state) blocks = p.level_set->evaluate(input, surfrec::null_context()).grid.blocks().size();
+  for (auto _ : state) blocks = surfrec::levelset::materialize(*p.level_set->evaluate(input, surfrec::null_context()).field).blocks().size();
   state.counters["blocks"] = static_cast<double>(blocks);
 }
 
@@ -75,9 +75,8 @@ void BM_MarchingCubes(benchmark::State& state) {
   const auto& p = f.settings.pipeline;
   const surfrec::levelset::LevelSetInput input = f.level_set_input();
   auto level = p.level_set->evaluate(input, surfrec::null_context());
-  level.grid.drop_deep_interior();  // as reconstruct_surface() extracts it
-  std::size_t triangles = 0;
-  for (auto _ : state) triangles = p.extractor->extract(level.grid, surfrec::null_context()).triangle_count();
+  std::size_t triangles = 0;  // the splat streamed with the extraction, as reconstruct_surface() runs it
+  for (auto _ : state) triangles = p.extractor->extract(*level.field, surfrec::null_context()).triangle_count();
   state.counters["triangles"] = static_cast<double>(triangles);
 }
 

@@ -1,3 +1,4 @@
+#include <atomic>
 #include <doctest/doctest.h>
 
 #include <random>
@@ -110,19 +111,47 @@ TEST_CASE("extractors: results do not depend on the block size or the lattice of
   CHECK(signed_volume(a) == doctest::Approx(signed_volume(b)).epsilon(1e-6));
 }
 
-TEST_CASE("narrow band: dropping blocks deep inside the fluid leaves the extracted mesh unchanged") {
+// A field that proves some blocks inside and hides their samples behind NaN: extraction must give
+// the same mesh without ever reading them.
+class ClassifiedGrid final : public levelset::Field {
+ public:
+  explicit ClassifiedGrid(const levelset::SparseGrid& grid) : grid_(grid) {
+    for (const auto& b : grid.stored_blocks())
+      signs_.push_back(std::all_of(b.values.begin(), b.values.end(), [](float v) { return v > 0; }) ? Sign::inside
+                                                                                                   : Sign::unknown);
+  }
+  float cube_size() const override { return grid_.cube_size(); }
+  int block_size() const override { return grid_.block_size(); }
+  float background() const override { return grid_.background(); }
+  const std::vector<levelset::BlockCoord>& blocks() const override { return grid_.blocks(); }
+  Sign sign(std::size_t i) const override { return signs_[i]; }
+  void evaluate(std::size_t i, float* out) const override {
+    ++evaluated;
+    grid_.evaluate(i, out);
+  }
+  std::uint64_t memory_bytes() const override { return 0; }
+  std::size_t inside() const { return static_cast<std::size_t>(std::count(signs_.begin(), signs_.end(), Sign::inside)); }
+  mutable std::atomic<std::size_t> evaluated{0};
+
+ private:
+  const levelset::SparseGrid& grid_;
+  std::vector<Sign> signs_;
+};
+
+TEST_CASE("streamed extraction: blocks proven inside are evaluated only next to the surface, same mesh") {
   const float c = 0.05f, R = 1.6f;
-  auto grid = grid_from(-40, 40, c, [&](int i, int j, int k) { return R - std::sqrt(float(i * i + j * j + k * k)) * c; });
+  const auto grid = grid_from(-40, 40, c, [&](int i, int j, int k) { return R - std::sqrt(float(i * i + j * j + k * k)) * c; });
   const auto extractor = make("marching_cubes");
   const TriangleMesh before = extractor->extract(grid, null_context());
-  const std::size_t blocks = grid.blocks().size(), bytes = grid.memory_bytes();
-  const std::size_t dropped = grid.drop_deep_interior();
-  MESSAGE("dropped " << dropped << " of " << blocks << " blocks, " << bytes << " -> " << grid.memory_bytes() << " bytes");
-  CHECK(dropped > 0);
-  CHECK(grid.memory_bytes() < bytes);
-  CHECK(grid.is_interior({0, 0, 0}));
-  CHECK(grid.value(0, 0, 0) > 0);
-  const TriangleMesh after = extractor->extract(grid, null_context());
+  const ClassifiedGrid classified(grid);
+  recon::ExtractionStats stats;
+  const TriangleMesh after = extractor->extract(classified, null_context(), nullptr, &stats);
+  MESSAGE(classified.inside() << " of " << grid.blocks().size() << " blocks proven inside; " << classified.evaluated
+                              << " evaluated; " << stats.cell_blocks << " cell blocks may hold surface");
+  CHECK(classified.inside() > 0);
+  CHECK(classified.evaluated < grid.blocks().size());
+  CHECK(stats.evaluated_blocks == classified.evaluated);
   CHECK(after.vertices == before.vertices);
   CHECK(after.triangles == before.triangles);
+  CHECK(after.normals == before.normals);
 }

@@ -33,6 +33,7 @@ TEST_CASE("level set: grid values equal a brute-force evaluation of eq. 12") {
   levelset::LevelSetInput input{particles.positions, &table, p.neighbor_search.get(), r, p.params.cube_size,
                                 p.params.iso_value};
   const auto result = p.level_set->evaluate(input, null_context());
+  const levelset::SparseGrid grid = levelset::materialize(*result.field);
   const auto rho = test::brute_densities(particles.positions, *p.kernel, p.params.smoothing_length);
   double max_rho_error = 0;
   for (std::size_t i = 0; i < rho.size(); ++i)
@@ -41,18 +42,18 @@ TEST_CASE("level set: grid values equal a brute-force evaluation of eq. 12") {
   CHECK(max_rho_error < 1e-5);
 
   std::mt19937 rng(7);
-  const auto& blocks = result.grid.blocks();
+  const auto& blocks = grid.stored_blocks();
   REQUIRE(!blocks.empty());
-  const int B = result.grid.block_size();
+  const int B = grid.block_size();
   double max_error = 0;
   for (int n = 0; n < 3000; ++n) {
     const auto& b = blocks[rng() % blocks.size()];
     const int lx = static_cast<int>(rng() % B), ly = static_cast<int>(rng() % B), lz = static_cast<int>(rng() % B);
     const std::int64_t i = std::int64_t{b.coord[0]} * B + lx, j = std::int64_t{b.coord[1]} * B + ly,
                        k = std::int64_t{b.coord[2]} * B + lz;
-    const double expected = test::brute_phi(result.grid.position(i, j, k), particles.positions, rho, *p.kernel,
+    const double expected = test::brute_phi(grid.position(i, j, k), particles.positions, rho, *p.kernel,
                                             p.params.smoothing_length, p.params.iso_value);
-    max_error = std::max(max_error, std::abs(result.grid.value(i, j, k) - expected));
+    max_error = std::max(max_error, std::abs(grid.value(i, j, k) - expected));
   }
   MESSAGE("max |Phi - brute force| at 3000 grid points: " << max_error);
   CHECK(max_error < 2e-5);
@@ -72,20 +73,20 @@ TEST_CASE("level set: the SIMD splat gives the scalar splat's values bit for bit
       p.neighbor_search->build(particles.positions, table.support(), null_context());
       levelset::LevelSetInput input{particles.positions, &table, p.neighbor_search.get(), r, p.params.cube_size,
                                     p.params.iso_value};
-      grids[simd] = p.level_set->evaluate(input, null_context()).grid;
+      grids[simd] = levelset::materialize(*p.level_set->evaluate(input, null_context()).field);
     }
-    REQUIRE(grids[0].blocks().size() == grids[1].blocks().size());
-    REQUIRE(grids[0].blocks().size() > 0);
+    REQUIRE(grids[0].stored_blocks().size() == grids[1].stored_blocks().size());
+    REQUIRE(grids[0].stored_blocks().size() > 0);
     std::size_t differing = 0, values = 0;
-    for (std::size_t b = 0; b < grids[0].blocks().size(); ++b) {
-      const auto& x = grids[0].blocks()[b];
-      const auto& y = grids[1].blocks()[b];
+    for (std::size_t b = 0; b < grids[0].stored_blocks().size(); ++b) {
+      const auto& x = grids[0].stored_blocks()[b];
+      const auto& y = grids[1].stored_blocks()[b];
       REQUIRE(x.coord == y.coord);
       REQUIRE(x.values.size() == y.values.size());
       for (std::size_t i = 0; i < x.values.size(); ++i, ++values)
         differing += std::memcmp(&x.values[i], &y.values[i], sizeof(float)) != 0;
     }
-    MESSAGE("cube " << cube << ": " << values << " values in " << grids[0].blocks().size() << " blocks, "
+    MESSAGE("cube " << cube << ": " << values << " values in " << grids[0].stored_blocks().size() << " blocks, "
                     << differing << " differ");
     CHECK(differing == 0);
   }

@@ -131,8 +131,8 @@ TEST_CASE("limits: a grid over the budget fails before allocating, naming both s
     for (int y = 0; y < 40; ++y)
       for (int x = 0; x < 40; ++x) particles.positions.push_back({0.02f * x, 0.02f * y, 0.02f * z});
   const std::string what = error_of([&] { recon::reconstruct_surface(particles, s.pipeline); });
-  CHECK(what.find("would need up to") != std::string::npos);
-  CHECK(what.find("memory budget of 1 MB") != std::string::npos);
+  CHECK(what.find("would need") != std::string::npos);
+  CHECK(what.find("memory budget of 1.0 MB") != std::string::npos);
   CHECK(what.find("larger cube_size") != std::string::npos);
   CHECK(what.find("memory_budget_mb") != std::string::npos);
 }

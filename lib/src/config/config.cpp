@@ -1,4 +1,5 @@
 #include "surfrec/config/config.hpp"
+#include "surfrec/core/platform.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -23,7 +24,7 @@ json default_config() {
       {"smoothing_length", 2.0},
       {"cube_size", 1.0},
       {"iso_value", 0.6},
-      {"memory_budget_mb", 4096},
+      {"memory_budget_mb", 0},
       {"kernel", {{"type", "cubic_spline"}, {"params", json::object()}}},
       {"neighbor_search", {{"type", "sorted_grid"}, {"params", json::object()}}},
       {"level_set", {{"type", "sph"}, {"params", json::object()}}},
@@ -220,7 +221,8 @@ Settings build_settings(const json& config) {
   const double l = number(e, "smoothing_length", 0, 100, true, false, "in multiples of the particle radius; h = l*r");
   const double cube = number(e, "cube_size", 0, 100, true, false, "grid spacing in multiples of the particle radius");
   const double iso = number(e, "iso_value", 0, 1, true, true, "c of eq. 12");
-  const double budget = number(e, "memory_budget_mb", 1, 1e9, false, false, "largest level-set grid in MB");
+  const double budget = number(e, "memory_budget_mb", 0, 1e9, false, false,
+                               "largest working set of a frame in MB; 0: a share of physical memory (or of the Slurm job's)");
   if (cube * r / (l * r) < 1.0 / 64)
     throw ConfigError("/cube_size", "cube_size " + e["cube_size"].dump() + " is too small for smoothing_length " +
                                         e["smoothing_length"].dump() + " (the kernel support may span at most 64 cubes)");
@@ -230,7 +232,8 @@ Settings build_settings(const json& config) {
   p.params.smoothing_length = static_cast<float>(l * r);
   p.params.cube_size = static_cast<float>(cube * r);
   p.params.iso_value = static_cast<float>(iso);
-  p.params.memory_budget_bytes = static_cast<std::uint64_t>(budget * 1024.0 * 1024.0);
+  p.params.memory_budget_bytes =
+      budget > 0 ? static_cast<std::uint64_t>(budget * 1024.0 * 1024.0) : platform::default_memory_budget_bytes();
   p.kernel = build_component(kernels::kernel_registry(), e["kernel"], "kernel");
   p.neighbor_search = build_component(neighbors::neighbor_search_registry(), e["neighbor_search"], "neighbor_search");
   p.level_set = build_component(levelset::level_set_registry(), e["level_set"], "level_set");
@@ -272,9 +275,12 @@ std::string config_hash(const json& effective) {
   relevant.erase("cluster");
   relevant.erase("comment");
   relevant.erase("memory_budget_mb");
-  // A setting that changes the speed, never the values (level_set.params.simd).
+  // Settings that change the speed, never the values (level_set.params.simd, .skip_interior).
   if (auto level_set = relevant.find("level_set"); level_set != relevant.end() && level_set->is_object())
-    if (auto params = level_set->find("params"); params != level_set->end() && params->is_object()) params->erase("simd");
+    if (auto params = level_set->find("params"); params != level_set->end() && params->is_object()) {
+      params->erase("simd");
+      params->erase("skip_interior");
+    }
   const std::string text = relevant.dump();
   std::uint64_t h = 1469598103934665603ull;  // FNV-1a
   for (unsigned char ch : text) h = (h ^ ch) * 1099511628211ull;

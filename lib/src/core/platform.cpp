@@ -1,6 +1,7 @@
 // The one file with operating-system specific code (memory queries, terminal detection).
 #include "surfrec/core/platform.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <string_view>
@@ -140,6 +141,27 @@ void restart_with_tuned_allocator(char** argv) {
 #else
   (void)argv;
 #endif
+}
+
+namespace {
+std::uint64_t environment_megabytes(const char* name) {
+  const char* text = std::getenv(name);
+  if (!text || !*text) return 0;
+  char* end = nullptr;
+  const unsigned long long value = std::strtoull(text, &end, 10);
+  return end && *end == '\0' ? value : 0;  // Slurm gives plain MB
+}
+}  // namespace
+
+std::uint64_t default_memory_budget_bytes() {
+  std::uint64_t total = environment_megabytes("SLURM_MEM_PER_NODE") << 20;
+  if (total == 0) {
+    const std::uint64_t per_cpu = environment_megabytes("SLURM_MEM_PER_CPU"), cpus = environment_megabytes("SLURM_CPUS_ON_NODE");
+    total = (per_cpu * (cpus ? cpus : 1)) << 20;
+  }
+  if (total == 0) total = physical_memory_bytes();
+  if (total == 0) total = std::uint64_t{4} << 30;
+  return std::max<std::uint64_t>(total / 10 * 8, std::uint64_t{256} << 20);
 }
 
 }  // namespace surfrec::platform

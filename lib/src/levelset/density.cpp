@@ -12,17 +12,52 @@
 namespace surfrec::levelset {
 
 namespace {
-/// Queries per neighbour-search call: bounds the neighbour list to a few tens of MB.
-constexpr std::size_t batch_size = 65536;
+
+/// Bytes of neighbour indices per batch of queries.
+constexpr std::uint64_t kBatchListBytes = std::uint64_t{32} << 20;
+
+/// Mean neighbour count of a few particles spread over the set, one query each (a query of one
+/// particle is at most the whole set: small).
+double probe_mean_neighbors(std::size_t n, const neighbors::NeighborSearch& search) {
+  neighbors::NeighborList list;
+  const std::size_t probes = std::min<std::size_t>(n, 16);
+  double total = 0;
+  for (std::size_t k = 0; k < probes; ++k) {
+    const std::size_t i = k * n / probes;
+    search.query(i, i + 1, list);
+    total += static_cast<double>(list.indices.size());
+  }
+  return probes ? total / static_cast<double>(probes) : 0;
+}
+
 }  // namespace
 
 std::vector<float> compute_densities(std::span<const Vec3f> positions, const neighbors::NeighborSearch& search,
-                                     const kernels::KernelTable& kernel, Context& ctx) {
+                                     const kernels::KernelTable& kernel, Context& ctx, MemoryBudget* budget) {
   const std::size_t n = positions.size();
   if (n > 0 && !(kernel.support() > 0.0f))
     throw InvalidInput("densities: the kernel table is empty (support radius " + std::to_string(kernel.support()) +
                        ")");
   ctx.begin_stage("densities", n);
+  const double mean = probe_mean_neighbors(n, search);
+  if (mean > kMaxMeanNeighbors)
+    throw InvalidInput("the kernel support (radius " + std::to_string(kernel.support()) + ") holds about " +
+                       std::to_string(static_cast<long long>(mean)) +
+                       " particles on average, where an SPH fluid has 30 to 60: check particle_radius (is it in "
+                       "the simulation's length unit?) and smoothing_length");
+  // Lists of a batch: about `mean` indices a query, with room for local clusters of twice that.
+  const auto per_query = static_cast<std::uint64_t>(2 * mean + 64) * sizeof(std::uint32_t) + sizeof(std::uint64_t);
+  std::uint64_t list_bytes = kBatchListBytes;
+  if (budget && budget->limit() != MemoryBudget::unlimited) {
+    // Stay within the budget: a quarter of what is left, if that is less.
+    const std::uint64_t left = budget->limit() > budget->in_use() ? budget->limit() - budget->in_use() : 0;
+    list_bytes = std::min(list_bytes, left / 4);
+  }
+  const std::size_t batch_size = static_cast<std::size_t>(std::clamp<std::uint64_t>(list_bytes / per_query, 256, 65536));
+  MemoryBudget::Reservation held;
+  if (budget)
+    held = budget->reserve(batch_size * per_query, "the neighbour lists of the densities",
+                           "use a smaller smoothing_length or raise memory_budget_mb");
   std::vector<float> density(n, 0.0f);
   neighbors::NeighborList list;
   for (std::size_t first = 0; first < n; first += batch_size) {

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "surfrec/core/context.hpp"
+#include "surfrec/core/memory_budget.hpp"
 #include "surfrec/levelset/sparse_grid.hpp"
 
 namespace surfrec::levelset::detail {
@@ -21,10 +22,11 @@ int block_size_for(float support, float cube_size);
 
 class ParticleBlocks {
  public:
-  /// Bins `positions`; throws InvalidInput if coordinates are too far out for the cube size, or
-  /// if the candidate blocks would exceed `memory_budget_bytes` (with the numbers and a hint).
+  /// Bins `positions` (a sorted copy, 16 bytes a particle, reserved in `budget` if given); throws
+  /// InvalidInput if coordinates are too far out for the cube size, if the kernel support covers
+  /// implausibly many particles (a particle radius in the wrong unit), or if the budget is exceeded.
   ParticleBlocks(std::span<const Vec3f> positions, float cube_size, float support, int block_size,
-                 std::uint64_t memory_budget_bytes, std::size_t bytes_per_point, Context& ctx);
+                 MemoryBudget* budget, Context& ctx);
 
   int block_size() const { return block_size_; }
   float cube_size() const { return cube_size_; }
@@ -34,6 +36,23 @@ class ParticleBlocks {
   const std::vector<Vec3f>& sorted_positions() const { return sorted_; }
   /// Blocks that particles may reach (a superset of those they do reach).
   const std::vector<BlockCoord>& candidates() const { return candidates_; }
+  /// Number of particles in the 27 bins around `block`.
+  std::uint32_t source_count(const BlockCoord& block) const {
+    std::array<std::pair<std::uint32_t, std::uint32_t>, 27> ranges;
+    const int n = source_ranges(block, ranges);
+    std::uint32_t count = 0;
+    for (int r = 0; r < n; ++r) count += ranges[static_cast<std::size_t>(r)].second - ranges[static_cast<std::size_t>(r)].first;
+    return count;
+  }
+  /// True if all 27 bins around `block` hold particles.
+  bool surrounded(const BlockCoord& block) const {
+    std::array<std::pair<std::uint32_t, std::uint32_t>, 27> ranges;
+    return source_ranges(block, ranges) == 27;
+  }
+  /// Bytes held (sorted copy, order, bins, candidates).
+  std::uint64_t memory_bytes() const {
+    return order_.capacity() * 4 + sorted_.capacity() * sizeof(Vec3f) + bins_.size() * 40 + candidates_.capacity() * 12;
+  }
 
   /// Calls f(first, last) for the sorted-particle ranges of the 27 bins around `block`.
   template <class F>
@@ -68,15 +87,18 @@ class ParticleBlocks {
   bool support_box(const BlockCoord& block, std::uint32_t s, SupportBox& box) const {
     const int B = block_size_;
     const float H2 = support_ * support_;
-    const auto& range = ranges_[s];
-    for (int a = 0; a < 3; ++a) {
-      const std::int32_t base = block[a] * B;
-      box.lo[a] = std::max(range[a] - base, 0);
-      box.n[a] = std::min(range[3 + a] - base, B - 1) - box.lo[a] + 1;  // ≤ B ≤ 64
-      if (box.n[a] <= 0) return false;
-    }
     const Vec3f x = sorted_[s];
     const double c = cube_size_;
+    for (int a = 0; a < 3; ++a) {
+      // Lattice points within the support along this axis: ceil((x − H)/c) … floor((x + H)/c).
+      const double H = support_;
+      const auto lo = static_cast<std::int32_t>(std::ceil((x[a] - H) / c));
+      const auto hi = static_cast<std::int32_t>(std::floor((x[a] + H) / c));
+      const std::int32_t base = block[a] * B;
+      box.lo[a] = std::max(lo - base, 0);
+      box.n[a] = std::min(hi - base, B - 1) - box.lo[a] + 1;  // ≤ B ≤ 64
+      if (box.n[a] <= 0) return false;
+    }
     float nearest[3] = {H2, H2, H2};
     float* const out[3] = {box.dx2, box.dy2, box.dz2};
     for (int a = 0; a < 3; ++a) {
@@ -130,7 +152,7 @@ class ParticleBlocks {
   float cube_size_, support_;
   std::vector<std::uint32_t> order_;
   std::vector<Vec3f> sorted_;
-  std::vector<std::array<std::int32_t, 6>> ranges_;  // lattice points within the support: lo xyz, hi xyz
+  MemoryBudget::Reservation held_;
   std::unordered_map<std::uint64_t, std::pair<std::uint32_t, std::uint32_t>> bins_;
   std::vector<BlockCoord> candidates_;
 };

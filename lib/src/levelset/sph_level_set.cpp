@@ -1,5 +1,6 @@
 // The SPH level set of spec eq. 12: Φ(x) = Σ_j W(x − x_j; h)/ρ_j − c, splatted particle → grid.
 #include <algorithm>
+#include <chrono>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -11,7 +12,8 @@
 
 #include "../builtins.hpp"
 #include "particle_blocks.hpp"
-#include "splat_blocks.hpp"
+#include "interior_bound.hpp"
+#include "../core/parallel.hpp"
 #include "surfrec/config/param_reader.hpp"
 #include "surfrec/core/error.hpp"
 #include "surfrec/levelset/density.hpp"
@@ -109,42 +111,98 @@ SplatBlock choose_splat_block(bool simd) {
   return splat_block_scalar;
 }
 
+// The SPH level set as a Field: particles binned, densities and volumes computed, blocks classified
+// up front; samples splatted when the extractor asks for a block.
+class SphField final : public Field {
+ public:
+  SphField(const LevelSetInput& input, bool simd, bool skip, const std::vector<float>& densities,
+           MemoryBudget::Reservation densities_held, Context& ctx)
+      : blocks_(input.positions, input.cube_size, input.kernel->support(),
+                detail::block_size_for(input.kernel->support(), input.cube_size), input.budget, ctx),
+        iso_(input.iso_value),
+        row_splat_{input.kernel->samples(), input.kernel->inverse_step(),
+                   std::nextafter(static_cast<float>(input.kernel->size() - 1), 0.0f),
+                   input.kernel->support() * input.kernel->support()},
+        splat_block_(choose_splat_block(simd)),
+        densities_held_(std::move(densities_held)) {
+    const auto n = blocks_.order().size();
+    if (input.budget)
+      held_ = input.budget->reserve(n * sizeof(float) + blocks_.candidates().size(), "the particle volumes",
+                                    "use a larger cube_size or raise memory_budget_mb");
+    volumes_.resize(n);
+    for (std::size_t s = 0; s < n; ++s) volumes_[s] = 1.0f / densities[blocks_.order()[s]];
+    signs_.assign(blocks_.candidates().size(), Sign::unknown);
+    stats_.blocks = signs_.size();
+    if (skip) classify(*input.kernel, ctx);
+  }
+
+  float cube_size() const override { return blocks_.cube_size(); }
+  int block_size() const override { return blocks_.block_size(); }
+  float background() const override { return -iso_; }
+  const std::vector<BlockCoord>& blocks() const override { return blocks_.candidates(); }
+  Sign sign(std::size_t index) const override { return signs_[index]; }
+  void evaluate(std::size_t index, float* out) const override {
+    const std::size_t points = static_cast<std::size_t>(block_size()) * block_size() * block_size();
+    std::fill(out, out + points + kPadding, 0.0f);
+    splat_block_(blocks_, blocks_.candidates()[index], volumes_, row_splat_, out);
+    for (std::size_t i = 0; i < points; ++i) out[i] -= iso_;
+  }
+  std::uint64_t memory_bytes() const override {
+    return blocks_.memory_bytes() + volumes_.capacity() * sizeof(float) + signs_.capacity();
+  }
+  FieldStats stats() const override { return stats_; }
+
+ private:
+  void classify(const kernels::KernelTable& kernel, Context& ctx) {
+    const auto start = std::chrono::steady_clock::now();
+    const detail::InteriorBound bound(blocks_, volumes_, kernel, iso_);
+    if (!bound.usable()) return;
+    const auto& candidates = blocks_.candidates();
+    ctx.begin_stage("classification", candidates.size());
+    surfrec::detail::parallel_for(
+        static_cast<std::int64_t>(candidates.size()), ctx, [] { return 0; },
+        [&](int&, std::int64_t b) { signs_[static_cast<std::size_t>(b)] = bound.classify(candidates[static_cast<std::size_t>(b)]); });
+    for (Sign s : signs_) {
+      stats_.proven_inside += s == Sign::inside;
+      stats_.proven_outside += s == Sign::outside;
+    }
+    stats_.classification_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+
+  detail::ParticleBlocks blocks_;
+  float iso_;
+  RowSplat row_splat_;
+  SplatBlock splat_block_;
+  std::vector<float> volumes_;  // per sorted particle
+  std::vector<Sign> signs_;     // per candidate block
+  MemoryBudget::Reservation densities_held_, held_;
+  FieldStats stats_;
+};
+
 class SphLevelSet final : public LevelSet {
  public:
-  explicit SphLevelSet(bool simd) : simd_(simd) {}
+  SphLevelSet(bool simd, bool skip) : simd_(simd), skip_(skip) {}
   std::string name() const override { return "sph"; }
   bool needs_neighbor_search() const override { return true; }
 
   LevelSetResult evaluate(const LevelSetInput& input, Context& ctx) const override {
     if (!input.kernel || !input.search) throw InvalidInput("sph level set: kernel and neighbour search required");
-    const kernels::KernelTable& kernel = *input.kernel;
-    const float c = input.iso_value;
     LevelSetResult result;
-    result.densities = compute_densities(input.positions, *input.search, kernel, ctx);
-
-    const int B = detail::block_size_for(kernel.support(), input.cube_size);
-    const detail::ParticleBlocks blocks(input.positions, input.cube_size, kernel.support(), B,
-                                        input.memory_budget_bytes, sizeof(float), ctx);
-    std::vector<float> volumes(blocks.order().size());
-    for (std::size_t s = 0; s < volumes.size(); ++s) volumes[s] = 1.0f / result.densities[blocks.order()[s]];
-
-    const RowSplat row_splat{kernel.samples(), kernel.inverse_step(),
-                             std::nextafter(static_cast<float>(kernel.size() - 1), 0.0f),
-                             kernel.support() * kernel.support()};
-    const SplatBlock splat_block = choose_splat_block(simd_);
-    auto made = detail::splat_blocks(blocks, "level set", ctx, [&](const BlockCoord& coord, std::vector<float>& values) {
-      std::fill(values.begin(), values.end(), 0.0f);
-      const bool reached = splat_block(blocks, coord, volumes, row_splat, values.data());
-      for (float& value : values) value -= c;
-      return reached;
-    });
-    result.grid = SparseGrid(input.cube_size, B, -c);
-    result.grid.set_blocks(std::move(made));
+    const auto start = std::chrono::steady_clock::now();
+    MemoryBudget::Reservation densities_held;
+    if (input.budget)
+      densities_held = input.budget->reserve(input.positions.size() * sizeof(float), "the particle densities",
+                                             "raise memory_budget_mb");
+    result.densities = compute_densities(input.positions, *input.search, *input.kernel, ctx, input.budget);
+    const double densities_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    auto field = std::make_unique<SphField>(input, simd_, skip_, result.densities, std::move(densities_held), ctx);
+    result.field = std::move(field);
+    result.densities_seconds = densities_seconds;
     return result;
   }
 
  private:
-  bool simd_;
+  bool simd_, skip_;
 };
 
 }  // namespace
@@ -155,6 +213,9 @@ std::unique_ptr<levelset::LevelSet> make_sph_level_set(config::ParamReader& read
   const bool simd = reader.boolean("simd", true,
                                    "splat eight grid points at a time with AVX2 where the processor has it; the "
                                    "values are the same bit for bit either way");
-  return std::make_unique<levelset::SphLevelSet>(simd);
+  const bool skip = reader.boolean("skip_interior", true,
+                                   "classify blocks deep inside (or outside) the fluid by a proven bound on Φ "
+                                   "instead of evaluating their samples; the mesh is the same bit for bit either way");
+  return std::make_unique<levelset::SphLevelSet>(simd, skip);
 }
 }  // namespace surfrec::detail

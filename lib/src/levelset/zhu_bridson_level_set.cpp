@@ -6,12 +6,72 @@
 
 #include "../builtins.hpp"
 #include "particle_blocks.hpp"
-#include "splat_blocks.hpp"
 #include "surfrec/config/param_reader.hpp"
 #include "surfrec/core/error.hpp"
 
 namespace surfrec::levelset {
 namespace {
+
+// Φ of one block at a time, from the particles of the 27 bins around it.
+class ZhuBridsonField final : public Field {
+ public:
+  ZhuBridsonField(const LevelSetInput& input, float particle_radius, Context& ctx)
+      : R_(input.kernel->support()),
+        r_particle_(particle_radius),
+        blocks_(input.positions, input.cube_size, R_, detail::block_size_for(R_, input.cube_size), input.budget, ctx) {}
+
+  float cube_size() const override { return blocks_.cube_size(); }
+  int block_size() const override { return blocks_.block_size(); }
+  float background() const override { return -R_; }
+  const std::vector<BlockCoord>& blocks() const override { return blocks_.candidates(); }
+  Sign sign(std::size_t) const override { return Sign::unknown; }
+  std::uint64_t memory_bytes() const override { return blocks_.memory_bytes(); }
+
+  void evaluate(std::size_t index, float* values) const override {
+    const BlockCoord coord = blocks_.candidates()[index];
+    const int B = blocks_.block_size();
+    const std::size_t points = static_cast<std::size_t>(B) * B * B;
+    const float inv_R2 = 1.0f / (R_ * R_);
+    const auto& x = blocks_.sorted_positions();
+    thread_local std::vector<float> sum_w, sum_x;
+    sum_w.assign(points, 0.0f);
+    sum_x.assign(points * 3, 0.0f);
+    blocks_.for_each_source_range(coord, [&](std::uint32_t first, std::uint32_t last) {
+      for (std::uint32_t p = first; p < last; ++p) {
+        const Vec3f xp = x[p];
+        blocks_.for_each_point_in_support(coord, p, [&](int point, float r2) {
+          const float s = 1.0f - r2 * inv_R2;
+          const float w = s * s * s;
+          const auto i = static_cast<std::size_t>(point);
+          sum_w[i] += w;
+          sum_x[3 * i] += w * xp.x;
+          sum_x[3 * i + 1] += w * xp.y;
+          sum_x[3 * i + 2] += w * xp.z;
+        });
+      }
+    });
+    const double c = blocks_.cube_size();
+    for (int lz = 0; lz < B; ++lz)
+      for (int ly = 0; ly < B; ++ly)
+        for (int lx = 0; lx < B; ++lx) {
+          const auto i = static_cast<std::size_t>((lz * B + ly) * B + lx);
+          if (!(sum_w[i] > 0)) {
+            values[i] = -R_;
+            continue;
+          }
+          const double inv = 1.0 / sum_w[i];
+          const double px = (static_cast<double>(coord[0]) * B + lx) * c, py = (static_cast<double>(coord[1]) * B + ly) * c,
+                       pz = (static_cast<double>(coord[2]) * B + lz) * c;
+          const double ex = px - sum_x[3 * i] * inv, ey = py - sum_x[3 * i + 1] * inv, ez = pz - sum_x[3 * i + 2] * inv;
+          // r̄ = r for equal radii; clamp to the background so far points stay outside.
+          values[i] = std::max(static_cast<float>(r_particle_ - std::sqrt(ex * ex + ey * ey + ez * ez)), -R_);
+        }
+  }
+
+ private:
+  float R_, r_particle_;
+  detail::ParticleBlocks blocks_;
+};
 
 class ZhuBridsonLevelSet final : public LevelSet {
  public:
@@ -21,56 +81,8 @@ class ZhuBridsonLevelSet final : public LevelSet {
 
   LevelSetResult evaluate(const LevelSetInput& input, Context& ctx) const override {
     if (!input.kernel) throw InvalidInput("zhu_bridson level set: kernel (for its support radius) required");
-    const float R = input.kernel->support();
-    const float inv_R2 = 1.0f / (R * R);
-    const auto r_particle = static_cast<float>(input.particle_radius * radius_factor_);
-    const int B = detail::block_size_for(R, input.cube_size);
-    const detail::ParticleBlocks blocks(input.positions, input.cube_size, R, B, input.memory_budget_bytes,
-                                        6 * sizeof(float), ctx);
-    const auto& x = blocks.sorted_positions();
-    const std::size_t points = static_cast<std::size_t>(B) * B * B;
-    const double c = input.cube_size;
-
-    auto made = detail::splat_blocks(blocks, "level set", ctx, [&](const BlockCoord& coord, std::vector<float>& values) {
-      thread_local std::vector<float> sum_w, sum_x;
-      sum_w.assign(points, 0.0f);
-      sum_x.assign(points * 3, 0.0f);
-      bool reached = false;
-      blocks.for_each_source_range(coord, [&](std::uint32_t first, std::uint32_t last) {
-        for (std::uint32_t p = first; p < last; ++p) {
-          const Vec3f xp = x[p];
-          blocks.for_each_point_in_support(coord, p, [&](int index, float r2) {
-            const float s = 1.0f - r2 * inv_R2;
-            const float w = s * s * s;
-            const auto i = static_cast<std::size_t>(index);
-            sum_w[i] += w;
-            sum_x[3 * i] += w * xp.x;
-            sum_x[3 * i + 1] += w * xp.y;
-            sum_x[3 * i + 2] += w * xp.z;
-            reached = true;
-          });
-        }
-      });
-      for (int lz = 0; lz < B; ++lz)
-        for (int ly = 0; ly < B; ++ly)
-          for (int lx = 0; lx < B; ++lx) {
-            const auto i = static_cast<std::size_t>((lz * B + ly) * B + lx);
-            if (!(sum_w[i] > 0)) {
-              values[i] = -R;
-              continue;
-            }
-            const double inv = 1.0 / sum_w[i];
-            const double px = (static_cast<double>(coord[0]) * B + lx) * c, py = (static_cast<double>(coord[1]) * B + ly) * c,
-                         pz = (static_cast<double>(coord[2]) * B + lz) * c;
-            const double ex = px - sum_x[3 * i] * inv, ey = py - sum_x[3 * i + 1] * inv, ez = pz - sum_x[3 * i + 2] * inv;
-            // r̄ = r for equal radii; clamp to the background so far points stay outside.
-            values[i] = std::max(static_cast<float>(r_particle - std::sqrt(ex * ex + ey * ey + ez * ez)), -R);
-          }
-      return reached;
-    });
     LevelSetResult result;
-    result.grid = SparseGrid(input.cube_size, B, -R);
-    result.grid.set_blocks(std::move(made));
+    result.field = std::make_unique<ZhuBridsonField>(input, static_cast<float>(input.particle_radius * radius_factor_), ctx);
     return result;
   }
 

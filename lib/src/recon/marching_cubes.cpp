@@ -59,8 +59,11 @@ class MarchingCubes final : public SurfaceExtractor {
  public:
   explicit MarchingCubes(bool asymptotic_decider) : asymptotic_decider_(asymptotic_decider) {}
   std::string name() const override { return "marching_cubes"; }
-  TriangleMesh extract(const levelset::SparseGrid& grid, Context& ctx) const override {
-    return detail::extract_blocks(grid, McPolygonizer(asymptotic_decider_), ctx);
+  using SurfaceExtractor::extract;
+  TriangleMesh extract(const levelset::Field& field, Context& ctx, MemoryBudget* budget,
+                       ExtractionStats* stats) const override {
+    const McPolygonizer polygonizer(asymptotic_decider_);
+    return detail::extract_streamed(field, polygonizer, ctx, budget, stats);
   }
 
  private:

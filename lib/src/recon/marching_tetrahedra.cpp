@@ -86,9 +86,11 @@ class MtPolygonizer {
 class MarchingTetrahedra final : public SurfaceExtractor {
  public:
   std::string name() const override { return "marching_tetrahedra"; }
-  TriangleMesh extract(const levelset::SparseGrid& grid, Context& ctx) const override {
+  using SurfaceExtractor::extract;
+  TriangleMesh extract(const levelset::Field& field, Context& ctx, MemoryBudget* budget,
+                       ExtractionStats* stats) const override {
     static const MtPolygonizer polygonizer;
-    return detail::extract_blocks(grid, polygonizer, ctx);
+    return detail::extract_streamed(field, polygonizer, ctx, budget, stats);
   }
 };
 

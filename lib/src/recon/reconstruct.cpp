@@ -50,13 +50,14 @@ Reconstruction reconstruct_surface(const ParticleSet& particles, const Pipeline&
   const ReconstructionParams& p = pipeline.params;
   const kernels::KernelTable table = pipeline.kernel->make_table(p.smoothing_length);
 
+  MemoryBudget budget(p.memory_budget_bytes);
   levelset::LevelSetInput input;
   input.positions = particles.positions;
   input.kernel = &table;
   input.particle_radius = p.particle_radius;
   input.cube_size = p.cube_size;
   input.iso_value = p.iso_value;
-  input.memory_budget_bytes = p.memory_budget_bytes;
+  input.budget = &budget;
   if (pipeline.level_set->needs_neighbor_search()) {
     clock.run("neighbor_search", [&] {
       ctx.begin_stage("neighbor search", 0);
@@ -65,14 +66,23 @@ Reconstruction reconstruct_surface(const ParticleSet& particles, const Pipeline&
     });
     input.search = pipeline.neighbor_search.get();
   }
-  levelset::LevelSetResult level = clock.run("level_set", [&] { return pipeline.level_set->evaluate(input, ctx); });
-  // Only the narrow band around the surface is kept for extraction.
-  level.grid.drop_deep_interior();
-  stats.grid_blocks = level.grid.blocks().size();
-  stats.grid_bytes = level.grid.memory_bytes();
-  const levelset::SparseGrid grid = std::move(level.grid);
-  level.grid = levelset::SparseGrid();  // free the samples before post-processing
-  out.mesh = clock.run("extraction", [&] { return pipeline.extractor->extract(grid, ctx); });
+  const auto level_start = std::chrono::steady_clock::now();
+  levelset::LevelSetResult level = pipeline.level_set->evaluate(input, ctx);
+  const double level_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - level_start).count();
+  const levelset::FieldStats field_stats = level.field->stats();
+  if (level.densities_seconds > 0) stats.stages.push_back({"densities", level.densities_seconds});
+  stats.stages.push_back({"classification", level_seconds - level.densities_seconds});
+  ExtractionStats extraction;
+  out.mesh = pipeline.extractor->extract(*level.field, ctx, &budget, &extraction);
+  level.field.reset();  // free the particle copies before post-processing
+  stats.stages.push_back({"splat", extraction.evaluation_seconds});
+  stats.stages.push_back({"extraction", extraction.polygonization_seconds});
+  stats.grid_blocks = extraction.evaluated_blocks;
+  stats.grid_bytes = extraction.peak_window_bytes;
+  stats.field_blocks = field_stats.blocks;
+  stats.proven_inside_blocks = field_stats.proven_inside;
+  stats.proven_outside_blocks = field_stats.proven_outside;
+  stats.surface_cell_blocks = extraction.cell_blocks;
   auto note_mesh = [&] {
     auto& s = stats.stages.back();
     s.vertices = out.mesh.vertex_count();
@@ -94,6 +104,7 @@ Reconstruction reconstruct_surface(const ParticleSet& particles, const Pipeline&
   stats.triangles = out.mesh.triangle_count();
   stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   stats.peak_rss_bytes = platform::peak_rss_bytes();
+  stats.working_peak_bytes = budget.peak();
   return out;
 }
 

@@ -14,6 +14,10 @@ std::uint64_t peak_rss_bytes();
 std::uint64_t current_rss_bytes();
 /// \brief Physical memory of the machine, in bytes (0 if unknown).
 std::uint64_t physical_memory_bytes();
+/// \brief The memory a reconstruction may use when the configuration does not say: 80 % of the
+/// memory of the Slurm job this process runs in (SLURM_MEM_PER_NODE, or SLURM_MEM_PER_CPU times
+/// SLURM_CPUS_ON_NODE, in MB), else of the machine's physical memory; at least 256 MB.
+std::uint64_t default_memory_budget_bytes();
 /// \brief True if standard output is an interactive terminal.
 bool stdout_is_terminal();
 /// \brief True if standard error is an interactive terminal.

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "surfrec/core/context.hpp"
+#include "surfrec/core/memory_budget.hpp"
 #include "surfrec/core/types.hpp"
 #include "surfrec/kernels/kernel.hpp"
 #include "surfrec/neighbors/neighbor_search.hpp"
@@ -19,9 +20,18 @@ namespace surfrec::levelset {
 /// \param search a search already built over `positions` with radius = `kernel.support()`
 /// \param kernel the kernel table W(r²)
 /// \param ctx progress ("densities") and cancellation
-/// \return one density per particle, computed in parallel in batches (bounded memory)
+/// \param budget if given, the densities and the neighbour lists of a batch are reserved in it
+/// \return one density per particle, computed in parallel in batches of neighbour lists sized from
+///         a probe of the neighbour count (a few tens of MB)
+/// \throw InvalidInput if the support holds implausibly many particles (more than
+///         kMaxMeanNeighbors on average: a particle radius or smoothing length in the wrong unit),
+///         naming the parameters, before any large allocation
 /// \ingroup levelset
 std::vector<float> compute_densities(std::span<const Vec3f> positions, const neighbors::NeighborSearch& search,
-                                     const kernels::KernelTable& kernel, Context& ctx);
+                                     const kernels::KernelTable& kernel, Context& ctx, MemoryBudget* budget = nullptr);
+
+/// \brief Mean neighbour count above which compute_densities() refuses (an SPH fluid has 30–60;
+/// a particle radius ten times too large gives about 30,000).
+inline constexpr double kMaxMeanNeighbors = 5000;
 
 }  // namespace surfrec::levelset

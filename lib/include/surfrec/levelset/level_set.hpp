@@ -1,13 +1,15 @@
 #pragma once
 /// \file
-/// \brief The level-set interface: particles in, a sparse scalar grid out.
+/// \brief The level-set interface: particles in, a field that yields its samples tile by tile out.
 
+#include <cstdint>
 #include <memory>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "surfrec/core/context.hpp"
+#include "surfrec/core/memory_budget.hpp"
 #include "surfrec/core/registry.hpp"
 #include "surfrec/kernels/kernel.hpp"
 #include "surfrec/levelset/sparse_grid.hpp"
@@ -22,17 +24,18 @@ struct LevelSetInput {
   const neighbors::NeighborSearch* search = nullptr;  ///< built over positions with radius = support
   float particle_radius = 0;
   float cube_size = 0;
-  float iso_value = 0.6f;  ///< c of eq. 12 (used by level sets that have one)
-  std::uint64_t memory_budget_bytes = std::uint64_t{4} << 30;  ///< refuse grids larger than this
+  float iso_value = 0.6f;          ///< c of eq. 12 (used by level sets that have one)
+  MemoryBudget* budget = nullptr;  ///< the reconstruction's budget (nullptr: unlimited)
 };
 
-/// \brief Outputs besides the grid, for statistics and the viewer.
+/// \brief Outputs of a level set: the field, and per-particle densities if it computes them.
 struct LevelSetResult {
-  SparseGrid grid;
-  std::vector<float> densities;  ///< per particle, if the level set computes them
+  std::unique_ptr<Field> field;
+  std::vector<float> densities;  ///< per particle, in input order (empty if the level set has none)
+  double densities_seconds = 0;  ///< wall time of the densities, part of evaluate()
 };
 
-/// \brief Turns particles into Φ on a sparse grid (Φ > 0 inside, surface at Φ = 0).
+/// \brief Turns particles into a Field (Φ > 0 inside, surface at Φ = 0).
 /// One virtual call per frame; the loops inside work on plain arrays.
 /// \ingroup levelset
 class LevelSet {
@@ -41,9 +44,16 @@ class LevelSet {
   virtual std::string name() const = 0;
   /// \brief True if evaluate() needs `input.search`.
   virtual bool needs_neighbor_search() const = 0;
-  /// \throw InvalidInput for impossible inputs; Cancelled when ctx is cancelled.
+  /// \brief Prepares the field (sorting, densities, classification); samples are computed later,
+  /// when an extractor asks for them. The field refers to `input.positions` and `*input.kernel`,
+  /// which must outlive it.
+  /// \throw InvalidInput for impossible inputs or an exceeded budget; Cancelled when ctx is cancelled.
   virtual LevelSetResult evaluate(const LevelSetInput& input, Context& ctx) const = 0;
 };
+
+/// \brief Every block of `field` evaluated into a SparseGrid (blocks that hold only the
+/// background are left out). For tests and tools: it holds the whole grid at once.
+SparseGrid materialize(const Field& field, Context& ctx = null_context());
 
 /// \brief Registry: "sph" (spec eq. 12) and "zhu_bridson" (Zhu & Bridson 2005).
 Registry<LevelSet>& level_set_registry();

@@ -5,25 +5,23 @@
 #include <array>
 #include <cstdint>
 #include <unordered_map>
-#include <unordered_set>
 #include <vector>
 
 #include "surfrec/core/types.hpp"
+#include "surfrec/levelset/field.hpp"
 
 namespace surfrec::levelset {
 
-/// \brief Integer block coordinates; block (bx, by, bz) holds lattice points
-/// (bx·B … bx·B+B−1, …) for block size B.
-using BlockCoord = std::array<std::int32_t, 3>;
 
 /// \brief A level set Φ sampled at the lattice points x = (i, j, k)·cube_size, Φ > 0 inside the
 /// fluid, Φ < 0 outside, the surface at Φ = 0.
 ///
 /// Only blocks that particles reach are stored; every other lattice point has the background
 /// value (outside). Lattice points are integer multiples of the cube size everywhere, so the
-/// samples do not depend on the particles' bounding box.
+/// samples do not depend on the particles' bounding box. As a Field it hands out its stored
+/// blocks (all of them of unknown sign): extractors run on it as on a streamed level set.
 /// \ingroup levelset
-class SparseGrid {
+class SparseGrid final : public Field {
  public:
   /// \brief One block of B³ samples, x fastest: value(lx, ly, lz) = values[(lz·B + ly)·B + lx].
   struct Block {
@@ -37,9 +35,13 @@ class SparseGrid {
   /// \param background value of every point outside the stored blocks (< 0)
   SparseGrid(float cube_size, int block_size, float background);
 
-  float cube_size() const { return cube_size_; }
-  int block_size() const { return block_size_; }
-  float background() const { return background_; }
+  float cube_size() const override { return cube_size_; }
+  int block_size() const override { return block_size_; }
+  float background() const override { return background_; }
+  const std::vector<BlockCoord>& blocks() const override { return coords_; }
+  Sign sign(std::size_t) const override { return Sign::unknown; }
+  void evaluate(std::size_t index, float* out) const override;
+  std::uint64_t memory_bytes() const override;
   /// \brief World position of lattice point (i, j, k).
   Vec3f position(std::int64_t i, std::int64_t j, std::int64_t k) const {
     return {static_cast<float>(static_cast<double>(i) * cube_size_), static_cast<float>(static_cast<double>(j) * cube_size_),
@@ -48,22 +50,12 @@ class SparseGrid {
 
   /// \brief Takes ownership of computed blocks (each with B³ values, coordinates unique).
   void set_blocks(std::vector<Block> blocks);
-  const std::vector<Block>& blocks() const { return blocks_; }
-  /// \brief The block with these coordinates, or nullptr (background, or a dropped interior block).
+  /// \brief The stored blocks, in the order of blocks().
+  const std::vector<Block>& stored_blocks() const { return blocks_; }
+  /// \brief The block with these coordinates, or nullptr (background).
   const Block* find_block(const BlockCoord& coord) const;
-  /// \brief True if the block was dropped by drop_deep_interior(): every sample inside the fluid.
-  bool is_interior(const BlockCoord& coord) const { return interior_.count(key(coord)) != 0; }
-  /// \brief Frees the samples of blocks that lie deep inside the fluid — all their samples and those of
-  /// all 26 neighbouring blocks are > 0 — keeping only the narrow band around the surface. No cell
-  /// next to such a block can hold surface, so extraction is unchanged; value() returns the smallest
-  /// dropped sample there. Returns the number of blocks dropped.
-  std::size_t drop_deep_interior();
-  /// \brief Number of blocks dropped by drop_deep_interior().
-  std::size_t interior_block_count() const { return interior_.size(); }
   /// \brief Φ at lattice point (i, j, k); background where no block is stored. For tests and tools.
   float value(std::int64_t i, std::int64_t j, std::int64_t k) const;
-  /// \brief Bytes held by the stored samples and the block index.
-  std::size_t memory_bytes() const;
 
   /// \brief Packs block coordinates (each within ±2²⁰) into one 64-bit key.
   static std::uint64_t key(const BlockCoord& c) {
@@ -87,9 +79,8 @@ class SparseGrid {
   int block_size_ = 8;
   float background_ = -1;
   std::vector<Block> blocks_;
+  std::vector<BlockCoord> coords_;
   std::unordered_map<std::uint64_t, std::uint32_t> index_;
-  std::unordered_set<std::uint64_t> interior_;
-  float interior_value_ = 0;
 };
 
 /// \brief Floor division for lattice → block coordinates.

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "surfrec/core/context.hpp"
+#include "surfrec/core/memory_budget.hpp"
 #include "surfrec/core/particle_set.hpp"
 #include "surfrec/core/triangle_mesh.hpp"
 #include "surfrec/kernels/kernel.hpp"
@@ -26,7 +27,8 @@ struct ReconstructionParams {
   float smoothing_length = 0.05f;  ///< h, world units; kernel support is 2h
   float cube_size = 0.025f;        ///< lattice spacing of the level-set grid, world units
   float iso_value = 0.6f;          ///< c of eq. 12, in (0, 1)
-  std::uint64_t memory_budget_bytes = std::uint64_t{4} << 30;  ///< largest grid allowed
+  /// Limit on the reconstruction's large allocations (MemoryBudget), bytes; MemoryBudget::unlimited for none.
+  std::uint64_t memory_budget_bytes = MemoryBudget::unlimited;
 };
 
 /// \brief The exchangeable components of a pipeline.
@@ -55,8 +57,12 @@ struct ReconstructionStats {
   std::vector<StageTime> stages;  ///< in pipeline order
   double seconds = 0;             ///< total wall time
   std::uint64_t peak_rss_bytes = 0;
-  std::size_t grid_blocks = 0;       ///< stored level-set blocks
-  std::uint64_t grid_bytes = 0;      ///< memory of the stored level-set samples
+  std::size_t grid_blocks = 0;       ///< level-set blocks whose samples were evaluated
+  std::uint64_t grid_bytes = 0;      ///< most level-set samples held at once (the streamed window), bytes
+  std::size_t field_blocks = 0;      ///< blocks the particles may reach
+  std::size_t proven_inside_blocks = 0, proven_outside_blocks = 0;  ///< classified without evaluation
+  std::size_t surface_cell_blocks = 0;  ///< blocks of cells that may hold surface
+  std::uint64_t working_peak_bytes = 0;  ///< peak of the reserved working set (MemoryBudget::peak)
   std::vector<std::string> warnings;
 };
 
@@ -69,9 +75,11 @@ struct Reconstruction {
 
 /// \brief Reconstructs the surface of one frame.
 ///
-/// Stages: neighbour search (if the level set needs it), level set (densities, eq. 14, and Φ,
-/// eq. 12, splatted onto the sparse grid), surface extraction (with vertex normals), then each
-/// post-processing step (stage name "post:<type>").
+/// Stages: neighbour search (if the level set needs it), densities (eq. 14), classification (blocks
+/// proven inside or outside), then splat and extraction, which are streamed together slab by slab
+/// (Φ, eq. 12, is evaluated for the blocks near the surface only; each stage's own wall time is
+/// reported), then each post-processing step (stage name "post:<type>"). Every large allocation is
+/// reserved in a MemoryBudget of `memory_budget_bytes` first.
 /// \pre particles not empty, parameters positive and finite, 0 < iso_value < 1
 /// \throw InvalidInput for impossible parameters or a grid over the memory budget;
 ///        Cancelled if ctx is cancelled.

@@ -1,0 +1,58 @@
+#pragma once
+/// \file
+/// \brief A level set handed out block by block, so that the whole grid never exists at once.
+
+#include <array>
+#include <cstdint>
+#include <cstddef>
+#include <vector>
+
+namespace surfrec::levelset {
+
+/// \brief Integer block coordinates; block (bx, by, bz) holds lattice points
+/// (bx·B … bx·B+B−1, …) for block size B.
+using BlockCoord = std::array<std::int32_t, 3>;
+
+/// \brief Counts of what a field proved or evaluated, for the statistics.
+struct FieldStats {
+  std::size_t blocks = 0;          ///< blocks particles may reach
+  std::size_t proven_inside = 0;   ///< blocks proven inside without evaluating a sample
+  std::size_t proven_outside = 0;  ///< blocks proven outside (reached, but Φ < 0 everywhere)
+  double classification_seconds = 0;
+};
+
+/// \brief A level set Φ on the lattice x = (i, j, k)·cube_size (Φ > 0 inside), handed out block by
+/// block: extractors ask for the samples of the blocks they need, a few slabs at a time, and free
+/// them when done, so the whole grid never exists at once.
+///
+/// Blocks are B³ lattice points, block (bx, by, bz) holding points bx·B … bx·B + B − 1 (and so on);
+/// every point outside blocks() has the value background(). A block may be classified without
+/// evaluation: `inside` means every one of its samples is > 0, `outside` every one is ≤ 0.
+/// Extractors evaluate a classified block only where a neighbouring block's surface needs its values,
+/// so the mesh is the same as with every block evaluated.
+/// \ingroup levelset
+class Field {
+ public:
+  enum class Sign : std::uint8_t { unknown = 0, inside = 1, outside = 2 };
+
+  virtual ~Field() = default;
+  virtual float cube_size() const = 0;
+  virtual int block_size() const = 0;
+  /// \brief Φ at every lattice point outside blocks() (< 0).
+  virtual float background() const = 0;
+  /// \brief The blocks whose samples may differ from the background, unique, in no particular order.
+  virtual const std::vector<BlockCoord>& blocks() const = 0;
+  /// \brief What is proven about block `index` of blocks() without evaluating it.
+  virtual Sign sign(std::size_t index) const = 0;
+  /// \brief Writes the B³ samples of block `index` (x fastest) to `out`, which has room for
+  /// B³ + kPadding floats (the padding may be overwritten). Thread-safe.
+  virtual void evaluate(std::size_t index, float* out) const = 0;
+  /// \brief Bytes the field holds (particle copies, densities, classification).
+  virtual std::uint64_t memory_bytes() const = 0;
+  virtual FieldStats stats() const { return {}; }
+
+  /// \brief Floats after a block's B³ values in the buffers handed to evaluate().
+  static constexpr std::size_t kPadding = 16;
+};
+
+}  // namespace surfrec::levelset

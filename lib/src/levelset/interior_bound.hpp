@@ -1,0 +1,71 @@
+#pragma once
+// Proves, without evaluating its samples, that a block of the SPH level set lies inside the fluid
+// (every sample > 0) or outside it (every sample < 0). Private to the library.
+//
+// Inside. The kernel table T is piecewise linear in u = r² and, for the built-in kernels, convex in
+// u on [0, H²], zero beyond: so every tangent lies below it, T(u) ≥ T(u₀) + s·(u − u₀) with s the
+// slope of the piece holding u₀ (this also holds where the splat masks u ≥ H² to 0). For a brick of
+// k³ samples with centre x₀ and a sample x = x₀ + v, u_j(x) − u_j(x₀) = 2 (x₀ − x_j)·v + |v|², so
+//     Φ(x) + c = Σ_j V_j T(u_j(x)) ≥ F + G·v + S |v|²,
+//     F = Σ V_j T(u_j(x₀)),  G = 2 Σ V_j s_j (x₀ − x_j),  S = Σ V_j s_j ≤ 0,
+// summed over the particles with u_j(x₀) < H² (the others add ≥ 0). S ≤ 0 makes the right side
+// concave in v, so its minimum over the brick is at a corner: F − Σ_a |G_a| e/2 + S·3(e/2)² for
+// brick edge e. The linear term cancels deep inside the fluid (G ≈ ∇Φ ≈ 0), which is what makes the
+// bound tight there; per-particle minima (kernel at the largest particle-to-brick distance) are not:
+// for the cubic spline at t = 0.6 they fail already on bricks of a quarter of h.
+//
+// Outside. T decreases in u, so Φ(x) + c ≤ Σ_j V_j T(d_j²) with d_j the distance from particle j to
+// the block's box.
+//
+// Both are compared with a margin that covers the float rounding of the splat. The brick edge is at
+// most 0.6 h, where the quadratic term stays below the interior value 1 − c.
+
+#include <cstdint>
+#include <vector>
+
+#include "particle_blocks.hpp"
+#include "surfrec/kernels/kernel.hpp"
+#include "surfrec/levelset/field.hpp"
+
+namespace surfrec::levelset::detail {
+
+class InteriorBound {
+ public:
+  /// `volumes` per sorted particle of `blocks`; `iso` is c. usable() is false (and classify()
+  /// answers unknown) if the table is not convex, non-negative and zero at the support.
+  InteriorBound(const ParticleBlocks& blocks, const std::vector<float>& volumes, const kernels::KernelTable& kernel,
+                float iso);
+
+  bool usable() const { return usable_; }
+  /// Samples per brick edge (divides the block size).
+  int brick_size() const { return brick_; }
+  /// What is provable about `block`.
+  Field::Sign classify(const BlockCoord& block) const;
+  /// The lower bound of Φ over brick (bx, by, bz) (brick indices within `block`), for tests.
+  double brick_lower_bound(const BlockCoord& block, int bx, int by, int bz) const;
+  /// The upper bound of Φ over `block`, for tests.
+  double block_upper_bound(const BlockCoord& block) const;
+
+  /// Absolute safety margin on Φ (the splat's float rounding is far below it).
+  static constexpr double kMargin = 2e-3;
+
+ private:
+  struct Table {
+    double value(double u, double* slope) const;
+    const float* samples;
+    double inverse_step;
+    std::size_t size;
+    double support_squared;
+  };
+  bool all_bricks_inside(const BlockCoord& block) const;
+  void brick_bounds(const BlockCoord& block, std::vector<double>& lower) const;
+
+  const ParticleBlocks& blocks_;
+  const std::vector<float>& volumes_;
+  Table table_;
+  double iso_;
+  int brick_;
+  bool usable_;
+};
+
+}  // namespace surfrec::levelset::detail
