@@ -60,8 +60,8 @@ void InteriorBound::brick_bounds(const BlockCoord& block, std::vector<double>& l
   double origin[3];
   for (int a = 0; a < 3; ++a) origin[a] = (static_cast<double>(block[a]) * B + 0.5 * (k - 1)) * c;
   const auto& x = blocks_.sorted_positions();
-  blocks_.for_each_source_range(block, [&](std::uint32_t first, std::uint32_t last) {
-    for (std::uint32_t p = first; p < last; ++p) {
+  blocks_.for_each_source_particle(block, [&](std::uint32_t p) {
+    {
       const Vec3f xp = x[p];
       int lo[3], hi[3];
       double d[3][64];
@@ -72,7 +72,7 @@ void InteriorBound::brick_bounds(const BlockCoord& block, std::vector<double>& l
         if (lo[a] > hi[a]) empty = true;
         for (int i = lo[a]; i <= hi[a]; ++i) d[a][i] = origin[a] + i * k * c - xp[a];  // x₀ − x_j
       }
-      if (empty) continue;
+      if (empty) return;
       const double v = volumes_[p];
       for (int iz = lo[2]; iz <= hi[2]; ++iz)
         for (int iy = lo[1]; iy <= hi[1]; ++iy) {
@@ -118,8 +118,8 @@ double InteriorBound::block_upper_bound(const BlockCoord& block) const {
   }
   const auto& x = blocks_.sorted_positions();
   double sum = 0;
-  blocks_.for_each_source_range(block, [&](std::uint32_t first, std::uint32_t last) {
-    for (std::uint32_t p = first; p < last; ++p) {
+  blocks_.for_each_source_particle(block, [&](std::uint32_t p) {
+    {
       double u = 0;
       for (int a = 0; a < 3; ++a) {
         const double d = std::max({lo[a] - x[p][a], 0.0, x[p][a] - hi[a]});

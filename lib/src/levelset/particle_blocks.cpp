@@ -4,6 +4,7 @@
 #include <string>
 
 #include "surfrec/core/error.hpp"
+#include "../core/parallel.hpp"
 
 namespace surfrec::levelset::detail {
 
@@ -46,29 +47,70 @@ std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed_by_block(std::span<co
 
 }  // namespace
 
+namespace {
+// Most fine cells per block edge such that every fine cell spans at least the support.
+int fine_cells_for(int block_size, double cube_size, double support) {
+  for (int m = 4; m > 1; --m)  // m³ ≤ 64 cells: one bit each in SourceRange::cells
+    if (static_cast<double>(block_size / m) * cube_size >= support) return m;
+  return 1;
+}
+}  // namespace
+
 ParticleBlocks::ParticleBlocks(std::span<const Vec3f> positions, float cube_size, float support, int block_size,
                                MemoryBudget* budget, Context& ctx)
-    : block_size_(block_size), cube_size_(cube_size), support_(support) {
+    : block_size_(block_size), cube_size_(cube_size), support_(support), fine_(fine_cells_for(block_size, cube_size, support)) {
   if (!(cube_size > 0) || !(support > 0)) throw InvalidInput("cube size and kernel support must be positive");
   if (static_cast<double>(support) / cube_size > 64.0)
     throw InvalidInput("the kernel support is " + std::to_string(support / cube_size) +
                        " cube sizes; at most 64 are supported (increase cube_size)");
   const std::size_t n = positions.size();
+  const int m = fine_, cells = m * m * m;
   {
     MemoryBudget::Reservation sorting;
     if (budget) sorting = budget->reserve(n * 16, "sorting the particles into blocks", kHint);
     auto keyed = keyed_by_block(positions, cube_size, block_size);
     ctx.throw_if_cancelled();
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> ranges;  // per occupied bin
     std::vector<BlockCoord> homes;
     for (std::size_t s = 0; s < n;) {
       std::size_t e = s;
       while (e < n && keyed[e].first == keyed[s].first) ++e;
-      bins_.emplace(keyed[s].first, std::make_pair(static_cast<std::uint32_t>(s), static_cast<std::uint32_t>(e)));
+      ranges.emplace_back(static_cast<std::uint32_t>(s), static_cast<std::uint32_t>(e));
       homes.push_back(SparseGrid::coord_from_key(keyed[s].first));
       s = e;
     }
     order_.resize(n);
-    for (std::size_t s = 0; s < n; ++s) order_[s] = keyed[s].second;
+    fine_cell_.resize(n);
+    fine_order_.resize(n);
+    cell_start_.resize(homes.size() * static_cast<std::size_t>(cells + 1));
+    bins_.reserve(homes.size() * 2);
+    for (std::size_t b = 0; b < homes.size(); ++b)
+      bins_.emplace(SparseGrid::key(homes[b]), Bin{ranges[b].first, ranges[b].second, static_cast<std::uint32_t>(b * (cells + 1))});
+    // Fine cell of each particle (lattice point below it, m per block edge); per bin a counting sort
+    // of its particles by fine cell into fine_order_.
+    const double c = cube_size;
+#pragma omp parallel for schedule(dynamic, 16)
+    for (std::int64_t bi = 0; bi < static_cast<std::int64_t>(homes.size()); ++bi) {
+      const auto b = static_cast<std::size_t>(bi);
+      const auto [first, last] = ranges[b];
+      std::uint32_t* start = cell_start_.data() + b * static_cast<std::size_t>(cells + 1);
+      std::vector<std::uint32_t> count(static_cast<std::size_t>(cells) + 1, 0);
+      for (std::uint32_t s = first; s < last; ++s) {
+        order_[s] = keyed[s].second;
+        const Vec3f x = positions[keyed[s].second];
+        int f[3];
+        for (int a = 0; a < 3; ++a) {
+          const auto lattice = static_cast<std::int64_t>(std::floor(x[a] / c));
+          const auto local = static_cast<int>(lattice - static_cast<std::int64_t>(homes[b][a]) * block_size);
+          f[a] = std::clamp(local, 0, block_size - 1) * m / block_size;
+        }
+        fine_cell_[s] = static_cast<std::uint8_t>((f[2] * m + f[1]) * m + f[0]);
+        ++count[fine_cell_[s] + 1u];
+      }
+      for (int k = 0; k < cells; ++k) count[static_cast<std::size_t>(k) + 1] += count[static_cast<std::size_t>(k)];
+      for (int k = 0; k <= cells; ++k) start[k] = first + count[static_cast<std::size_t>(k)];
+      for (std::uint32_t s = first; s < last; ++s) fine_order_[first + count[fine_cell_[s]]++] = s;
+    }
     std::vector<std::uint64_t> candidate_keys;
     candidate_keys.reserve(homes.size() * 27);
     for (const auto& h : homes)
@@ -85,6 +127,99 @@ ParticleBlocks::ParticleBlocks(std::span<const Vec3f> positions, float cube_size
 #pragma omp parallel for schedule(static)
   for (std::int64_t si = 0; si < static_cast<std::int64_t>(n); ++si)
     sorted_[static_cast<std::size_t>(si)] = positions[order_[static_cast<std::size_t>(si)]];
+}
+
+int ParticleBlocks::source_ranges(const BlockCoord& block, Ranges& out) const {
+  const int m = fine_;
+  // Per axis: the last fine layer of the lower neighbour, all of the block, the first of the upper.
+  auto lo = [&](int d) { return d < 0 ? m - 1 : 0; };
+  auto hi = [&](int d) { return d > 0 ? 0 : m - 1; };
+  int n = 0;
+  for (int dz = -1; dz <= 1; ++dz)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        auto it = bins_.find(SparseGrid::key({block[0] + dx, block[1] + dy, block[2] + dz}));
+        if (it == bins_.end()) continue;
+        std::uint64_t mask = 0;
+        for (int fz = lo(dz); fz <= hi(dz); ++fz)
+          for (int fy = lo(dy); fy <= hi(dy); ++fy)
+            for (int fx = lo(dx); fx <= hi(dx); ++fx) mask |= std::uint64_t{1} << ((fz * m + fy) * m + fx);
+        out[static_cast<std::size_t>(n++)] = {it->second.first, it->second.last, mask};
+      }
+  return n;
+}
+
+void ParticleBlocks::densities(const kernels::KernelTable& kernel, std::vector<float>& out, Context& ctx) const {
+  const int m = fine_, cells = m * m * m;
+  out.assign(sorted_.size(), 0.0f);
+  std::vector<BlockCoord> homes;
+  homes.reserve(bins_.size());
+  std::vector<std::uint32_t> offsets;
+  offsets.reserve(bins_.size());
+  for (const auto& [key, bin] : bins_) {
+    homes.push_back(SparseGrid::coord_from_key(key));
+    offsets.push_back(bin.cells);
+  }
+  const float H2 = kernel.support_squared();
+  ctx.begin_stage("densities", homes.size());
+  surfrec::detail::parallel_for(
+      static_cast<std::int64_t>(homes.size()), ctx, [] { return 0; },
+      [&](int&, std::int64_t bi) {
+        const auto b = static_cast<std::size_t>(bi);
+        const BlockCoord home = homes[b];
+        const std::uint32_t* around[27];  // the fine-cell starts of the 27 bins around, or nullptr
+        for (int d = 0; d < 27; ++d) around[d] = cells_of({home[0] + d % 3 - 1, home[1] + (d / 3) % 3 - 1, home[2] + d / 9 - 1});
+        const std::uint32_t* own = cell_start_.data() + offsets[b];
+        std::pair<std::uint32_t, std::uint32_t> ranges[27];
+        for (int cell = 0; cell < cells; ++cell) {
+          if (own[cell] == own[cell + 1]) continue;
+          const int f[3] = {cell % m, (cell / m) % m, cell / (m * m)};
+          int n = 0;
+          for (int gz = f[2] - 1; gz <= f[2] + 1; ++gz)
+            for (int gy = f[1] - 1; gy <= f[1] + 1; ++gy)
+              for (int gx = f[0] - 1; gx <= f[0] + 1; ++gx) {
+                const int bx = gx < 0 ? -1 : (gx >= m ? 1 : 0), by = gy < 0 ? -1 : (gy >= m ? 1 : 0),
+                          bz = gz < 0 ? -1 : (gz >= m ? 1 : 0);
+                const std::uint32_t* start = around[(bz + 1) * 9 + (by + 1) * 3 + bx + 1];
+                if (!start) continue;
+                const int local = ((gz - bz * m) * m + (gy - by * m)) * m + (gx - bx * m);
+                if (start[local] < start[local + 1]) ranges[n++] = {start[local], start[local + 1]};
+              }
+          for (std::uint32_t k = own[cell]; k < own[cell + 1]; ++k) {
+            const std::uint32_t i = fine_order_[k];
+            const Vec3f p = sorted_[i];
+            double sum = 0.0;
+            for (int r = 0; r < n; ++r)
+              for (std::uint32_t l = ranges[r].first; l < ranges[r].second; ++l) {
+                const float d2 = squared_norm(sorted_[fine_order_[l]] - p);
+                if (d2 < H2) sum += kernel.value_within_support(d2);
+              }
+            out[i] = static_cast<float>(sum);
+          }
+        }
+      },
+      4);
+}
+
+double ParticleBlocks::estimated_mean_neighbors() const {
+  // Σ_i (particles in the 27 fine cells around i) × (support sphere / 27 fine cells) / n, with the
+  // fine cells' nominal edge.
+  const int m = fine_, cells = m * m * m;
+  const double edge = static_cast<double>(block_size_) * cube_size_ / m;
+  const double fraction = std::min(1.0, 4.18879 * std::pow(static_cast<double>(support_), 3) / (27 * edge * edge * edge));
+  double pairs = 0;
+  for (const auto& [key, bin] : bins_) {
+    const BlockCoord home = SparseGrid::coord_from_key(key);
+    const std::uint32_t* own = cell_start_.data() + bin.cells;
+    for (int cell = 0; cell < cells; ++cell) {
+      const double count = own[cell + 1] - own[cell];
+      if (count == 0) continue;
+      // The bin's own 27-neighbourhood total, spread over its cells: cheap and good enough.
+      (void)home;
+      pairs += count * count * 27;
+    }
+  }
+  return sorted_.empty() ? 0 : pairs * fraction / static_cast<double>(sorted_.size());
 }
 
 }  // namespace surfrec::levelset::detail

@@ -1,6 +1,9 @@
 #pragma once
-// Particle-to-grid splatting without atomics: particles are binned by the block of the lattice
-// point below them; each grid block gathers the particles of its 27 neighbouring bins.
+// Particle-to-grid splatting without atomics: particles are sorted by the block of the lattice
+// point below them (in input order inside a block, so that sums run in a fixed order); each also
+// has a fine cell of m³ per block (edge ≥ the kernel support). A grid block gathers the particles of
+// its 27 neighbouring bins whose fine cell lies within one support of it; a particle's neighbours
+// lie in the 27 fine cells around its own, which are listed cell by cell for the densities.
 // Private to the library.
 
 #include <algorithm>
@@ -13,6 +16,7 @@
 
 #include "surfrec/core/context.hpp"
 #include "surfrec/core/memory_budget.hpp"
+#include "surfrec/kernels/kernel.hpp"
 #include "surfrec/levelset/sparse_grid.hpp"
 
 namespace surfrec::levelset::detail {
@@ -36,43 +40,58 @@ class ParticleBlocks {
   const std::vector<Vec3f>& sorted_positions() const { return sorted_; }
   /// Blocks that particles may reach (a superset of those they do reach).
   const std::vector<BlockCoord>& candidates() const { return candidates_; }
-  /// Number of particles in the 27 bins around `block`.
-  std::uint32_t source_count(const BlockCoord& block) const {
-    std::array<std::pair<std::uint32_t, std::uint32_t>, 27> ranges;
-    const int n = source_ranges(block, ranges);
-    std::uint32_t count = 0;
-    for (int r = 0; r < n; ++r) count += ranges[static_cast<std::size_t>(r)].second - ranges[static_cast<std::size_t>(r)].first;
-    return count;
-  }
   /// True if all 27 bins around `block` hold particles.
   bool surrounded(const BlockCoord& block) const {
-    std::array<std::pair<std::uint32_t, std::uint32_t>, 27> ranges;
-    return source_ranges(block, ranges) == 27;
-  }
-  /// Bytes held (sorted copy, order, bins, candidates).
-  std::uint64_t memory_bytes() const {
-    return order_.capacity() * 4 + sorted_.capacity() * sizeof(Vec3f) + bins_.size() * 40 + candidates_.capacity() * 12;
-  }
-
-  /// Calls f(first, last) for the sorted-particle ranges of the 27 bins around `block`.
-  template <class F>
-  void for_each_source_range(const BlockCoord& block, F&& f) const {
-    std::array<std::pair<std::uint32_t, std::uint32_t>, 27> ranges;
-    const int n = source_ranges(block, ranges);
-    for (int r = 0; r < n; ++r) f(ranges[static_cast<std::size_t>(r)].first, ranges[static_cast<std::size_t>(r)].second);
-  }
-  /// The sorted-particle ranges [first, last) of the occupied bins among the 27 around `block`;
-  /// returns how many there are.
-  int source_ranges(const BlockCoord& block, std::array<std::pair<std::uint32_t, std::uint32_t>, 27>& out) const {
-    int n = 0;
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          auto it = bins_.find(SparseGrid::key({block[0] + dx, block[1] + dy, block[2] + dz}));
-          if (it != bins_.end()) out[static_cast<std::size_t>(n++)] = it->second;
-        }
-    return n;
+        for (int dx = -1; dx <= 1; ++dx)
+          if (!bins_.count(SparseGrid::key({block[0] + dx, block[1] + dy, block[2] + dz}))) return false;
+    return true;
   }
+  /// Bytes held (sorted copy, order, fine cells, bins, candidates).
+  std::uint64_t memory_bytes() const {
+    return order_.capacity() * 4 + sorted_.capacity() * sizeof(Vec3f) + fine_cell_.capacity() + fine_order_.capacity() * 4 +
+           bins_.size() * 40 + cell_start_.capacity() * 4 + candidates_.capacity() * 12;
+  }
+
+  /// The particles [first, last) of one bin, and which of its fine cells (bit (fz·m + fy)·m + fx)
+  /// lie within one support of the block asking.
+  struct SourceRange {
+    std::uint32_t first, last;
+    std::uint64_t cells;
+  };
+  using Ranges = std::array<SourceRange, 27>;
+  /// The occupied bins among the 27 around `block`; returns how many there are.
+  int source_ranges(const BlockCoord& block, Ranges& out) const;
+  /// True if sorted particle s is in one of the fine cells of `range`.
+  bool reaches(const SourceRange& range, std::uint32_t s) const { return (range.cells >> fine_cell_[s]) & 1; }
+  /// Calls f(s) for the sorted particles of the bins around `block` that may reach it, in sorted order.
+  template <class F>
+  void for_each_source_particle(const BlockCoord& block, F&& f) const {
+    Ranges ranges;
+    const int n = source_ranges(block, ranges);
+    for (int r = 0; r < n; ++r) {
+      const SourceRange& range = ranges[static_cast<std::size_t>(r)];
+      for (std::uint32_t s = range.first; s < range.last; ++s)
+        if (reaches(range, s)) f(s);
+    }
+  }
+  /// Fine cells per block edge (m).
+  int fine_cells() const { return fine_; }
+  /// Particle ranges of the bins: number of occupied bins.
+  std::size_t bin_count() const { return bins_.size(); }
+
+  /// ρ of every particle, in sorted order: Σ_j W(|x_i − x_j|) over the 27 fine cells around i
+  /// (spec eq. 14), summed in double like compute_densities().
+  void densities(const kernels::KernelTable& kernel, std::vector<float>& out, Context& ctx) const;
+  /// Frees the per-cell lists densities() reads (4 bytes a particle); densities() is then unavailable.
+  void release_cell_lists() {
+    fine_order_ = {};
+    cell_start_ = {};
+  }
+  /// Mean number of particles within the support of a particle, estimated from the fine-cell
+  /// counts (the fraction of the 27 cells' volume the support sphere covers), cheaply.
+  double estimated_mean_neighbors() const;
 
   /// The lattice points of a block around one particle, in the particle's bounding range: local
   /// indices lo[a] … lo[a]+n[a]−1 per axis, with separable squared distances: the point (i, j, k)
@@ -153,7 +172,19 @@ class ParticleBlocks {
   std::vector<std::uint32_t> order_;
   std::vector<Vec3f> sorted_;
   MemoryBudget::Reservation held_;
-  std::unordered_map<std::uint64_t, std::pair<std::uint32_t, std::uint32_t>> bins_;
+  // Occupied bin → offset of its m³ + 1 fine-cell starts in cell_start_, which index fine_order_:
+  // the bin's sorted particles grouped by fine cell. fine_cell_ is each sorted particle's cell.
+  struct Bin {
+    std::uint32_t first, last, cells;
+  };
+  std::unordered_map<std::uint64_t, Bin> bins_;
+  std::vector<std::uint32_t> cell_start_, fine_order_;
+  std::vector<std::uint8_t> fine_cell_;
+  int fine_ = 1;
+  const std::uint32_t* cells_of(const BlockCoord& block) const {
+    auto it = bins_.find(SparseGrid::key(block));
+    return it == bins_.end() ? nullptr : cell_start_.data() + it->second.cells;
+  }
   std::vector<BlockCoord> candidates_;
 };
 

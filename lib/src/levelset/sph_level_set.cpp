@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <unordered_set>
 #include <vector>
 
 #if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
@@ -38,7 +39,7 @@ struct RowSplat {
 // one function so that nothing AVX2 is called across a function boundary.
 __attribute__((target("avx2"))) bool splat_block_avx2(const detail::ParticleBlocks& blocks, const BlockCoord& coord,
                                                       const std::vector<float>& volumes, const RowSplat& k, float* out) {
-  std::array<std::pair<std::uint32_t, std::uint32_t>, 27> ranges;
+  detail::ParticleBlocks::Ranges ranges;
   const int n_ranges = blocks.source_ranges(coord, ranges);
   const int B = blocks.block_size();
   const __m256 inv = _mm256_set1_ps(k.inverse_step), last = _mm256_set1_ps(k.last_position),
@@ -46,8 +47,8 @@ __attribute__((target("avx2"))) bool splat_block_avx2(const detail::ParticleBloc
   detail::ParticleBlocks::SupportBox box;
   bool reached = false;
   for (int r = 0; r < n_ranges; ++r)
-    for (std::uint32_t p = ranges[static_cast<std::size_t>(r)].first; p < ranges[static_cast<std::size_t>(r)].second; ++p) {
-      if (!blocks.support_box(coord, p, box)) continue;
+    for (std::uint32_t p = ranges[static_cast<std::size_t>(r)].first; p < ranges[static_cast<std::size_t>(r)].last; ++p) {
+      if (!blocks.reaches(ranges[static_cast<std::size_t>(r)], p) || !blocks.support_box(coord, p, box)) continue;
       reached = reached || box.reached;
       const __m256 v = _mm256_set1_ps(volumes[p]);
       for (int z = 0; z < box.n[2]; ++z)
@@ -81,8 +82,8 @@ using SplatBlock = bool (*)(const detail::ParticleBlocks&, const BlockCoord&, co
 bool splat_block_scalar(const detail::ParticleBlocks& blocks, const BlockCoord& coord,
                         const std::vector<float>& volumes, const RowSplat& k, float* out) {
   bool reached = false;
-  blocks.for_each_source_range(coord, [&](std::uint32_t first, std::uint32_t last) {
-    for (std::uint32_t p = first; p < last; ++p) {
+  blocks.for_each_source_particle(coord, [&](std::uint32_t p) {
+    {
       const float v = volumes[p];
       reached |= blocks.for_each_row_in_support(coord, p, [&](int row, const float* dx2, int n, float dyz) {
         float* const o = out + row;
@@ -115,22 +116,17 @@ SplatBlock choose_splat_block(bool simd) {
 // up front; samples splatted when the extractor asks for a block.
 class SphField final : public Field {
  public:
-  SphField(const LevelSetInput& input, bool simd, bool skip, const std::vector<float>& densities,
-           MemoryBudget::Reservation densities_held, Context& ctx)
-      : blocks_(input.positions, input.cube_size, input.kernel->support(),
-                detail::block_size_for(input.kernel->support(), input.cube_size), input.budget, ctx),
+  /// `volumes` per sorted particle of `blocks`; `held` reserves them.
+  SphField(const LevelSetInput& input, detail::ParticleBlocks blocks, std::vector<float> volumes,
+           MemoryBudget::Reservation held, bool simd, bool skip, Context& ctx)
+      : blocks_(std::move(blocks)),
         iso_(input.iso_value),
         row_splat_{input.kernel->samples(), input.kernel->inverse_step(),
                    std::nextafter(static_cast<float>(input.kernel->size() - 1), 0.0f),
                    input.kernel->support() * input.kernel->support()},
         splat_block_(choose_splat_block(simd)),
-        densities_held_(std::move(densities_held)) {
-    const auto n = blocks_.order().size();
-    if (input.budget)
-      held_ = input.budget->reserve(n * sizeof(float) + blocks_.candidates().size(), "the particle volumes",
-                                    "use a larger cube_size or raise memory_budget_mb");
-    volumes_.resize(n);
-    for (std::size_t s = 0; s < n; ++s) volumes_[s] = 1.0f / densities[blocks_.order()[s]];
+        volumes_(std::move(volumes)),
+        held_(std::move(held)) {
     signs_.assign(blocks_.candidates().size(), Sign::unknown);
     stats_.blocks = signs_.size();
     if (skip) classify(*input.kernel, ctx);
@@ -151,6 +147,11 @@ class SphField final : public Field {
     return blocks_.memory_bytes() + volumes_.capacity() * sizeof(float) + signs_.capacity();
   }
   FieldStats stats() const override { return stats_; }
+  std::vector<float> particle_densities() const override {
+    std::vector<float> rho(volumes_.size());
+    for (std::size_t s = 0; s < volumes_.size(); ++s) rho[blocks_.order()[s]] = 1.0f / volumes_[s];
+    return rho;
+  }
 
  private:
   void classify(const kernels::KernelTable& kernel, Context& ctx) {
@@ -158,15 +159,54 @@ class SphField final : public Field {
     const detail::InteriorBound bound(blocks_, volumes_, kernel, iso_);
     if (!bound.usable()) return;
     const auto& candidates = blocks_.candidates();
-    ctx.begin_stage("classification", candidates.size());
+    const std::vector<std::uint32_t> worth = blocks_worth_proving();
+    ctx.begin_stage("classification", worth.size());
     surfrec::detail::parallel_for(
-        static_cast<std::int64_t>(candidates.size()), ctx, [] { return 0; },
-        [&](int&, std::int64_t b) { signs_[static_cast<std::size_t>(b)] = bound.classify(candidates[static_cast<std::size_t>(b)]); });
+        static_cast<std::int64_t>(worth.size()), ctx, [] { return 0; },
+        [&](int&, std::int64_t k) {
+          const std::uint32_t b = worth[static_cast<std::size_t>(k)];
+          signs_[b] = bound.classify(candidates[b]);
+        });
     for (Sign s : signs_) {
       stats_.proven_inside += s == Sign::inside;
       stats_.proven_outside += s == Sign::outside;
     }
     stats_.classification_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+
+  // A proof only saves work if it helps some block go unevaluated: block b is evaluated unless every
+  // block in b − 1 … b + 2 (per axis) is proven, and proofs of "inside" need all 27 bins around a
+  // block occupied. So only blocks within reach of a 4³ run of such blocks are worth the attempt
+  // (the rest keep "unknown", which is always correct). Separable erosion, then dilation, on keys.
+  std::vector<std::uint32_t> blocks_worth_proving() const {
+    const auto& candidates = blocks_.candidates();
+    std::unordered_set<std::uint64_t> set;
+    for (const auto& c : candidates)
+      if (blocks_.surrounded(c)) set.insert(SparseGrid::key(c));
+    auto shifted = [](std::uint64_t key, int axis, int d) {
+      BlockCoord c = SparseGrid::coord_from_key(key);
+      c[static_cast<std::size_t>(axis)] += d;
+      return SparseGrid::key(c);
+    };
+    for (int axis = 0; axis < 3; ++axis) {  // erosion: b stays if b − 1 … b + 2 are all in
+      std::unordered_set<std::uint64_t> kept;
+      for (std::uint64_t k : set) {
+        bool all = true;
+        for (int d = -1; d <= 2 && all; ++d) all = set.count(shifted(k, axis, d)) != 0;
+        if (all) kept.insert(k);
+      }
+      set = std::move(kept);
+    }
+    for (int axis = 0; axis < 3; ++axis) {  // dilation: x is in if some b with x ∈ b − 1 … b + 2 is
+      std::unordered_set<std::uint64_t> grown = set;
+      for (std::uint64_t k : set)
+        for (int d = -1; d <= 2; ++d) grown.insert(shifted(k, axis, d));
+      set = std::move(grown);
+    }
+    std::vector<std::uint32_t> out;
+    for (std::uint32_t i = 0; i < candidates.size(); ++i)
+      if (set.count(SparseGrid::key(candidates[i]))) out.push_back(i);
+    return out;
   }
 
   detail::ParticleBlocks blocks_;
@@ -175,34 +215,59 @@ class SphField final : public Field {
   SplatBlock splat_block_;
   std::vector<float> volumes_;  // per sorted particle
   std::vector<Sign> signs_;     // per candidate block
-  MemoryBudget::Reservation densities_held_, held_;
+  MemoryBudget::Reservation held_;
   FieldStats stats_;
 };
 
 class SphLevelSet final : public LevelSet {
  public:
-  SphLevelSet(bool simd, bool skip) : simd_(simd), skip_(skip) {}
+  SphLevelSet(bool simd, bool skip, bool densities_from_search)
+      : simd_(simd), skip_(skip), densities_from_search_(densities_from_search) {}
   std::string name() const override { return "sph"; }
-  bool needs_neighbor_search() const override { return true; }
+  bool needs_neighbor_search() const override { return densities_from_search_; }
 
   LevelSetResult evaluate(const LevelSetInput& input, Context& ctx) const override {
-    if (!input.kernel || !input.search) throw InvalidInput("sph level set: kernel and neighbour search required");
+    if (!input.kernel || (densities_from_search_ && !input.search))
+      throw InvalidInput("sph level set: kernel and neighbour search required");
     LevelSetResult result;
-    const auto start = std::chrono::steady_clock::now();
-    MemoryBudget::Reservation densities_held;
+    auto clock = std::chrono::steady_clock::now();
+    auto lap = [&](const char* stage) {
+      const auto now = std::chrono::steady_clock::now();
+      result.timings.push_back({stage, std::chrono::duration<double>(now - clock).count()});
+      clock = now;
+    };
+    const float support = input.kernel->support();
+    detail::ParticleBlocks blocks(input.positions, input.cube_size, support,
+                                  detail::block_size_for(support, input.cube_size), input.budget, ctx);
+    const double neighbors = blocks.estimated_mean_neighbors();
+    if (neighbors > kMaxMeanNeighbors)
+      throw InvalidInput("the kernel support (radius " + std::to_string(support) + ") holds about " +
+                         std::to_string(static_cast<long long>(neighbors)) +
+                         " particles on average, where an SPH fluid has 30 to 60: check particle_radius (is it in "
+                         "the simulation's length unit?) and smoothing_length");
+    lap("sorting");
+    const std::size_t n = input.positions.size();
+    MemoryBudget::Reservation held;
     if (input.budget)
-      densities_held = input.budget->reserve(input.positions.size() * sizeof(float), "the particle densities",
-                                             "raise memory_budget_mb");
-    result.densities = compute_densities(input.positions, *input.search, *input.kernel, ctx, input.budget);
-    const double densities_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    auto field = std::make_unique<SphField>(input, simd_, skip_, result.densities, std::move(densities_held), ctx);
-    result.field = std::move(field);
-    result.densities_seconds = densities_seconds;
+      held = input.budget->reserve(n * sizeof(float), "the particle volumes", "raise memory_budget_mb");
+    std::vector<float> volumes;  // densities first, per sorted particle
+    if (densities_from_search_) {
+      const std::vector<float> rho = compute_densities(input.positions, *input.search, *input.kernel, ctx, input.budget);
+      volumes.resize(n);
+      for (std::size_t s = 0; s < n; ++s) volumes[s] = rho[blocks.order()[s]];
+    } else {
+      blocks.densities(*input.kernel, volumes, ctx);
+    }
+    blocks.release_cell_lists();
+    for (float& v : volumes) v = 1.0f / v;
+    lap("densities");
+    result.field = std::make_unique<SphField>(input, std::move(blocks), std::move(volumes), std::move(held), simd_, skip_, ctx);
+    lap("classification");
     return result;
   }
 
  private:
-  bool simd_, skip_;
+  bool simd_, skip_, densities_from_search_;
 };
 
 }  // namespace
@@ -216,6 +281,10 @@ std::unique_ptr<levelset::LevelSet> make_sph_level_set(config::ParamReader& read
   const bool skip = reader.boolean("skip_interior", true,
                                    "classify blocks deep inside (or outside) the fluid by a proven bound on Φ "
                                    "instead of evaluating their samples; the mesh is the same bit for bit either way");
-  return std::make_unique<levelset::SphLevelSet>(simd, skip);
+  const std::string densities = reader.choice(
+      "densities", "blocks", {"blocks", "neighbor_search"},
+      "how particle densities are found: over the level set's own sorted fine cells (no neighbour lists), or "
+      "with the configured neighbor_search (lists in batches; the reference path)");
+  return std::make_unique<levelset::SphLevelSet>(simd, skip, densities == "neighbor_search");
 }
 }  // namespace surfrec::detail

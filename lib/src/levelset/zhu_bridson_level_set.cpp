@@ -36,8 +36,8 @@ class ZhuBridsonField final : public Field {
     thread_local std::vector<float> sum_w, sum_x;
     sum_w.assign(points, 0.0f);
     sum_x.assign(points * 3, 0.0f);
-    blocks_.for_each_source_range(coord, [&](std::uint32_t first, std::uint32_t last) {
-      for (std::uint32_t p = first; p < last; ++p) {
+    blocks_.for_each_source_particle(coord, [&](std::uint32_t p) {
+      {
         const Vec3f xp = x[p];
         blocks_.for_each_point_in_support(coord, p, [&](int point, float r2) {
           const float s = 1.0f - r2 * inv_R2;

@@ -70,10 +70,11 @@ Reconstruction reconstruct_surface(const ParticleSet& particles, const Pipeline&
   levelset::LevelSetResult level = pipeline.level_set->evaluate(input, ctx);
   const double level_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - level_start).count();
   const levelset::FieldStats field_stats = level.field->stats();
-  if (level.densities_seconds > 0) stats.stages.push_back({"densities", level.densities_seconds});
-  stats.stages.push_back({"classification", level_seconds - level.densities_seconds});
+  if (level.timings.empty()) stats.stages.push_back({"level_set", level_seconds});
+  for (const auto& [name, seconds] : level.timings) stats.stages.push_back({name, seconds});
   ExtractionStats extraction;
   out.mesh = pipeline.extractor->extract(*level.field, ctx, &budget, &extraction);
+  if (level.densities.empty()) level.densities = level.field->particle_densities();
   level.field.reset();  // free the particle copies before post-processing
   stats.stages.push_back({"splat", extraction.evaluation_seconds});
   stats.stages.push_back({"extraction", extraction.polygonization_seconds});

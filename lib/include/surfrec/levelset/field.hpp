@@ -50,6 +50,9 @@ class Field {
   /// \brief Bytes the field holds (particle copies, densities, classification).
   virtual std::uint64_t memory_bytes() const = 0;
   virtual FieldStats stats() const { return {}; }
+  /// \brief Per-particle densities in input order, if the level set has them (else empty). Made on
+  /// request, after extraction, so that they do not add to the working set's peak.
+  virtual std::vector<float> particle_densities() const { return {}; }
 
   /// \brief Floats after a block's B³ values in the buffers handed to evaluate().
   static constexpr std::size_t kPadding = 16;

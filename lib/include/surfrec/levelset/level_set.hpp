@@ -6,6 +6,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "surfrec/core/context.hpp"
@@ -31,8 +32,10 @@ struct LevelSetInput {
 /// \brief Outputs of a level set: the field, and per-particle densities if it computes them.
 struct LevelSetResult {
   std::unique_ptr<Field> field;
-  std::vector<float> densities;  ///< per particle, in input order (empty if the level set has none)
-  double densities_seconds = 0;  ///< wall time of the densities, part of evaluate()
+  /// Per particle, in input order, where evaluate() has them at hand (else Field::particle_densities()).
+  std::vector<float> densities;
+  /// Wall time of evaluate()'s own stages, in order (e.g. sorting, densities, classification).
+  std::vector<std::pair<std::string, double>> timings;
 };
 
 /// \brief Turns particles into a Field (Φ > 0 inside, surface at Φ = 0).
