@@ -86,8 +86,8 @@ class ParticleBlocks {
   void densities(const kernels::KernelTable& kernel, std::vector<float>& out, Context& ctx) const;
   /// Frees the per-cell lists densities() reads (4 bytes a particle); densities() is then unavailable.
   void release_cell_lists() {
-    fine_order_ = {};
-    cell_start_ = {};
+    std::vector<std::uint32_t>().swap(fine_order_);
+    std::vector<std::uint32_t>().swap(cell_start_);
   }
   /// Mean number of particles within the support of a particle, estimated from the fine-cell
   /// counts (the fraction of the 27 cells' volume the support sphere covers), cheaply.

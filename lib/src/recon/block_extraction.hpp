@@ -33,6 +33,7 @@
 #include <cstdint>
 #include <map>
 #include <stdexcept>
+#include <string>
 #include <unordered_map>
 #include <vector>
 
@@ -51,6 +52,12 @@ struct EdgeRef {
   std::uint8_t direction;
   static constexpr std::uint8_t kCentre = 0x80;
 };
+
+/// Frees a vector's memory (`v = {}` would keep its capacity).
+template <class T>
+void free_vector(std::vector<T>& v) {
+  std::vector<T>().swap(v);
+}
 
 template <class Polygonizer>
 class StreamedExtraction {
@@ -75,6 +82,7 @@ class StreamedExtraction {
 
   TriangleMesh run(ExtractionStats* stats) {
     plan_blocks();
+    reserve_mesh();
     ctx_.begin_stage("extraction", needed_count_ + 2 * cells_.size());
     if (!cells_.empty()) {
       const std::int32_t z_first = cells_.front().coord[2], z_last = cells_.back().coord[2];
@@ -349,9 +357,19 @@ class StreamedExtraction {
       w.first_vertex = static_cast<std::uint32_t>(mesh_.vertices.size());
       mesh_.vertices.insert(mesh_.vertices.end(), w.positions.begin(), w.positions.end());
       mesh_.normals.insert(mesh_.normals.end(), w.normals.begin(), w.normals.end());
-      w.positions = {};
-      w.normals = {};
+      free_vector(w.positions);
+      free_vector(w.normals);
     }
+  }
+
+  // The mesh's arrays sized once from the cell blocks that may hold surface: over the shared
+  // datasets and generated pools a cell block holds 0.07 to 0.71 B² vertices, 0.3 B² typically
+  // (a plane through it ~B²·|n|₁/… of its B³ cells). Memory not written is never touched, and
+  // growing later would hold the old and new arrays at once. This also makes a frame whose mesh
+  // cannot fit the budget (a tiny cube size) fail here, before any sample is evaluated.
+  void reserve_mesh() {
+    const auto vertices = static_cast<std::size_t>(0.45 * static_cast<double>(cells_.size()) * B_ * B_) + 64;
+    grow_mesh(vertices, 2 * vertices);
   }
 
   // Reserves mesh capacity (in the budget too) before `vertices` and `triangles` more are appended.
@@ -363,7 +381,9 @@ class StreamedExtraction {
     const std::uint64_t bytes = nv * 2 * sizeof(Vec3f) + nt * sizeof(mesh_.triangles[0]);
     if (budget_) {
       // While growing, the old arrays and the new ones exist together: both stay reserved until then.
-      MemoryBudget::Reservation next = budget_->reserve(bytes, "the surface mesh", "use a larger cube_size or raise memory_budget_mb");
+      MemoryBudget::Reservation next = budget_->reserve(
+          bytes, "the surface mesh (estimated from " + std::to_string(cells_.size()) + " blocks of cells near the surface)",
+          "use a larger cube_size or raise memory_budget_mb");
       mesh_.vertices.reserve(nv);
       mesh_.normals.reserve(nv);
       mesh_.triangles.reserve(nt);
@@ -447,7 +467,7 @@ class StreamedExtraction {
       for (const auto& t : cell) w.triangles.push_back({t[0].id, t[1].id, t[2].id});
     }
     for (std::uint32_t id : w.edge_ids) own[id] = -1;
-    w.cells = {};
+    free_vector(w.cells);
   }
 
   // Each loop centre of a cell becomes a new vertex at the mean of the loop's vertices.
@@ -485,9 +505,9 @@ class StreamedExtraction {
           if (id != kNone && (id & kExtraBit)) id = first_extra + (id & ~kExtraBit);
         if (t[0] != kNone && t[1] != kNone && t[2] != kNone) mesh_.triangles.push_back(t);
       }
-      w.triangles = {};
-      w.extra_positions = {};
-      w.extra_normals = {};
+      free_vector(w.triangles);
+      free_vector(w.extra_positions);
+      free_vector(w.extra_normals);
     }
   }
 
@@ -497,13 +517,13 @@ class StreamedExtraction {
       const std::size_t floats = static_cast<std::size_t>(B_) * B_ * B_ + levelset::Field::kPadding;
       for (std::uint32_t i : it->second) {
         if (spare_.size() < 4096) spare_.push_back(std::move(values_[i]));
-        values_[i] = {};
+        free_vector(values_[i]);
       }
       window_bytes_ -= it->second.size() * floats * sizeof(float);
     }
     // Vertex tables of slab z were read by the triangles of slabs z and z − 1: both done.
     if (auto it = cell_slabs_.find(z); it != cell_slabs_.end())
-      for (std::size_t i = it->second.first; i < it->second.second; ++i) cells_[i].edge_ids = {};
+      for (std::size_t i = it->second.first; i < it->second.second; ++i) free_vector(cells_[i].edge_ids);
   }
 
   const levelset::Field& field_;
