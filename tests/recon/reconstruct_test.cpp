@@ -34,10 +34,12 @@ TEST_CASE("level set: grid values equal a brute-force evaluation of eq. 12") {
                                 p.params.iso_value};
   const auto result = p.level_set->evaluate(input, null_context());
   const levelset::SparseGrid grid = levelset::materialize(*result.field);
+  const std::vector<float> densities = result.field->particle_densities();
+  REQUIRE(densities.size() == particles.size());
   const auto rho = test::brute_densities(particles.positions, *p.kernel, p.params.smoothing_length);
   double max_rho_error = 0;
   for (std::size_t i = 0; i < rho.size(); ++i)
-    max_rho_error = std::max(max_rho_error, std::abs(result.densities[i] - rho[i]) / rho[i]);
+    max_rho_error = std::max(max_rho_error, std::abs(densities[i] - rho[i]) / rho[i]);
   MESSAGE("max relative density error " << max_rho_error);
   CHECK(max_rho_error < 1e-5);
 

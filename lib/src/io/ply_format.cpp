@@ -1,6 +1,7 @@
 // Stanford PLY: point clouds (vertex element only) and triangle meshes (vertex + face),
 // ASCII, binary little-endian and binary big-endian. Multi-component attributes are stored as
 // properties "<name>_x", "<name>_y", "<name>_z", "<name>_w" and regrouped on reading.
+#include <algorithm>
 #include <charconv>
 #include <cstdint>
 #include <cmath>
@@ -389,12 +390,18 @@ class PlyMeshFormat final : public MeshFormat {
     }
     out << "element face " << mesh.triangles.size() << "\nproperty list uchar uint vertex_indices\nend_header\n";
     if (options.binary) {
-      // The body is built in memory and written at once: one stream call per value costs more
-      // than the rest of the writing.
+      // The body goes out in chunks of 1 MB built in memory: one stream call per value costs more
+      // than the rest of the writing, and a buffer of the whole file would double the mesh's memory.
       std::size_t vertex_bytes = normals ? 24 : 12;
       for (const auto& a : mesh.attributes) vertex_bytes += 4 * static_cast<std::size_t>(a.components);
-      std::vector<char> body(mesh.vertices.size() * vertex_bytes + mesh.triangles.size() * 13);
-      char* at = body.data();
+      constexpr std::size_t kChunk = std::size_t{1} << 20;
+      std::vector<char> chunk(kChunk + std::max<std::size_t>(vertex_bytes, 13));
+      char* at = chunk.data();
+      auto flush_if_full = [&] {
+        if (static_cast<std::size_t>(at - chunk.data()) < kChunk) return;
+        out.write(chunk.data(), at - chunk.data());
+        at = chunk.data();
+      };
       for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
         at = put_binary(at, mesh.vertices[i].x); at = put_binary(at, mesh.vertices[i].y); at = put_binary(at, mesh.vertices[i].z);
         if (normals) { at = put_binary(at, mesh.normals[i].x); at = put_binary(at, mesh.normals[i].y); at = put_binary(at, mesh.normals[i].z); }
@@ -404,12 +411,14 @@ class PlyMeshFormat final : public MeshFormat {
             if (a.type == ScalarType::Int32) at = put_binary(at, a.ints[k]);
             else at = put_binary(at, a.floats[k]);
           }
+        flush_if_full();
       }
       for (const auto& t : mesh.triangles) {
         at = put_binary(at, std::uint8_t{3});
         at = put_binary(at, t[0]); at = put_binary(at, t[1]); at = put_binary(at, t[2]);
+        flush_if_full();
       }
-      out.write(body.data(), static_cast<std::streamsize>(body.size()));
+      out.write(chunk.data(), at - chunk.data());
     } else {
       out.precision(9);
       for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {

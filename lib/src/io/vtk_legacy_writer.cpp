@@ -38,7 +38,15 @@ class VtkLegacyMeshWriter final : public MeshFormat {
     const std::size_t nv = mesh.vertices.size(), nt = mesh.triangles.size();
     out << "# vtk DataFile Version 3.0\nsurfrec surface mesh\n" << (binary ? "BINARY" : "ASCII")
         << "\nDATASET POLYDATA\nPOINTS " << nv << " float\n";
+    // Binary sections go out through a buffer of about 1 MB (not a copy of the whole section).
+    constexpr std::size_t kChunk = std::size_t{1} << 20;
     std::vector<char> buffer;
+    buffer.reserve(kChunk + 16);
+    auto flush_if_full = [&] {
+      if (buffer.size() < kChunk) return;
+      out.write(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+      buffer.clear();
+    };
     auto flush_block = [&] {
       out.write(buffer.data(), static_cast<std::streamsize>(buffer.size()));
       buffer.clear();
@@ -46,8 +54,10 @@ class VtkLegacyMeshWriter final : public MeshFormat {
     };
     auto floats = [&](const float* values, std::size_t count, std::size_t per_line) {
       if (binary) {
-        buffer.reserve(count * 4);
-        for (std::size_t k = 0; k < count; ++k) put_be32(buffer, values[k]);
+        for (std::size_t k = 0; k < count; ++k) {
+          put_be32(buffer, values[k]);
+          flush_if_full();
+        }
         flush_block();
       } else {
         out.precision(9);
@@ -58,10 +68,10 @@ class VtkLegacyMeshWriter final : public MeshFormat {
     floats(reinterpret_cast<const float*>(mesh.vertices.data()), nv * 3, 3);
     out << "POLYGONS " << nt << ' ' << nt * 4 << '\n';
     if (binary) {
-      buffer.reserve(nt * 16);
       for (const auto& t : mesh.triangles) {
         put_be32(buffer, 3u);
         for (std::uint32_t v : t) put_be32(buffer, v);
+        flush_if_full();
       }
       flush_block();
     } else {
@@ -81,7 +91,10 @@ class VtkLegacyMeshWriter final : public MeshFormat {
         if (a.type == ScalarType::Float32) {
           floats(a.floats.data(), count, static_cast<std::size_t>(a.components));
         } else if (binary) {
-          for (std::size_t k = 0; k < count; ++k) put_be32(buffer, static_cast<std::uint32_t>(a.ints[k]));
+          for (std::size_t k = 0; k < count; ++k) {
+            put_be32(buffer, static_cast<std::uint32_t>(a.ints[k]));
+            flush_if_full();
+          }
           flush_block();
         } else {
           for (std::size_t k = 0; k < count; ++k) out << a.ints[k] << ((k + 1) % a.components == 0 ? '\n' : ' ');

@@ -162,9 +162,15 @@ void ParticleBlocks::densities(const kernels::KernelTable& kernel, std::vector<f
   }
   const float H2 = kernel.support_squared();
   ctx.begin_stage("densities", homes.size());
+  // Per fine cell, the positions of the 27 cells around it are copied into contiguous x, y, z
+  // arrays once; each particle of the cell then computes its squared distances to all of them in a
+  // loop the compiler vectorises, and adds the kernel for those within the support.
+  struct Scratch {
+    std::vector<float> x, y, z, d2;
+  };
   surfrec::detail::parallel_for(
-      static_cast<std::int64_t>(homes.size()), ctx, [] { return 0; },
-      [&](int&, std::int64_t bi) {
+      static_cast<std::int64_t>(homes.size()), ctx, [] { return Scratch(); },
+      [&](Scratch& scratch, std::int64_t bi) {
         const auto b = static_cast<std::size_t>(bi);
         const BlockCoord home = homes[b];
         const std::uint32_t* around[27];  // the fine-cell starts of the 27 bins around, or nullptr
@@ -185,15 +191,35 @@ void ParticleBlocks::densities(const kernels::KernelTable& kernel, std::vector<f
                 const int local = ((gz - bz * m) * m + (gy - by * m)) * m + (gx - bx * m);
                 if (start[local] < start[local + 1]) ranges[n++] = {start[local], start[local + 1]};
               }
+          std::size_t count = 0;
+          for (int r = 0; r < n; ++r) count += ranges[r].second - ranges[r].first;
+          scratch.x.resize(count);
+          scratch.y.resize(count);
+          scratch.z.resize(count);
+          scratch.d2.resize(count);
+          std::size_t at = 0;
+          for (int r = 0; r < n; ++r)
+            for (std::uint32_t l = ranges[r].first; l < ranges[r].second; ++l, ++at) {
+              const Vec3f q = sorted_[fine_order_[l]];
+              scratch.x[at] = q.x;
+              scratch.y[at] = q.y;
+              scratch.z[at] = q.z;
+            }
+          const float* xs = scratch.x.data();
+          const float* ys = scratch.y.data();
+          const float* zs = scratch.z.data();
+          float* d2 = scratch.d2.data();
           for (std::uint32_t k = own[cell]; k < own[cell + 1]; ++k) {
             const std::uint32_t i = fine_order_[k];
             const Vec3f p = sorted_[i];
+            // The same float operations as squared_norm(x_j − x_i), in the same order.
+            for (std::size_t j = 0; j < count; ++j) {
+              const float dx = xs[j] - p.x, dy = ys[j] - p.y, dz = zs[j] - p.z;
+              d2[j] = dx * dx + dy * dy + dz * dz;
+            }
             double sum = 0.0;
-            for (int r = 0; r < n; ++r)
-              for (std::uint32_t l = ranges[r].first; l < ranges[r].second; ++l) {
-                const float d2 = squared_norm(sorted_[fine_order_[l]] - p);
-                if (d2 < H2) sum += kernel.value_within_support(d2);
-              }
+            for (std::size_t j = 0; j < count; ++j)
+              if (d2[j] < H2) sum += kernel.value_within_support(d2[j]);
             out[i] = static_cast<float>(sum);
           }
         }

@@ -174,7 +174,7 @@ class SphField final : public Field {
     stats_.classification_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
 
-  // A proof only saves work if it helps some block go unevaluated: block b is evaluated unless every
+  // A proof of "inside" only saves work if it helps some block go unevaluated: block b is evaluated unless every
   // block in b − 1 … b + 2 (per axis) is proven, and proofs of "inside" need all 27 bins around a
   // block occupied. So only blocks within reach of a 4³ run of such blocks are worth the attempt
   // (the rest keep "unknown", which is always correct). Separable erosion, then dilation, on keys.
@@ -203,9 +203,11 @@ class SphField final : public Field {
         for (int d = -1; d <= 2; ++d) grown.insert(shifted(k, axis, d));
       set = std::move(grown);
     }
+    // Blocks next to an empty bin may be provably outside (a cheap test: the kernel at the
+    // smallest particle distance, once per particle).
     std::vector<std::uint32_t> out;
     for (std::uint32_t i = 0; i < candidates.size(); ++i)
-      if (set.count(SparseGrid::key(candidates[i]))) out.push_back(i);
+      if (set.count(SparseGrid::key(candidates[i])) || !blocks_.surrounded(candidates[i])) out.push_back(i);
     return out;
   }
 
