@@ -26,18 +26,46 @@ struct BatchCliOptions {
   std::vector<std::string> overrides;
   int threads = 0;
   bool force = false, quiet = false;
-  double memory_budget_mb = 0;
+  double memory_mb = 0;
 };
 
+// `peak RAM` is each frame's own peak; the column after it says which figure it is.
 void print_summary_table(const std::vector<FrameResult>& results) {
-  std::printf("\n%7s  %-9s %9s %9s %10s %8s %10s  %s\n", "frame", "status", "particles", "vertices", "triangles",
-              "seconds", "peak RAM", "mesh / error");
+  std::printf("\n%7s  %-9s %9s %9s %10s %8s %10s %-9s  %s\n", "frame", "status", "particles", "vertices", "triangles",
+              "seconds", "peak RAM", "(kind)", "mesh / error");
+  bool rss = false, accounted = false, process = false;
   for (const auto& r : results) {
     const bool ok = r.status == FrameResult::Status::done || r.status == FrameResult::Status::skipped;
-    std::printf("%7lld  %-9s %9zu %9zu %10zu %8.2f %10s  %s\n", r.number, batch::status_name(r.status), r.stats.particles,
-                r.stats.vertices, r.stats.triangles, r.seconds, megabytes(r.stats.peak_rss_bytes).c_str(),
+    const bool peak = r.peak_kind != batch::PeakKind::none;
+    rss = rss || r.peak_kind == batch::PeakKind::rss;
+    accounted = accounted || r.peak_kind == batch::PeakKind::accounted;
+    process = process || r.peak_kind == batch::PeakKind::process;
+    std::printf("%7lld  %-9s %9zu %9zu %10zu %8.2f %10s %-9s  %s\n", r.number, batch::status_name(r.status),
+                r.stats.particles, r.stats.vertices, r.stats.triangles, r.seconds,
+                peak ? megabytes(r.peak_bytes).c_str() : "-", peak ? batch::peak_kind_name(r.peak_kind) : "",
                 ok ? io::display(r.mesh.filename()).c_str() : r.message.c_str());
   }
+  if (rss) std::printf("rss: the process's resident-memory peak during the frame (it ran alone), baseline included\n");
+  if (accounted)
+    std::printf("accounted: the frame's working-set peak + its particles + its mesh (frames ran concurrently)\n");
+  if (process) std::printf("process: the process's peak when the frame ended (an older sidecar)\n");
+}
+
+std::string plan_text(const batch::BatchPlan& plan, bool limit_given) {
+  char text[512];
+  const std::string estimate =
+      plan.estimate_source == "default" ? megabytes(plan.frame_estimate_bytes) + " assumed (no frame succeeded alone)"
+                                        : megabytes(plan.frame_estimate_bytes) + " measured on frame " +
+                                              std::to_string(plan.estimate_frame) + " (" + plan.estimate_source + ")";
+  std::snprintf(text, sizeof text,
+                "%d frame%s at a time x %d thread%s per frame; per-frame estimate %s, +%.0f %% headroom; memory limit "
+                "%s%s; memory_budget_mb per frame %s%s",
+                plan.concurrent_frames, plan.concurrent_frames == 1 ? "" : "s", plan.threads_per_frame,
+                plan.threads_per_frame == 1 ? "" : "s", estimate.c_str(), (batch::plan_headroom - 1) * 100,
+                megabytes(plan.memory_limit_bytes).c_str(),
+                limit_given ? " (--memory)" : " (default: 80 % of RAM or of the Slurm job)",
+                megabytes(plan.frame_budget_bytes).c_str(), plan.config_sets_budget ? " (from the configuration)" : "");
+  return text;
 }
 
 int exit_code(const std::vector<FrameResult>& results) {
@@ -66,14 +94,22 @@ int run_batch_command(const BatchCliOptions& o) {
   options.output_dir = o.output_dir;
   options.threads = o.threads;
   options.force = o.force;
-  options.memory_budget_bytes = static_cast<std::uint64_t>(o.memory_budget_mb * 1024 * 1024);
+  options.memory_limit_bytes = static_cast<std::uint64_t>(o.memory_mb * 1024 * 1024);
 
   const bool terminal = platform::stdout_is_terminal() && !o.quiet;
+  std::mutex print_mutex;
+  options.on_plan = [&](const batch::BatchPlan& plan) {
+    if (o.quiet) return;
+    std::lock_guard lock(print_mutex);
+    std::printf("%splan        %s\n", terminal ? "\r\033[K" : "", plan_text(plan, o.memory_mb > 0).c_str());
+    std::fflush(stdout);
+  };
   Context ctx;
   cancel_on_interrupt(ctx);
   const auto start = std::chrono::steady_clock::now();
   std::size_t failures = 0;
   auto on_frame = [&](const FrameResult& r, std::size_t finished, std::size_t total) {
+    std::lock_guard lock(print_mutex);
     if (r.status == FrameResult::Status::failed) ++failures;
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (terminal) {
@@ -107,6 +143,8 @@ int run_batch_command(const BatchCliOptions& o) {
                                 {"threads", plan.threads},
                                 {"concurrent_frames", plan.concurrent_frames},
                                 {"threads_per_frame", plan.threads_per_frame},
+                                {"plan", batch::plan_json(plan)},
+                                {"process_peak_rss_bytes", plan.process_peak_rss_bytes},
                                 {"seconds", elapsed},
                                 {"frames_per_second", elapsed > 0 ? static_cast<double>(done) / elapsed : 0.0}};
   batch::write_summary(results, stem, extra);
@@ -114,10 +152,11 @@ int run_batch_command(const BatchCliOptions& o) {
     print_summary_table(results);
     std::size_t counts[4] = {0, 0, 0, 0};
     for (const auto& r : results) ++counts[static_cast<int>(r.status)];
-    std::printf("\n%zu frames: %zu done, %zu skipped (current), %zu failed%s in %.2f s (%d frames at a time, %d threads "
-                "each)\nsummary     %s.json, .csv\n",
-                results.size(), counts[0], counts[1], counts[2], counts[3] ? ", cancelled" : "", elapsed,
-                plan.concurrent_frames, plan.threads_per_frame, io::display(stem).c_str());
+    std::printf("\n%zu frames: %zu done, %zu skipped (current), %zu failed%s in %.2f s\n", results.size(), counts[0],
+                counts[1], counts[2], counts[3] ? ", cancelled" : "", elapsed);
+    if (counts[0] + counts[2] > 0) std::printf("plan        %s\n", plan_text(plan, o.memory_mb > 0).c_str());
+    std::printf("process     peak RAM %s\nsummary     %s.json, .csv\n", megabytes(plan.process_peak_rss_bytes).c_str(),
+                io::display(stem).c_str());
   }
   return exit_code(results);
 }
@@ -133,7 +172,10 @@ Run add_batch_command(CLI::App& app) {
   cmd->add_option("--frames", o->frames, "frame range A:B[:S] or a single frame N (default: all)");
   cmd->add_option("--output-dir,-o", o->output_dir, "folder for the meshes (default: next to the frames)");
   cmd->add_option("--threads,-t", o->threads, "total threads (default: all hardware threads)")->check(CLI::Range(1, 4096));
-  cmd->add_option("--memory-budget", o->memory_budget_mb, "MB for all concurrent frames (default: 80% of RAM)");
+  cmd->add_option("--memory,--memory-budget", o->memory_mb,
+                  "memory limit in MB for all concurrent frames; decides frames at a time (default or 0: 80% of the "
+                  "RAM or of the Slurm job)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--summary", o->summary, "summary file stem (default: OUTPUT/surfrec_batch_<hash>)");
   cmd->add_option("--set,-s", o->overrides, "override a config value")->allow_extra_args(false);
   cmd->add_flag("--force", o->force, "redo frames whose output is current");

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <mutex>
@@ -29,12 +30,15 @@ class FrameContext final : public Context {
   const Context& batch_;
 };
 
-// Memory one frame needs at its peak, from a measured frame: particles and neighbour data,
-// the level-set grid and the mesh, with headroom.
-std::uint64_t estimate_frame_bytes(const recon::ReconstructionStats& s) {
-  const std::uint64_t particles = s.particles * 200ull;
-  const std::uint64_t mesh = s.vertices * 40ull + s.triangles * 24ull;
-  return 2 * (particles + s.grid_bytes + mesh) + (16ull << 20);
+constexpr std::uint64_t kDefaultFrameEstimate = std::uint64_t{256} << 20;  // no frame measured
+
+// Memory one frame needs at its peak, from a frame that ran alone: its own measured peak (the
+// process's high-water mark during the frame, PeakKind::rss), or its accounted peak if that is
+// larger: the reservations are upper bounds of what is touched, and each frame's memory_budget_mb
+// (limit / frames at a time) must hold its reserved working set.
+std::uint64_t estimate_frame_bytes(const FrameResult& measured) {
+  const std::uint64_t bytes = std::max(measured.peak_bytes, measured.accounted_bytes);
+  return bytes > 0 ? bytes : kDefaultFrameEstimate;
 }
 
 void remove_stale_temporaries(const std::vector<io::FrameFile>& frames, const fs::path& output_dir,
@@ -61,6 +65,36 @@ void remove_stale_temporaries(const std::vector<io::FrameFile>& frames, const fs
 
 }  // namespace
 
+BatchPlan plan_frames(int threads, std::size_t remaining, std::uint64_t memory_limit_bytes,
+                      std::uint64_t frame_estimate_bytes) {
+  BatchPlan plan;
+  plan.threads = std::max(1, threads);
+  plan.memory_limit_bytes = memory_limit_bytes;
+  plan.frame_estimate_bytes = frame_estimate_bytes;
+  const double need = plan_headroom * static_cast<double>(std::max<std::uint64_t>(frame_estimate_bytes, 1));
+  const double fit = std::floor(static_cast<double>(memory_limit_bytes) / need);
+  const auto cap = static_cast<std::size_t>(plan.threads);
+  const std::size_t by_memory = fit >= static_cast<double>(cap) ? cap : static_cast<std::size_t>(fit);
+  const std::size_t frames = std::max<std::size_t>(1, std::min({cap, remaining, by_memory}));
+  plan.concurrent_frames = static_cast<int>(frames);
+  plan.threads_per_frame = std::max(1, plan.threads / plan.concurrent_frames);
+  plan.frame_budget_bytes = memory_limit_bytes / frames;
+  return plan;
+}
+
+json plan_json(const BatchPlan& plan) {
+  return {{"threads", plan.threads},
+          {"concurrent_frames", plan.concurrent_frames},
+          {"threads_per_frame", plan.threads_per_frame},
+          {"memory_limit_bytes", plan.memory_limit_bytes},
+          {"frame_estimate_bytes", plan.frame_estimate_bytes},
+          {"estimate_source", plan.estimate_source},
+          {"estimate_frame", plan.estimate_frame},
+          {"headroom", plan_headroom},
+          {"frame_budget_bytes", plan.frame_budget_bytes},
+          {"config_sets_budget", plan.config_sets_budget}};
+}
+
 std::vector<FrameResult> run_batch(const std::vector<io::FrameFile>& frames, const json& config,
                                    const BatchOptions& options, Context& ctx, const FrameCallback& on_frame,
                                    BatchPlan* plan_out) {
@@ -74,8 +108,17 @@ std::vector<FrameResult> run_batch(const std::vector<io::FrameFile>& frames, con
   }
 
   const int threads = options.threads > 0 ? options.threads : std::max(1, omp_get_num_procs());
-  std::uint64_t budget = options.memory_budget_bytes;
-  if (budget == 0) budget = std::max<std::uint64_t>(platform::physical_memory_bytes() / 10 * 8, 1ull << 30);
+  const std::uint64_t limit =
+      options.memory_limit_bytes > 0 ? options.memory_limit_bytes : platform::default_memory_budget_bytes();
+  // memory_budget_mb > 0 in the configuration is the user's; otherwise each frame gets its share of the limit.
+  const auto configured_budget = checked.effective.find("memory_budget_mb");
+  const bool config_sets_budget = configured_budget != checked.effective.end() && configured_budget->is_number() &&
+                                  configured_budget->get<double>() > 0;
+  auto config_with_budget = [&](std::uint64_t frame_budget) {
+    json cfg = checked.effective;
+    if (!config_sets_budget) cfg["memory_budget_mb"] = static_cast<double>(frame_budget) / (1024.0 * 1024.0);
+    return cfg;
+  };
 
   std::vector<FrameResult> results(frames.size());
   std::vector<std::size_t> todo;
@@ -98,6 +141,9 @@ std::vector<FrameResult> run_batch(const std::vector<io::FrameFile>& frames, con
         FrameResult previous = read_sidecar(sidecar_path_for(r.mesh));
         r.stats = previous.stats;
         r.seconds = previous.seconds;
+        r.peak_bytes = previous.peak_bytes;
+        r.peak_kind = previous.peak_kind;
+        r.accounted_bytes = previous.accounted_bytes;
       } catch (const Error&) {
       }
       r.status = FrameResult::Status::skipped;
@@ -110,12 +156,12 @@ std::vector<FrameResult> run_batch(const std::vector<io::FrameFile>& frames, con
   }
 
   // One frame: never throws; the error becomes the frame's result.
-  auto run_one = [&](const config::Settings& settings, std::size_t i) {
+  auto run_one = [&](const config::Settings& settings, std::size_t i, PeakKind peak) {
     FrameResult& r = results[i];
     FrameContext frame_ctx(ctx);
     try {
       if (ctx.cancelled()) throw Cancelled();
-      FrameResult done = reconstruct_frame_to_file(r.input, r.mesh, settings, frame_ctx);
+      FrameResult done = reconstruct_frame_to_file(r.input, r.mesh, settings, frame_ctx, nullptr, peak);
       done.number = r.number;
       r = std::move(done);
     } catch (const Cancelled&) {
@@ -131,39 +177,53 @@ std::vector<FrameResult> run_batch(const std::vector<io::FrameFile>& frames, con
     report(r);
   };
 
-  BatchPlan plan;
-  plan.threads = threads;
+  // The first frame runs alone with all threads and the whole limit; its own peak (the process's
+  // high-water mark during the frame) is the per-frame estimate. If it fails, the next one runs
+  // alone, until one succeeds.
   std::size_t next = 0;
+  const FrameResult* measured = nullptr;
   if (!todo.empty()) {
-    // First frame alone with all threads: it also tells how much memory a frame takes.
     omp_set_num_threads(threads);
-    run_one(checked, todo[next++]);
-    const FrameResult& first = results[todo[0]];
-    const std::uint64_t per_frame =
-        first.status == FrameResult::Status::done ? estimate_frame_bytes(first.stats) : (256ull << 20);
-    const std::size_t remaining = todo.size() - next;
-    const auto by_memory = static_cast<std::size_t>(std::max<std::uint64_t>(1, budget / per_frame));
-    plan.concurrent_frames = static_cast<int>(std::max<std::size_t>(
-        1, std::min({static_cast<std::size_t>(threads), remaining == 0 ? 1 : remaining, by_memory})));
-    plan.threads_per_frame = std::max(1, threads / plan.concurrent_frames);
+    const config::Settings alone = config::build_settings(config_with_budget(limit));
+    while (next < todo.size() && !ctx.cancelled()) {
+      const std::size_t i = todo[next++];
+      run_one(alone, i, PeakKind::rss);
+      if (results[i].status == FrameResult::Status::done) {
+        measured = &results[i];
+        break;
+      }
+    }
   }
-  if (plan_out) *plan_out = plan;
+  const std::uint64_t estimate = measured ? estimate_frame_bytes(*measured) : kDefaultFrameEstimate;
+  BatchPlan plan = plan_frames(threads, todo.size() - next, limit, todo.empty() ? 0 : estimate);
+  if (!measured) plan.estimate_source = todo.empty() ? "none" : "default";
+  else if (measured->accounted_bytes > measured->peak_bytes) plan.estimate_source = "accounted";
+  else plan.estimate_source = peak_kind_name(measured->peak_kind);
+  plan.estimate_frame = measured ? measured->number : 0;
+  plan.config_sets_budget = config_sets_budget;
+  if (config_sets_budget) plan.frame_budget_bytes = checked.pipeline.params.memory_budget_bytes;
+  if (options.on_plan && !todo.empty()) options.on_plan(plan);
 
   if (next < todo.size() && !ctx.cancelled()) {
     std::atomic<std::size_t> cursor{next};
     const int outer = plan.concurrent_frames, inner = plan.threads_per_frame;
+    // One frame at a time: the process's high-water mark is that frame's; otherwise it is shared.
+    const PeakKind peak = outer == 1 ? PeakKind::rss : PeakKind::accounted;
+    const json frame_config = config_with_budget(plan.frame_budget_bytes);
     const int saved_levels = omp_get_max_active_levels();
     omp_set_max_active_levels(inner > 1 ? 2 : 1);
 #pragma omp parallel num_threads(outer)
     {
       omp_set_num_threads(inner);
       // Each worker has its own components: searches keep per-frame state.
-      config::Settings settings = config::build_settings(checked.effective);
-      for (std::size_t k = cursor++; k < todo.size(); k = cursor++) run_one(settings, todo[k]);
+      config::Settings settings = config::build_settings(frame_config);
+      for (std::size_t k = cursor++; k < todo.size(); k = cursor++) run_one(settings, todo[k], peak);
     }
     omp_set_max_active_levels(saved_levels);
   }
   omp_set_num_threads(threads);
+  plan.process_peak_rss_bytes = process_peak_rss_bytes();
+  if (plan_out) *plan_out = plan;
   for (std::size_t k = std::min(next, todo.size()); k < todo.size(); ++k)
     if (results[todo[k]].message == "not started (cancelled)") report(results[todo[k]]);
   return results;
@@ -190,7 +250,8 @@ void write_summary(const std::vector<FrameResult>& results, const fs::path& stem
   });
   io::write_atomically(csv_path, [&](const fs::path& temp) {
     std::ofstream out(temp, std::ios::binary);
-    out << "frame,status,particles,vertices,triangles,seconds,peak_rss_bytes,input,output,message\n";
+    out << "frame,status,particles,vertices,triangles,seconds,peak_bytes,peak_kind,working_peak_bytes,input,output,"
+           "message\n";
     auto quoted = [](const std::string& s) {
       std::string q;
       q.reserve(s.size() + 2);
@@ -204,8 +265,9 @@ void write_summary(const std::vector<FrameResult>& results, const fs::path& stem
     };
     for (const auto& r : results)
       out << r.number << ',' << status_name(r.status) << ',' << r.stats.particles << ',' << r.stats.vertices << ','
-          << r.stats.triangles << ',' << r.seconds << ',' << r.stats.peak_rss_bytes << ',' << quoted(io::display(r.input))
-          << ',' << quoted(io::display(r.mesh)) << ',' << quoted(r.message) << '\n';
+          << r.stats.triangles << ',' << r.seconds << ',' << r.peak_bytes << ',' << peak_kind_name(r.peak_kind) << ','
+          << r.stats.working_peak_bytes << ',' << quoted(io::display(r.input)) << ',' << quoted(io::display(r.mesh))
+          << ',' << quoted(r.message) << '\n';
     if (!out) throw IoError(csv_path, "write failed");
   });
 }
@@ -223,6 +285,9 @@ std::vector<FrameResult> collect_results(const std::vector<io::FrameFile>& frame
         FrameResult s = read_sidecar(sidecar_path_for(r.mesh));
         r.stats = s.stats;
         r.seconds = s.seconds;
+        r.peak_bytes = s.peak_bytes;
+        r.peak_kind = s.peak_kind;
+        r.accounted_bytes = s.accounted_bytes;
         r.status = FrameResult::Status::done;
       } catch (const Error& e) {
         r.message = e.what();

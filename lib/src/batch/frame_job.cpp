@@ -1,5 +1,7 @@
 #include "surfrec/batch/frame_job.hpp"
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <fstream>
 
@@ -29,7 +31,51 @@ json input_stamp(const fs::path& input) {
           {"mtime", ec ? 0 : static_cast<long long>(time.time_since_epoch().count())}};
 }
 
+// The process's high-water marks from before each reset_peak_rss() (their maximum).
+std::atomic<std::uint64_t> peak_before_resets{0};
+
+void note_process_peak(std::uint64_t bytes) {
+  std::uint64_t seen = peak_before_resets.load(std::memory_order_relaxed);
+  while (seen < bytes && !peak_before_resets.compare_exchange_weak(seen, bytes, std::memory_order_relaxed)) {
+  }
+}
+
+std::uint64_t attribute_bytes(const std::vector<Attribute>& attributes) {
+  std::uint64_t bytes = 0;
+  for (const auto& a : attributes) bytes += a.floats.size() * sizeof(float) + a.ints.size() * sizeof(std::int32_t);
+  return bytes;
+}
+
+PeakKind peak_kind_from_name(const std::string& name) {
+  for (PeakKind k : {PeakKind::none, PeakKind::rss, PeakKind::accounted, PeakKind::process})
+    if (name == peak_kind_name(k)) return k;
+  return PeakKind::none;
+}
+
 }  // namespace
+
+const char* peak_kind_name(PeakKind kind) {
+  switch (kind) {
+    case PeakKind::none: return "none";
+    case PeakKind::rss: return "rss";
+    case PeakKind::accounted: return "accounted";
+    case PeakKind::process: return "process";
+  }
+  return "?";
+}
+
+std::uint64_t process_peak_rss_bytes() {
+  return std::max(peak_before_resets.load(std::memory_order_relaxed), platform::peak_rss_bytes());
+}
+
+std::uint64_t accounted_peak_bytes(std::uint64_t working_peak_bytes, const ParticleSet& particles,
+                                   const TriangleMesh& mesh) {
+  const std::uint64_t particle_bytes =
+      particles.positions.size() * sizeof(Vec3f) + attribute_bytes(particles.attributes);
+  const std::uint64_t mesh_bytes = (mesh.vertices.size() + mesh.normals.size()) * sizeof(Vec3f) +
+                                   mesh.triangles.size() * sizeof(mesh.triangles[0]) + attribute_bytes(mesh.attributes);
+  return working_peak_bytes + particle_bytes + mesh_bytes;
+}
 
 fs::path mesh_path_for(const fs::path& input, const fs::path& output_dir, const std::string& config_hash,
                        const std::string& format) {
@@ -71,6 +117,10 @@ json metrics_json(const FrameResult& r) {
           {"particles", s.particles},
           {"vertices", s.vertices},
           {"triangles", s.triangles},
+          {"peak_bytes", r.peak_bytes},
+          {"peak_kind", peak_kind_name(r.peak_kind)},
+          {"accounted_peak_bytes", r.accounted_bytes},
+          {"working_peak_bytes", s.working_peak_bytes},
           {"peak_rss_bytes", s.peak_rss_bytes},
           {"seconds", r.seconds},
           {"grid_blocks", s.grid_blocks},
@@ -81,11 +131,21 @@ json metrics_json(const FrameResult& r) {
 }
 
 FrameResult reconstruct_frame_to_file(const fs::path& input, const fs::path& mesh, const config::Settings& settings,
-                                      Context& ctx, FrameData* keep) {
+                                      Context& ctx, FrameData* keep, PeakKind peak) {
+  bool high_water_reset = false;
+  if (peak == PeakKind::rss) {
+    note_process_peak(platform::peak_rss_bytes());  // kept for process_peak_rss_bytes()
+    high_water_reset = platform::reset_peak_rss();
+  }
   const auto start = std::chrono::steady_clock::now();
   ctx.begin_stage("read", 0);
   ParticleSet particles = io::read_particles(input);
   const double read_seconds = seconds_since(start);
+  // Attributes (velocity, id, …) are for post steps that transfer them; without one they would
+  // only add to the frame's memory.
+  const auto& steps = settings.pipeline.post_steps;
+  if (!keep && std::none_of(steps.begin(), steps.end(), [](const auto& step) { return step->uses_particle_attributes(); }))
+    std::vector<Attribute>().swap(particles.attributes);
   recon::Reconstruction rec = recon::reconstruct_surface(particles, settings.pipeline, ctx);
   FrameResult result;
   result.input = input;
@@ -99,7 +159,20 @@ FrameResult reconstruct_frame_to_file(const fs::path& input, const fs::path& mes
   io::write_mesh(rec.mesh, mesh, {settings.output.binary});
   result.stats.stages.push_back({"write", seconds_since(write_start)});
   result.seconds = seconds_since(start);
-  result.stats.peak_rss_bytes = platform::peak_rss_bytes();
+  const std::uint64_t high_water = platform::peak_rss_bytes();
+  note_process_peak(high_water);  // Linux updates VmHWM lazily: what we saw here may be lost after frees
+  result.stats.peak_rss_bytes = process_peak_rss_bytes();
+  result.accounted_bytes = accounted_peak_bytes(result.stats.working_peak_bytes, particles, rec.mesh);
+  if (peak == PeakKind::rss && high_water_reset && high_water > 0) {
+    result.peak_bytes = high_water;
+    result.peak_kind = PeakKind::rss;
+  } else if (peak == PeakKind::process && result.stats.peak_rss_bytes > 0) {
+    result.peak_bytes = result.stats.peak_rss_bytes;
+    result.peak_kind = PeakKind::process;
+  } else {
+    result.peak_bytes = result.accounted_bytes;
+    result.peak_kind = PeakKind::accounted;
+  }
   result.status = FrameResult::Status::done;
 
   // The sidecar is written last: its presence marks the frame as finished.
@@ -160,6 +233,15 @@ FrameResult read_sidecar(const fs::path& sidecar) {
     r.stats.vertices = m.at("vertices");
     r.stats.triangles = m.at("triangles");
     r.stats.peak_rss_bytes = m.at("peak_rss_bytes");
+    r.stats.working_peak_bytes = m.value("working_peak_bytes", std::uint64_t{0});
+    r.accounted_bytes = m.value("accounted_peak_bytes", std::uint64_t{0});
+    if (m.contains("peak_bytes")) {
+      r.peak_bytes = m.at("peak_bytes");
+      r.peak_kind = peak_kind_from_name(m.value("peak_kind", std::string("none")));
+    } else {  // written before frames had their own peak
+      r.peak_bytes = r.stats.peak_rss_bytes;
+      r.peak_kind = PeakKind::process;
+    }
     r.seconds = m.at("seconds");
     for (auto it = m.at("stages").begin(); it != m.at("stages").end(); ++it)
       r.stats.stages.push_back({it.key(), it.value().get<double>()});

@@ -275,11 +275,13 @@ std::string config_hash(const json& effective) {
   relevant.erase("cluster");
   relevant.erase("comment");
   relevant.erase("memory_budget_mb");
-  // Settings that change the speed, never the values (level_set.params.simd, .skip_interior).
+  // Settings that change the speed, not the mesh (level_set.params.simd and .skip_interior: bit for
+  // bit; .densities: the same sums in another order, within float rounding).
   if (auto level_set = relevant.find("level_set"); level_set != relevant.end() && level_set->is_object())
     if (auto params = level_set->find("params"); params != level_set->end() && params->is_object()) {
       params->erase("simd");
       params->erase("skip_interior");
+      params->erase("densities");
     }
   const std::string text = relevant.dump();
   std::uint64_t h = 1469598103934665603ull;  // FNV-1a

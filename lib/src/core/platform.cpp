@@ -164,4 +164,18 @@ std::uint64_t default_memory_budget_bytes() {
   return std::max<std::uint64_t>(total / 10 * 8, std::uint64_t{256} << 20);
 }
 
+bool reset_peak_rss() {
+#if defined(_WIN32)
+  return false;  // the peak working set cannot be reset
+#elif defined(__linux__)
+  std::ofstream clear("/proc/self/clear_refs");
+  if (!clear) return false;
+  clear << "5";  // 5: reset the peak resident set size (VmHWM), nothing else
+  clear.flush();
+  return static_cast<bool>(clear);
+#else
+  return false;
+#endif
+}
+
 }  // namespace surfrec::platform

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <unordered_set>
+#include <string>
 #include <vector>
 
 #if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
@@ -129,6 +130,7 @@ class SphField final : public Field {
         held_(std::move(held)) {
     signs_.assign(blocks_.candidates().size(), Sign::unknown);
     stats_.blocks = signs_.size();
+    if (input.budget) check_mesh_fits(*input.budget);
     if (skip) classify(*input.kernel, ctx);
   }
 
@@ -172,6 +174,18 @@ class SphField final : public Field {
       stats_.proven_outside += s == Sign::outside;
     }
     stats_.classification_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+
+  // The blocks next to an empty bin straddle the surface; the mesh will hold at least about
+  // 0.2 B² vertices (48 bytes each with their normal and two triangles) for each of them. A frame
+  // whose mesh cannot fit (a tiny cube size) fails here, before the classification and the splat.
+  void check_mesh_fits(const MemoryBudget& budget) const {
+    std::uint64_t straddling = 0;
+    for (const auto& c : blocks_.candidates()) straddling += !blocks_.surrounded(c);
+    const double B = block_size();
+    const auto bytes = static_cast<std::uint64_t>(0.2 * static_cast<double>(straddling) * B * B * 48.0);
+    budget.check(bytes, "the surface mesh (at least, from " + std::to_string(straddling) + " blocks at the surface)",
+                 "use a larger cube_size or raise memory_budget_mb");
   }
 
   // A proof of "inside" only saves work if it helps some block go unevaluated: block b is evaluated unless every

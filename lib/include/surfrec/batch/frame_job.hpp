@@ -24,6 +24,23 @@ std::filesystem::path mesh_path_for(const std::filesystem::path& input, const st
 /// \brief The sidecar JSON beside a mesh (same name, extension `.json`).
 std::filesystem::path sidecar_path_for(const std::filesystem::path& mesh);
 
+/// \brief What a frame's own peak memory (FrameResult::peak_bytes) is, i.e. how it was measured.
+/// \ingroup batch
+enum class PeakKind {
+  none,       ///< not measured (a failed or cancelled frame)
+  rss,        ///< the process's resident-memory high-water mark during the frame, reset when the frame
+              ///< started (platform::reset_peak_rss); it includes the process's baseline. Exact, but
+              ///< only when no other frame runs at the same time
+  accounted,  ///< ReconstructionStats::working_peak_bytes + the frame's particles (positions and
+              ///< attributes) + its final mesh: for frames that ran concurrently, whose shares of the
+              ///< process's RSS cannot be told apart (or where the high-water mark cannot be reset)
+  process,    ///< the process's high-water mark when the frame ended, not reset: covers this frame and
+              ///< whatever ran before it in the process (`surfrec frame`, the viewer, older sidecars)
+};
+
+/// \brief "none", "rss", "accounted" or "process".
+const char* peak_kind_name(PeakKind kind);
+
 /// \brief Outcome of one frame.
 /// \ingroup batch
 struct FrameResult {
@@ -32,12 +49,23 @@ struct FrameResult {
   std::filesystem::path input, mesh;
   Status status = Status::failed;
   std::string message;  ///< the error for failed frames
+  /// Its `peak_rss_bytes` is the process's running maximum when the frame ended (see
+  /// process_peak_rss_bytes()), not the frame's own peak: that is `peak_bytes`.
   recon::ReconstructionStats stats;
   double seconds = 0;  ///< wall time including reading and writing
+  std::uint64_t peak_bytes = 0;        ///< the frame's own peak memory, bytes (what `peak_kind` says)
+  PeakKind peak_kind = PeakKind::none;  ///< how `peak_bytes` was measured
+  /// accounted_peak_bytes() of the frame, whatever `peak_kind` is (0 if unknown). The reserved
+  /// working set is an upper bound, so this can exceed an `rss` peak.
+  std::uint64_t accounted_bytes = 0;
 };
 
 /// \brief "done", "skipped", "failed" or "cancelled".
 const char* status_name(FrameResult::Status status);
+
+/// \brief The process's peak resident memory so far, bytes: platform::peak_rss_bytes(), and the
+/// high-water marks it had before reconstruct_frame_to_file() reset it for PeakKind::rss frames.
+std::uint64_t process_peak_rss_bytes();
 
 /// \brief What a caller may keep of a frame besides its statistics (the viewer shows them).
 struct FrameData {
@@ -50,19 +78,35 @@ struct FrameData {
 /// atomically (a crash never leaves a partial file; a mesh without sidecar counts as not done).
 /// Stages "read" and "write" are added to the statistics. If `keep` is given, the particles,
 /// the mesh and the densities are moved into it (no copy) once the sidecar is written.
+///
+/// `peak` chooses how the frame's own peak memory (FrameResult::peak_bytes, also in the sidecar)
+/// is measured: PeakKind::rss resets the process's high-water mark before reading and reports it
+/// after writing (call it only when no other frame runs; where the reset is unsupported the
+/// result is PeakKind::accounted instead), PeakKind::accounted sums the frame's reserved working
+/// set, particles and mesh, PeakKind::process (default) reports the process's high-water mark
+/// without resetting it.
 /// \throw whatever reading, reconstruction or writing throws (IoError, InvalidInput, Cancelled …)
 FrameResult reconstruct_frame_to_file(const std::filesystem::path& input, const std::filesystem::path& mesh,
-                                      const config::Settings& settings, Context& ctx, FrameData* keep = nullptr);
+                                      const config::Settings& settings, Context& ctx, FrameData* keep = nullptr,
+                                      PeakKind peak = PeakKind::process);
+
+/// \brief The accounted peak of a frame (PeakKind::accounted): `working_peak_bytes` plus the bytes
+/// of the particles' positions and attributes plus those of the mesh's vertices, normals, triangles
+/// and attributes.
+std::uint64_t accounted_peak_bytes(std::uint64_t working_peak_bytes, const ParticleSet& particles,
+                                   const TriangleMesh& mesh);
 /// \brief True if `mesh` and its sidecar exist and the sidecar records the same config hash and
 /// the same input file (size and modification time) — the frame need not be redone.
 bool output_is_current(const std::filesystem::path& input, const std::filesystem::path& mesh,
                        const std::string& config_hash);
 
-/// \brief The metrics of a result as JSON (particles, vertices, triangles, peak_rss_bytes,
-/// seconds, stages{…}, …), as printed by `surfrec frame --json` and stored in sidecars.
+/// \brief The metrics of a result as JSON (particles, vertices, triangles, peak_bytes, peak_kind,
+/// accounted_peak_bytes, working_peak_bytes, peak_rss_bytes, seconds, stages{…}, …), as printed
+/// by `surfrec frame --json` and stored in sidecars.
 nlohmann::json metrics_json(const FrameResult& result);
 
-/// \brief Reads a sidecar back into a FrameResult (status done).
+/// \brief Reads a sidecar back into a FrameResult (status done). A sidecar written before frames had
+/// their own peak gives peak_bytes = its peak_rss_bytes, PeakKind::process.
 /// \throw IoError if it is missing or malformed.
 FrameResult read_sidecar(const std::filesystem::path& sidecar);
 

@@ -41,4 +41,13 @@ std::filesystem::path executable_path();
 /// `main`, before any thread starts or anything is printed; `argv` is passed on unchanged.
 void restart_with_tuned_allocator(char** argv);
 
+/// \brief Resets the process's resident-memory high-water mark to its current resident memory, so
+/// that peak_rss_bytes() afterwards is the peak since this call.
+///
+/// Linux: writes "5" to `/proc/self/clear_refs`, which resets VmHWM (the figure peak_rss_bytes()
+/// reads; the high-water mark then includes the process's baseline, i.e. whatever stays resident).
+/// Returns false where that is unsupported (other systems, or `/proc` not writable); there
+/// peak_rss_bytes() stays the running maximum of the whole process.
+bool reset_peak_rss();
+
 }  // namespace surfrec::platform

@@ -34,6 +34,9 @@ class PostStep {
   virtual std::string name() const = 0;
   /// \throw InvalidInput if the mesh or input does not suit the step; Cancelled via ctx.
   virtual void apply(TriangleMesh& mesh, const PostInput& input, Context& ctx) const = 0;
+  /// \brief True if apply() reads the particles' attributes (velocity, …); when no step does,
+  /// a frame drops them after reading, which saves their memory.
+  virtual bool uses_particle_attributes() const { return false; }
 };
 
 /// \brief Registry of post-processing steps. Empty in the core library; the post-processing
