@@ -3,6 +3,10 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <map>
+#include <unordered_map>
+
+#include "../core/parallel.hpp"
 
 namespace surfrec::levelset::detail {
 
@@ -50,55 +54,185 @@ InteriorBound::InteriorBound(const ParticleBlocks& blocks, const std::vector<flo
       brick_(brick_size_for(blocks.block_size(), blocks.cube_size(), blocks.support())),
       usable_(table_is_convex(kernel) && brick_ >= 2) {}
 
-void InteriorBound::brick_bounds(const BlockCoord& block, std::vector<double>& lower) const {
+// Coordinates relative to the block's first lattice point (small numbers: no cancellation in G).
+// Anchor i (brick centre) is at a_i = (k·i + (k − 1)/2)·c on each axis. Per anchor the sums
+// F = Σ v T(u), S = Σ v s and M = Σ v s x_j, from which G = 2 (a·S − M). Float sums of at most a
+// few hundred terms of size ≤ 1: their rounding (~1e-5) is far below kMargin.
+void InteriorBound::add_particle(const BlockCoord& block, std::uint32_t p, float* sums) const {
   const int B = blocks_.block_size(), k = brick_, nb = B / k;
   const double c = blocks_.cube_size();
-  const double H = blocks_.support(), H2 = table_.support_squared;
-  // Anchors: brick centres, lattice coordinate block·B + k·i + (k − 1)/2 per axis.
+  const auto H2 = static_cast<float>(table_.support_squared);
+  const auto step = static_cast<float>(k * c), inverse_step = static_cast<float>(1.0 / (k * c));
+  const auto H = static_cast<float>(blocks_.support());
+  const auto first = static_cast<float>(0.5 * (k - 1) * c);
   const std::size_t n_anchors = static_cast<std::size_t>(nb) * nb * nb;
-  std::vector<std::array<double, 5>> sums(n_anchors, {0, 0, 0, 0, 0});  // F, Gx, Gy, Gz, S
-  double origin[3];
-  for (int a = 0; a < 3; ++a) origin[a] = (static_cast<double>(block[a]) * B + 0.5 * (k - 1)) * c;
-  const auto& x = blocks_.sorted_positions();
-  blocks_.for_each_source_particle(block, [&](std::uint32_t p) {
-    {
-      const Vec3f xp = x[p];
-      int lo[3], hi[3];
-      double d[3][64];
-      bool empty = false;
-      for (int a = 0; a < 3; ++a) {
-        lo[a] = std::max(0, static_cast<int>(std::ceil((xp[a] - H - origin[a]) / (k * c))));
-        hi[a] = std::min(nb - 1, static_cast<int>(std::floor((xp[a] + H - origin[a]) / (k * c))));
-        if (lo[a] > hi[a]) empty = true;
-        for (int i = lo[a]; i <= hi[a]; ++i) d[a][i] = origin[a] + i * k * c - xp[a];  // x₀ − x_j
-      }
-      if (empty) return;
-      const double v = volumes_[p];
-      for (int iz = lo[2]; iz <= hi[2]; ++iz)
-        for (int iy = lo[1]; iy <= hi[1]; ++iy) {
-          const double uyz = d[1][iy] * d[1][iy] + d[2][iz] * d[2][iz];
-          if (uyz >= H2) continue;
-          for (int ix = lo[0]; ix <= hi[0]; ++ix) {
-            const double u = d[0][ix] * d[0][ix] + uyz;
-            if (u >= H2) continue;
-            double slope = 0;
-            const double w = table_.value(u, &slope);
-            auto& s = sums[static_cast<std::size_t>((iz * nb + iy) * nb + ix)];
-            s[0] += v * w;
-            s[1] += 2 * v * slope * d[0][ix];
-            s[2] += 2 * v * slope * d[1][iy];
-            s[3] += 2 * v * slope * d[2][iz];
-            s[4] += v * slope;
-          }
-        }
+  float* const F = sums;
+  float* const S = F + n_anchors;
+  float* const M[3] = {S + n_anchors, S + 2 * n_anchors, S + 3 * n_anchors};
+  const float* const table = table_.samples;
+  const auto inverse_table_step = static_cast<float>(table_.inverse_step);
+  const float last = std::nextafter(static_cast<float>(table_.size - 1), 0.0f);
+  const Vec3f xp = blocks_.sorted_positions()[p];
+  float xr[3], d[3][32];
+  int lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) {
+    xr[a] = static_cast<float>(xp[a] - static_cast<double>(block[a]) * B * c);
+    // Anchors within the support along this axis (one more either side is harmless: u ≥ H² is skipped).
+    lo[a] = std::max(0, static_cast<int>(std::floor((xr[a] - H - first) * inverse_step)));
+    hi[a] = std::min(nb - 1, static_cast<int>(std::ceil((xr[a] + H - first) * inverse_step)));
+    if (lo[a] > hi[a]) return;
+    for (int i = lo[a]; i <= hi[a]; ++i) {
+      const float di = first + static_cast<float>(i) * step - xr[a];
+      d[a][i] = di * di;
     }
-  });
-  const double half = 0.5 * (k - 1) * c;
-  lower.resize(n_anchors);
-  for (std::size_t i = 0; i < n_anchors; ++i) {
-    const auto& s = sums[i];
-    lower[i] = s[0] - (std::abs(s[1]) + std::abs(s[2]) + std::abs(s[3])) * half + s[4] * 3 * half * half - iso_;
   }
+  const float v = volumes_[p];
+  const float vx[3] = {v * xr[0], v * xr[1], v * xr[2]};
+  const float x0 = xr[0] - first;  // the particle in anchor units along x: anchors ix with |ix·step − x0| < reach
+  for (int iz = lo[2]; iz <= hi[2]; ++iz)
+    for (int iy = lo[1]; iy <= hi[1]; ++iy) {
+      const float uyz = d[1][iy] + d[2][iz];
+      if (uyz >= H2) continue;
+      const std::size_t row = static_cast<std::size_t>((iz * nb + iy) * nb);
+      // The anchors of this row within the support (widened by one: the test below decides).
+      const float reach = std::sqrt(H2 - uyz);
+      const int from = std::max(lo[0], static_cast<int>(std::floor((x0 - reach) * inverse_step))),
+                to = std::min(hi[0], static_cast<int>(std::ceil((x0 + reach) * inverse_step)));
+      for (int ix = from; ix <= to; ++ix) {
+        const float u = d[0][ix] + uyz;
+        if (u >= H2) continue;
+        const float t = std::min(u * inverse_table_step, last);
+        const auto j = static_cast<std::int32_t>(t);
+        const float w0 = table[j], dw = table[j + 1] - w0;
+        const float w = w0 + (t - static_cast<float>(j)) * dw;
+        const float slope = dw * inverse_table_step;  // ≤ 0
+        const std::size_t i = row + static_cast<std::size_t>(ix);
+        F[i] += v * w;
+        S[i] += v * slope;
+        M[0][i] += vx[0] * slope;
+        M[1][i] += vx[1] * slope;
+        M[2][i] += vx[2] * slope;
+      }
+    }
+}
+
+void InteriorBound::lower_bounds(const float* sums, std::vector<double>& lower) const {
+  const int k = brick_, nb = blocks_.block_size() / k;
+  const double c = blocks_.cube_size();
+  const std::size_t n_anchors = static_cast<std::size_t>(nb) * nb * nb;
+  const float* const F = sums;
+  const float* const S = F + n_anchors;
+  const float* const M[3] = {S + n_anchors, S + 2 * n_anchors, S + 3 * n_anchors};
+  const double half = 0.5 * (k - 1) * c, step = k * c;
+  lower.resize(n_anchors);
+  for (int iz = 0; iz < nb; ++iz)
+    for (int iy = 0; iy < nb; ++iy)
+      for (int ix = 0; ix < nb; ++ix) {
+        const auto i = static_cast<std::size_t>((iz * nb + iy) * nb + ix);
+        const double anchor[3] = {half + ix * step, half + iy * step, half + iz * step};
+        double g = 0;
+        for (int a = 0; a < 3; ++a) g += std::abs(2.0 * (anchor[a] * S[i] - M[a][i]));
+        lower[i] = F[i] - g * half + S[i] * 3.0 * half * half - iso_;
+      }
+}
+
+std::size_t InteriorBound::sums_size() const {
+  const int nb = blocks_.block_size() / brick_;
+  return 5 * static_cast<std::size_t>(nb) * nb * nb;
+}
+
+void InteriorBound::brick_bounds(const BlockCoord& block, std::vector<double>& lower) const {
+  std::vector<float> sums(sums_size(), 0.0f);
+  blocks_.for_each_source_particle(block, [&](std::uint32_t p) { add_particle(block, p, sums.data()); });
+  lower_bounds(sums.data(), lower);
+}
+
+std::vector<char> InteriorBound::prove_inside(const std::vector<BlockCoord>& targets, Context& ctx) const {
+  std::vector<char> inside(targets.size(), 0);
+  if (!usable_ || targets.empty()) return inside;
+  using Key = std::uint64_t;
+  std::map<std::int32_t, std::vector<std::uint32_t>> by_z;  // target slab z → target indices
+  for (std::uint32_t t = 0; t < targets.size(); ++t) by_z[targets[t][2]].push_back(t);
+  std::map<std::int32_t, std::vector<ParticleBlocks::BinRange>> bins_by_z;
+  for (const auto& bin : blocks_.bin_ranges())
+    if (by_z.count(bin.coord[2] - 1) || by_z.count(bin.coord[2]) || by_z.count(bin.coord[2] + 1))
+      bins_by_z[bin.coord[2]].push_back(bin);
+  std::unordered_map<Key, float*> live;  // target block → its sums, for three slabs at a time
+  std::vector<std::vector<float>> storage(targets.size());
+  auto open_slab = [&](std::int32_t z) {
+    auto it = by_z.find(z);
+    if (it == by_z.end()) return;
+    for (std::uint32_t t : it->second) {
+      storage[t].assign(sums_size(), 0.0f);
+      live.emplace(SparseGrid::key(targets[t]), storage[t].data());
+    }
+  };
+  auto close_slab = [&](std::int32_t z) {
+    auto it = by_z.find(z);
+    if (it == by_z.end()) return;
+    std::vector<double> lower;
+    for (std::uint32_t t : it->second) {
+      lower_bounds(storage[t].data(), lower);
+      inside[t] = std::all_of(lower.begin(), lower.end(), [](double l) { return l > kMargin; });
+      live.erase(SparseGrid::key(targets[t]));
+      std::vector<float>().swap(storage[t]);
+    }
+  };
+  const int B = blocks_.block_size();
+  const double c = blocks_.cube_size(), H = blocks_.support();
+  const std::int32_t z_first = by_z.begin()->first - 1, z_last = by_z.rbegin()->first + 1;
+  open_slab(z_first - 1);
+  open_slab(z_first);
+  for (std::int32_t z = z_first; z <= z_last; ++z) {
+    open_slab(z + 1);
+    // Bins of slab z write the sums of blocks z − 1 … z + 1; bins three apart in x and y never
+    // write the same block, so each of the nine colours runs in parallel without atomics.
+    auto it = bins_by_z.find(z);
+    if (it != bins_by_z.end())
+      for (int colour = 0; colour < 9; ++colour) {
+        std::vector<const ParticleBlocks::BinRange*> mine;
+        for (const auto& bin : it->second)
+          if (((bin.coord[0] % 3 + 3) % 3) * 3 + (bin.coord[1] % 3 + 3) % 3 == colour) mine.push_back(&bin);
+        surfrec::detail::parallel_for(
+            static_cast<std::int64_t>(mine.size()), ctx, [] { return 0; },
+            [&](int&, std::int64_t b) {
+              const ParticleBlocks::BinRange& bin = *mine[static_cast<std::size_t>(b)];
+              float* slots[27];
+              bool any = false;
+              for (int d = 0; d < 27; ++d) {
+                auto slot = live.find(SparseGrid::key(
+                    {bin.coord[0] + d % 3 - 1, bin.coord[1] + (d / 3) % 3 - 1, bin.coord[2] + d / 9 - 1}));
+                slots[d] = slot == live.end() ? nullptr : slot->second;
+                any = any || slots[d];
+              }
+              if (!any) return;
+              // Per axis, the neighbour blocks a particle reaches: the lower one if it is within H
+              // of the bin's first lattice point, the upper one if within H of the next bin's.
+              double lo[3], hi[3];
+              for (int a = 0; a < 3; ++a) {
+                lo[a] = static_cast<double>(bin.coord[a]) * B * c + H;
+                hi[a] = (static_cast<double>(bin.coord[a]) + 1) * B * c - H;
+              }
+              const auto& x = blocks_.sorted_positions();
+              for (std::uint32_t p = bin.first; p < bin.last; ++p) {
+                int from[3], to[3];
+                for (int a = 0; a < 3; ++a) {
+                  from[a] = x[p][a] < lo[a] ? -1 : 0;
+                  to[a] = x[p][a] > hi[a] ? 1 : 0;
+                }
+                for (int dz = from[2]; dz <= to[2]; ++dz)
+                  for (int dy = from[1]; dy <= to[1]; ++dy)
+                    for (int dx = from[0]; dx <= to[0]; ++dx)
+                      if (float* sums = slots[(dz + 1) * 9 + (dy + 1) * 3 + dx + 1])
+                        add_particle({bin.coord[0] + dx, bin.coord[1] + dy, bin.coord[2] + dz}, p, sums);
+              }
+            },
+            1);
+      }
+    close_slab(z - 1);
+  }
+  close_slab(z_last);
+  return inside;
 }
 
 double InteriorBound::brick_lower_bound(const BlockCoord& block, int bx, int by, int bz) const {

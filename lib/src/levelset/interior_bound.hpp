@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "particle_blocks.hpp"
+#include "surfrec/core/context.hpp"
 #include "surfrec/kernels/kernel.hpp"
 #include "surfrec/levelset/field.hpp"
 
@@ -41,6 +42,10 @@ class InteriorBound {
   int brick_size() const { return brick_; }
   /// What is provable about `block`.
   Field::Sign classify(const BlockCoord& block) const;
+  /// For each of `targets`, whether every brick is proven inside. The same bound as classify(),
+  /// with the sums accumulated bin by bin (each particle visited once per block it reaches, z-slab
+  /// by z-slab, three slabs of sums alive) instead of block by block.
+  std::vector<char> prove_inside(const std::vector<BlockCoord>& targets, Context& ctx) const;
   /// The lower bound of Φ over brick (bx, by, bz) (brick indices within `block`), for tests.
   double brick_lower_bound(const BlockCoord& block, int bx, int by, int bz) const;
   /// The upper bound of Φ over `block`, for tests.
@@ -59,6 +64,9 @@ class InteriorBound {
   };
   bool all_bricks_inside(const BlockCoord& block) const;
   void brick_bounds(const BlockCoord& block, std::vector<double>& lower) const;
+  void add_particle(const BlockCoord& block, std::uint32_t p, float* sums) const;
+  void lower_bounds(const float* sums, std::vector<double>& lower) const;
+  std::size_t sums_size() const;
 
   const ParticleBlocks& blocks_;
   const std::vector<float>& volumes_;

@@ -76,6 +76,17 @@ class ParticleBlocks {
         if (reaches(range, s)) f(s);
     }
   }
+  /// One occupied bin: its block and its sorted particles [first, last).
+  struct BinRange {
+    BlockCoord coord;
+    std::uint32_t first, last;
+  };
+  std::vector<BinRange> bin_ranges() const {
+    std::vector<BinRange> out;
+    out.reserve(bins_.size());
+    for (const auto& [key, bin] : bins_) out.push_back({SparseGrid::coord_from_key(key), bin.first, bin.last});
+    return out;
+  }
   /// Fine cells per block edge (m).
   int fine_cells() const { return fine_; }
   /// Particle ranges of the bins: number of occupied bins.

@@ -162,11 +162,20 @@ class SphField final : public Field {
     if (!bound.usable()) return;
     const auto& candidates = blocks_.candidates();
     const std::vector<std::uint32_t> worth = blocks_worth_proving();
-    ctx.begin_stage("classification", worth.size());
+    // Inside: blocks with all 27 bins occupied, proved together bin by bin; outside: the others,
+    // one by one (a single pass over their particles each).
+    std::vector<std::uint32_t> surrounded, fringe;
+    for (std::uint32_t b : worth) (blocks_.surrounded(candidates[b]) ? surrounded : fringe).push_back(b);
+    std::vector<BlockCoord> targets;
+    for (std::uint32_t b : surrounded) targets.push_back(candidates[b]);
+    ctx.begin_stage("classification", 0);
+    const std::vector<char> inside = bound.prove_inside(targets, ctx);
+    for (std::size_t t = 0; t < surrounded.size(); ++t)
+      if (inside[t]) signs_[surrounded[t]] = Sign::inside;
     surfrec::detail::parallel_for(
-        static_cast<std::int64_t>(worth.size()), ctx, [] { return 0; },
+        static_cast<std::int64_t>(fringe.size()), ctx, [] { return 0; },
         [&](int&, std::int64_t k) {
-          const std::uint32_t b = worth[static_cast<std::size_t>(k)];
+          const std::uint32_t b = fringe[static_cast<std::size_t>(k)];
           signs_[b] = bound.classify(candidates[b]);
         });
     for (Sign s : signs_) {
