@@ -1,4 +1,5 @@
 // `surfrec frame`: reconstruct one frame, write the mesh and a sidecar JSON, print the metrics.
+#include <algorithm>
 #include <omp.h>
 
 #include <cstdio>
@@ -58,7 +59,13 @@ int run_frame(const FrameOptions& o) {
   const auto& s = result.stats;
   std::printf("input       %s\n", io::display(input).c_str());
   std::printf("particles   %zu\nvertices    %zu\ntriangles   %zu\n", s.particles, s.vertices, s.triangles);
-  std::printf("peak RAM    %s\n", megabytes(s.peak_rss_bytes).c_str());
+  std::printf("peak RAM    %s (working set %s)\n", megabytes(s.peak_rss_bytes).c_str(),
+              megabytes(s.working_peak_bytes).c_str());
+  if (s.field_blocks > 0)
+    std::printf("blocks      %zu reached, %zu proven inside, %zu proven outside, %zu evaluated (%.0f %% skipped)\n",
+                s.field_blocks, s.proven_inside_blocks, s.proven_outside_blocks, s.grid_blocks,
+                100.0 * static_cast<double>(s.field_blocks - std::min(s.grid_blocks, s.field_blocks)) /
+                    static_cast<double>(s.field_blocks));
   std::printf("time        %.3f s on %d threads (", result.seconds, omp_get_max_threads());
   for (std::size_t i = 0; i < s.stages.size(); ++i)
     std::printf("%s%s %.3f", i ? ", " : "", s.stages[i].name.c_str(), s.stages[i].seconds);

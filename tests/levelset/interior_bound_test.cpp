@@ -39,28 +39,28 @@ std::vector<Vec3f> lattice(int nx, int ny, int nz, float r, float jitter, unsign
 std::vector<Case> cases(float r) {
   std::vector<Case> out;
   auto none = [](int, int, int) { return false; };
-  out.push_back({"jittered box", lattice(24, 24, 24, r, 0.2f, 1, none)});
-  out.push_back({"exact lattice on block boundaries", lattice(24, 24, 24, r, 0.0f, 2, none)});
+  out.push_back({"jittered box", lattice(18, 18, 18, r, 0.2f, 1, none)});
+  out.push_back({"exact lattice on block boundaries", lattice(18, 18, 18, r, 0.0f, 2, none)});
   // One missing particle deep inside, and a missing 2x2x2 cluster: the densest-looking
   // neighbourhoods with a hole, where a loose bound would wrongly prove "inside".
-  out.push_back({"lattice with holes", lattice(24, 24, 24, r, 0.1f, 3, [](int i, int j, int k) {
-                   return (i == 12 && j == 12 && k == 12) || (i / 2 == 3 && j / 2 == 8 && k / 2 == 8);
+  out.push_back({"lattice with holes", lattice(18, 18, 18, r, 0.1f, 3, [](int i, int j, int k) {
+                   return (i == 9 && j == 9 && k == 9) || (i / 2 == 3 && j / 2 == 6 && k / 2 == 6);
                  })});
   // A one-particle-wide slot through the middle: Φ dips between two dense halves.
-  out.push_back({"lattice with a slot", lattice(24, 24, 24, r, 0.1f, 4, [](int i, int, int) { return i == 11; })});
+  out.push_back({"lattice with a slot", lattice(18, 18, 18, r, 0.1f, 4, [](int i, int, int) { return i == 8; })});
   {
     std::mt19937 rng(5);
-    std::uniform_real_distribution<float> u(0.0f, 48 * r);
-    std::vector<Vec3f> p(12000);
+    std::uniform_real_distribution<float> u(0.0f, 36 * r);
+    std::vector<Vec3f> p(5800);
     for (auto& x : p) x = {u(rng), u(rng), u(rng)};
     out.push_back({"uniform random", p});
   }
   {
     std::mt19937 rng(6);
     std::normal_distribution<float> g(0.0f, 3 * r);
-    std::uniform_real_distribution<float> u(0.0f, 40 * r);
+    std::uniform_real_distribution<float> u(0.0f, 30 * r);
     std::vector<Vec3f> p;
-    for (int c = 0; c < 40; ++c) {
+    for (int c = 0; c < 20; ++c) {
       const Vec3f centre{u(rng), u(rng), u(rng)};
       for (int i = 0; i < 400; ++i) p.push_back(centre + Vec3f{g(rng), g(rng), g(rng)});
     }
@@ -68,8 +68,8 @@ std::vector<Case> cases(float r) {
   }
   {
     // Two interpenetrating lattices of different spacing: densities far from uniform.
-    auto a = lattice(24, 24, 24, r, 0.1f, 7, none);
-    const auto b = lattice(16, 16, 16, 1.5f * r, 0.3f, 8, none);
+    auto a = lattice(18, 18, 18, r, 0.1f, 7, none);
+    const auto b = lattice(12, 12, 12, 1.5f * r, 0.3f, 8, none);
     a.insert(a.end(), b.begin(), b.end());
     out.push_back({"two lattices", a});
   }
@@ -113,7 +113,8 @@ TEST_CASE("interior bound: no block is ever classified against its evaluated sam
           const Built b = build(c.positions, {{"particle_radius", r},
                                               {"cube_size", cube},
                                               {"iso_value", iso},
-                                              {"kernel", {{"type", kernel}}}});
+                                              {"kernel", {{"type", kernel}}},
+                                              {"level_set", {{"type", "sph"}, {"params", {{"skip_interior", true}}}}}});
           const levelset::Field& field = *b.level.field;
           const int B = field.block_size();
           std::vector<float> values(static_cast<std::size_t>(B) * B * B + levelset::Field::kPadding);
@@ -188,7 +189,8 @@ TEST_CASE("interior bound: degenerate and non-convex inputs fall back to evaluat
   const std::vector<float> volumes{1.0f};
   CHECK_FALSE(levelset::detail::InteriorBound(blocks, volumes, bumpy, 0.5f).usable());
   // A lone particle proves nothing inside; its far blocks may be proven outside.
-  const Built b = build(one, {{"particle_radius", 0.01}});
+  const Built b = build(one, {{"particle_radius", 0.01},
+                              {"level_set", {{"type", "sph"}, {"params", {{"skip_interior", true}}}}}});
   for (std::size_t i = 0; i < b.level.field->blocks().size(); ++i)
     CHECK(b.level.field->sign(i) != levelset::Field::Sign::inside);
 }

@@ -134,7 +134,7 @@ TEST_CASE("streamed reconstruction: the same mesh with blocks proven inside skip
   }
   for (const Case& k : cases) {
     CAPTURE(k.name);
-    const auto fast = reconstruct_particles(k.particles, k.r, k.c, json::object());
+    const auto fast = reconstruct_particles(k.particles, k.r, k.c, {{"skip_interior", true}});
     const auto full = reconstruct_particles(k.particles, k.r, k.c, {{"skip_interior", false}});
     const auto reference = reconstruct_particles(k.particles, k.r, k.c, {{"skip_interior", false}, {"densities", "neighbor_search"}});
     MESSAGE(k.name << ": " << fast.mesh.vertex_count() << " vertices; " << fast.stats.proven_inside_blocks << " of "

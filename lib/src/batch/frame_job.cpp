@@ -125,6 +125,10 @@ json metrics_json(const FrameResult& r) {
           {"seconds", r.seconds},
           {"grid_blocks", s.grid_blocks},
           {"grid_bytes", s.grid_bytes},
+          {"field_blocks", s.field_blocks},
+          {"proven_inside_blocks", s.proven_inside_blocks},
+          {"proven_outside_blocks", s.proven_outside_blocks},
+          {"surface_cell_blocks", s.surface_cell_blocks},
           {"stages", stages},
           {"stage_details", details},
           {"warnings", s.warnings}};

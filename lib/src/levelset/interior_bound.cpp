@@ -8,6 +8,10 @@
 
 #include "../core/parallel.hpp"
 
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 namespace surfrec::levelset::detail {
 
 namespace {
@@ -52,7 +56,11 @@ InteriorBound::InteriorBound(const ParticleBlocks& blocks, const std::vector<flo
       table_{kernel.samples(), kernel.inverse_step(), kernel.size(), static_cast<double>(kernel.support_squared())},
       iso_(iso),
       brick_(brick_size_for(blocks.block_size(), blocks.cube_size(), blocks.support())),
-      usable_(table_is_convex(kernel) && brick_ >= 2) {}
+      usable_(table_is_convex(kernel) && brick_ >= 2) {
+#ifdef SURFREC_BOUND_SSE
+  use_sse_ = __builtin_cpu_supports("avx2");
+#endif
+}
 
 // Coordinates relative to the block's first lattice point (small numbers: no cancellation in G).
 // Anchor i (brick centre) is at a_i = (k·i + (k − 1)/2)·c on each axis. Per anchor the sums
@@ -88,6 +96,12 @@ void InteriorBound::add_particle(const BlockCoord& block, std::uint32_t p, float
   }
   const float v = volumes_[p];
   const float vx[3] = {v * xr[0], v * xr[1], v * xr[2]};
+#ifdef SURFREC_BOUND_SSE
+  if (nb == 4 && use_sse_) {  // blocks of 8 points, bricks of 2: rows of four anchors, four lanes
+    add_rows_sse(d, lo, hi, v, vx, sums);
+    return;
+  }
+#endif
   const float x0 = xr[0] - first;  // the particle in anchor units along x: anchors ix with |ix·step − x0| < reach
   for (int iz = lo[2]; iz <= hi[2]; ++iz)
     for (int iy = lo[1]; iy <= hi[1]; ++iy) {
@@ -115,6 +129,48 @@ void InteriorBound::add_particle(const BlockCoord& block, std::uint32_t p, float
       }
     }
 }
+
+#ifdef SURFREC_BOUND_SSE
+// add_particle's rows for nb = 4 with 128-bit AVX2 (gathers from the table): the same float
+// operations per anchor as the scalar loop, anchors outside the support masked to 0.
+__attribute__((target("avx2"))) void InteriorBound::add_rows_sse(const float (*d)[32], const int* lo, const int* hi,
+                                                                 float v, const float* vx, float* sums) const {
+  constexpr std::size_t n_anchors = 64;
+  float* const F = sums;
+  float* const S = F + n_anchors;
+  float* const M0 = S + n_anchors;
+  float* const M1 = M0 + n_anchors;
+  float* const M2 = M1 + n_anchors;
+  const auto H2 = static_cast<float>(table_.support_squared);
+  const auto inverse_table_step = static_cast<float>(table_.inverse_step);
+  const float last = std::nextafter(static_cast<float>(table_.size - 1), 0.0f);
+  // Lanes outside [lo[0], hi[0]] get u = H² (masked).
+  alignas(16) float dx[4];
+  for (int i = 0; i < 4; ++i) dx[i] = (i >= lo[0] && i <= hi[0]) ? d[0][i] : H2;
+  const __m128 dxv = _mm_load_ps(dx), h2 = _mm_set1_ps(H2), inv = _mm_set1_ps(inverse_table_step),
+               lastv = _mm_set1_ps(last), vv = _mm_set1_ps(v), vx0 = _mm_set1_ps(vx[0]), vx1 = _mm_set1_ps(vx[1]),
+               vx2 = _mm_set1_ps(vx[2]);
+  for (int iz = lo[2]; iz <= hi[2]; ++iz)
+    for (int iy = lo[1]; iy <= hi[1]; ++iy) {
+      const float uyz = d[1][iy] + d[2][iz];
+      if (uyz >= H2) continue;
+      const std::size_t row = static_cast<std::size_t>((iz * 4 + iy) * 4);
+      const __m128 u = _mm_add_ps(dxv, _mm_set1_ps(uyz));
+      const __m128 mask = _mm_cmplt_ps(u, h2);
+      const __m128 t = _mm_min_ps(_mm_mul_ps(u, inv), lastv);
+      const __m128i j = _mm_cvttps_epi32(t);
+      const __m128 w0 = _mm_i32gather_ps(table_.samples, j, 4), w1 = _mm_i32gather_ps(table_.samples + 1, j, 4);
+      const __m128 dw = _mm_sub_ps(w1, w0);
+      const __m128 w = _mm_and_ps(_mm_add_ps(w0, _mm_mul_ps(_mm_sub_ps(t, _mm_cvtepi32_ps(j)), dw)), mask);
+      const __m128 slope = _mm_and_ps(_mm_mul_ps(dw, inv), mask);
+      _mm_storeu_ps(F + row, _mm_add_ps(_mm_loadu_ps(F + row), _mm_mul_ps(vv, w)));
+      _mm_storeu_ps(S + row, _mm_add_ps(_mm_loadu_ps(S + row), _mm_mul_ps(vv, slope)));
+      _mm_storeu_ps(M0 + row, _mm_add_ps(_mm_loadu_ps(M0 + row), _mm_mul_ps(vx0, slope)));
+      _mm_storeu_ps(M1 + row, _mm_add_ps(_mm_loadu_ps(M1 + row), _mm_mul_ps(vx1, slope)));
+      _mm_storeu_ps(M2 + row, _mm_add_ps(_mm_loadu_ps(M2 + row), _mm_mul_ps(vx2, slope)));
+    }
+}
+#endif
 
 void InteriorBound::lower_bounds(const float* sums, std::vector<double>& lower) const {
   const int k = brick_, nb = blocks_.block_size() / k;

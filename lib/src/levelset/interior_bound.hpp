@@ -28,6 +28,10 @@
 #include "surfrec/kernels/kernel.hpp"
 #include "surfrec/levelset/field.hpp"
 
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
+#define SURFREC_BOUND_SSE 1
+#endif
+
 namespace surfrec::levelset::detail {
 
 class InteriorBound {
@@ -67,6 +71,10 @@ class InteriorBound {
   void add_particle(const BlockCoord& block, std::uint32_t p, float* sums) const;
   void lower_bounds(const float* sums, std::vector<double>& lower) const;
   std::size_t sums_size() const;
+#ifdef SURFREC_BOUND_SSE
+  void add_rows_sse(const float (*d)[32], const int* lo, const int* hi, float v, const float* vx, float* sums) const;
+  bool use_sse_ = false;
+#endif
 
   const ParticleBlocks& blocks_;
   const std::vector<float>& volumes_;
