@@ -303,11 +303,11 @@ std::unique_ptr<levelset::LevelSet> make_sph_level_set(config::ParamReader& read
   const bool simd = reader.boolean("simd", true,
                                    "splat eight grid points at a time with AVX2 where the processor has it; the "
                                    "values are the same bit for bit either way");
-  const bool skip = reader.boolean("skip_interior", false,
+  const bool skip = reader.boolean("skip_interior", true,
                                    "classify blocks deep inside (or outside) the fluid by a proven bound on Φ "
                                    "instead of evaluating their samples; the mesh is the same bit for bit either way. "
-                                   "Off by default: at the usual cube sizes the proof costs about what it saves "
-                                   "(docs/benchmarks.md)");
+                                   "Saves 15-20 % of peak memory on deep fluids; the proof costs about the splat it "
+                                   "saves (docs/benchmarks.md)");
   const std::string densities = reader.choice(
       "densities", "blocks", {"blocks", "neighbor_search"},
       "how particle densities are found: over the level set's own sorted fine cells (no neighbour lists), or "
