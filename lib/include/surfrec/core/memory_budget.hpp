@@ -48,7 +48,9 @@ class MemoryBudget {
   MemoryBudget& operator=(const MemoryBudget&) = delete;
 
   /// \brief Reserves `bytes` for `what` (e.g. "the particle densities").
-  /// \param hint what the user can change, e.g. "use a larger cube_size or raise memory_budget_mb"
+  /// \param bytes the size about to be allocated
+  /// \param what  what it is for, named in the message
+  /// \param hint  what the user can change, e.g. "use a larger cube_size or raise memory_budget_mb"
   /// \throw InvalidInput if the reserved total would exceed the limit.
   Reservation reserve(std::uint64_t bytes, std::string_view what, std::string_view hint);
   /// \brief Throws like reserve() if `bytes` more would not fit, without reserving them.

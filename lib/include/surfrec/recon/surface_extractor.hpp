@@ -31,6 +31,8 @@ class SurfaceExtractor {
  public:
   virtual ~SurfaceExtractor() = default;
   virtual std::string name() const = 0;
+  /// \param field  the level set, asked for the samples of the blocks near the surface
+  /// \param ctx    progress ("extraction") and cancellation
   /// \param budget if given, the sample window and the mesh are reserved in it
   /// \param stats  if given, filled in
   /// \throw InvalidInput if the budget is exceeded; Cancelled if ctx is cancelled.
