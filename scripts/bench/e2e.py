@@ -43,10 +43,12 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_common import kill_on_timeout  # noqa: E402
 
 try:
     import numpy as np
@@ -228,14 +230,7 @@ def run_measured(cmd, timeout):
                              stderr=err, stdin=subprocess.DEVNULL, start_new_session=True)
         # A blocking wait (not Popen.wait(timeout=...), which polls in steps of up to 50 ms and
         # would round every wall time up); a timer kills the process group on a timeout.
-        expired = threading.Event()
-
-        def kill():
-            expired.set()
-            os.killpg(p.pid, 9)
-
-        timer = threading.Timer(timeout, kill)
-        timer.start()
+        timer, expired = kill_on_timeout(p, timeout)
         p.wait()
         timer.cancel()
         timed_out = expired.is_set()

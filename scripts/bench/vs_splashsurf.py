@@ -57,10 +57,12 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_common import kill_on_timeout  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 L, T = 2.0, 0.6  # smoothing length (in r) and iso value of every case
@@ -195,14 +197,7 @@ def run_measured(cmd, timeout):
         busy0, t0 = host_busy_seconds(), time.perf_counter()
         p = subprocess.Popen([TIME, "-o", tf.name, "-f", "%M"] + cmd, stdout=out, stderr=err,
                              stdin=subprocess.DEVNULL, start_new_session=True)
-        expired = threading.Event()
-
-        def kill():
-            expired.set()
-            os.killpg(p.pid, 9)
-
-        timer = threading.Timer(timeout, kill)
-        timer.start()
+        timer, expired = kill_on_timeout(p, timeout)
         # Blocking wait (no polling steps that would round the wall time up). The rusage of
         # /usr/bin/time includes its waited-for child, the tool: CPU time in microseconds (its -f %U
         # %S print 10 ms steps). Its ru_maxrss is not used (inherited from this process).
