@@ -52,6 +52,14 @@ fs::path make_equal_frames(const std::string& name, int n, float R) {
 constexpr std::uint64_t MB = std::uint64_t{1} << 20;
 }  // namespace
 
+// How a frame that runs alone is measured here: its RSS high-water mark where the system can
+// reset it (Linux), else its accounted working set.
+static batch::PeakKind alone_kind() {
+  static const bool resettable = platform::reset_peak_rss();
+  return resettable ? batch::PeakKind::rss : batch::PeakKind::accounted;
+}
+static std::string alone_kind_name() { return alone_kind() == batch::PeakKind::rss ? "rss" : "accounted"; }
+
 TEST_CASE("frame sequences: pattern detection, numeric order, gaps, other patterns, explicit pattern") {
   const fs::path dir = test::scratch_dir("frame_patterns");
   for (int f : {1, 2, 3, 10, 11, 20}) std::ofstream(dir / ("ParticleData_Fluid_" + std::to_string(f) + ".bgeo")) << "x";
@@ -272,7 +280,7 @@ TEST_CASE("batch plan: a memory limit that fits one frame runs them one at a tim
   // Each frame's own MemoryBudget is its share of the limit (the first one had all of it).
   CHECK(sidecar_budget_mb(results[0]) == doctest::Approx(64.0 * 1024));
   for (std::size_t i = 1; i < results.size(); ++i) CHECK(sidecar_budget_mb(results[i]) == doctest::Approx(16.0 * 1024));
-  CHECK(results[0].peak_kind == batch::PeakKind::rss);
+  CHECK(results[0].peak_kind == alone_kind());
   for (std::size_t i = 1; i < results.size(); ++i) CHECK(results[i].peak_kind == batch::PeakKind::accounted);
 
   // memory_budget_mb set in the configuration is the user's, whatever the plan. (It also keeps the
@@ -303,7 +311,7 @@ TEST_CASE("batch plan: a memory limit that fits one frame runs them one at a tim
   for (const auto& r : results) {
     CAPTURE(r.message);
     REQUIRE(r.status == batch::FrameResult::Status::done);
-    CHECK(r.peak_kind == batch::PeakKind::rss);  // one at a time: each measured exactly
+    CHECK(r.peak_kind == alone_kind());  // one at a time: each measured exactly
   }
 
   // Without memory_budget_mb in the configuration, a frame that runs alone gets the whole limit.
@@ -317,6 +325,10 @@ TEST_CASE("batch plan: a memory limit that fits one frame runs them one at a tim
 }
 
 TEST_CASE("batch: each frame reports its own peak, not the process's running maximum") {
+  if (!platform::reset_peak_rss()) {
+    MESSAGE("this system cannot reset the RSS high-water mark: frames report their accounted peak");
+    return;
+  }
   // A large frame first, then small ones, one at a time (threads = 1): the old `peak RAM`, the
   // process's running maximum (stats.peak_rss_bytes), stays at the large frame's peak for every
   // later frame; each frame's own peak (peak_bytes, PeakKind::rss) does not.
@@ -340,7 +352,7 @@ TEST_CASE("batch: each frame reports its own peak, not the process's running max
   for (const auto& r : results) {
     CAPTURE(r.number);
     REQUIRE(r.status == batch::FrameResult::Status::done);
-    CHECK(r.peak_kind == batch::PeakKind::rss);
+    CHECK(r.peak_kind == alone_kind());
     CHECK(r.peak_bytes > 0);
     CHECK(r.stats.peak_rss_bytes >= r.peak_bytes);      // the process's peak covers each frame's
     CHECK(plan.process_peak_rss_bytes >= r.peak_bytes);  // and so does the batch's
@@ -383,7 +395,7 @@ TEST_CASE("batch: ten equal frames have equal own peaks, one at a time and concu
     CHECK(plan.concurrent_frames == 1);
     for (const auto& r : results) {
       REQUIRE(r.status == batch::FrameResult::Status::done);
-      CHECK(r.peak_kind == batch::PeakKind::rss);
+      CHECK(r.peak_kind == alone_kind());
     }
     check_equal(results, 0, 1.5);
   }
@@ -395,7 +407,7 @@ TEST_CASE("batch: ten equal frames have equal own peaks, one at a time and concu
     batch::BatchPlan plan;
     const auto results = batch::run_batch(io::find_frames(dir), small_config(), options, ctx, {}, &plan);
     CHECK(plan.concurrent_frames == 2);
-    CHECK(results[0].peak_kind == batch::PeakKind::rss);
+    CHECK(results[0].peak_kind == alone_kind());
     for (std::size_t i = 1; i < results.size(); ++i) {
       REQUIRE(results[i].status == batch::FrameResult::Status::done);
       CHECK(results[i].peak_kind == batch::PeakKind::accounted);
@@ -418,14 +430,14 @@ TEST_CASE("batch: the sidecars, the summary JSON and CSV carry each frame's own 
     std::ifstream in(batch::sidecar_path_for(results[1].mesh));
     const json metrics = json::parse(in).at("metrics");
     CHECK(metrics.at("peak_bytes") == results[1].peak_bytes);
-    CHECK(metrics.at("peak_kind") == "rss");
+    CHECK(metrics.at("peak_kind") == alone_kind_name());
     CHECK(metrics.at("accounted_peak_bytes") == results[1].accounted_bytes);
     CHECK(metrics.at("working_peak_bytes") == results[1].stats.working_peak_bytes);
     CHECK(metrics.contains("peak_rss_bytes"));
   }
   const batch::FrameResult back = batch::read_sidecar(batch::sidecar_path_for(results[1].mesh));
   CHECK(back.peak_bytes == results[1].peak_bytes);
-  CHECK(back.peak_kind == batch::PeakKind::rss);
+  CHECK(back.peak_kind == alone_kind());
   CHECK(back.accounted_bytes == results[1].accounted_bytes);
 
   json extra = {{"plan", batch::plan_json(plan)}, {"process_peak_rss_bytes", plan.process_peak_rss_bytes}};
@@ -435,7 +447,7 @@ TEST_CASE("batch: the sidecars, the summary JSON and CSV carry each frame's own 
   REQUIRE(summary.at("frames").size() == 3);
   for (const auto& row : summary.at("frames")) {
     CHECK(row.at("peak_bytes").get<std::uint64_t>() > 0);
-    CHECK(row.at("peak_kind") == "rss");
+    CHECK(row.at("peak_kind") == alone_kind_name());
   }
   for (const char* key : {"threads", "concurrent_frames", "threads_per_frame", "memory_limit_bytes",
                           "frame_estimate_bytes", "estimate_source", "frame_budget_bytes"}) {
@@ -455,7 +467,7 @@ TEST_CASE("batch: the sidecars, the summary JSON and CSV carry each frame's own 
   for (std::string cell; std::getline(cells_in, cell, ',');) cells.push_back(cell);
   REQUIRE(cells.size() >= 9);
   CHECK(cells[6] == std::to_string(results[0].peak_bytes));
-  CHECK(cells[7] == "rss");
+  CHECK(cells[7] == alone_kind_name());
   CHECK(cells[8] == std::to_string(results[0].stats.working_peak_bytes));
 
   // A sidecar from before per-frame peaks: its process peak, marked as such, when the frame is skipped.
@@ -474,5 +486,5 @@ TEST_CASE("batch: the sidecars, the summary JSON and CSV carry each frame's own 
   CHECK(results[2].status == batch::FrameResult::Status::skipped);
   CHECK(results[2].peak_kind == batch::PeakKind::process);
   CHECK(results[2].peak_bytes == 123 * MB);
-  CHECK(results[1].peak_kind == batch::PeakKind::rss);
+  CHECK(results[1].peak_kind == alone_kind());
 }
