@@ -1,7 +1,7 @@
 #include "particle_blocks.hpp"
 
 #include <algorithm>
-#if defined(__GLIBCXX__) && defined(_OPENMP)
+#if defined(__GLIBCXX__) && defined(_OPENMP) && !defined(__clang__)
 #include <parallel/algorithm>
 #endif
 #include <string>
@@ -44,7 +44,7 @@ std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed_by_block(std::span<co
   if (out_of_range)
     throw InvalidInput("particle coordinates are too far from the origin for cube size " + std::to_string(cube_size) +
                        " (more than " + std::to_string(limit) + " cubes); increase cube_size");
-#if defined(__GLIBCXX__) && defined(_OPENMP)
+#if defined(__GLIBCXX__) && defined(_OPENMP) && !defined(__clang__)
   __gnu_parallel::sort(keyed.begin(), keyed.end());  // libstdc++'s parallel mode: the threads of the frame
 #else
   std::sort(keyed.begin(), keyed.end());
