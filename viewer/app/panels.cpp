@@ -246,7 +246,8 @@ void draw_parameters(ViewerUi& ui) {
   number_field(config, "smoothing_length", "smoothing length", "l in multiples of r: h = l*r, kernel support 2h");
   number_field(config, "cube_size", "cube size", "grid spacing in multiples of r");
   number_field(config, "iso_value", "iso value", "c of the level set, in (0, 1)");
-  number_field(config, "memory_budget_mb", "memory budget MB", "largest level-set grid allowed, in MB");
+  number_field(config, "memory_budget_mb", "memory budget MB",
+               "largest working set of a frame, in MB (0: 80 % of the machine's memory)");
 
   for (const auto slot : all_component_slots) {
     ImGui::PushID(slot_key(slot));

@@ -157,7 +157,8 @@ std::shared_ptr<ReconstructionResult> ReconstructionJob::run(const Reconstructio
   } catch (const std::bad_alloc&) {
     result->status = ReconstructionResult::Status::failed;
     result->error = "out of memory while reconstructing " + where +
-                    "; use a larger cube_size or a smaller memory_budget_mb";
+                    "; use a larger cube_size, or a memory_budget_mb below the free memory so that such a frame stops "
+                    "before allocating";
   } catch (const std::exception& e) {
     result->status = ReconstructionResult::Status::failed;
     result->error = where + ": " + e.what();
