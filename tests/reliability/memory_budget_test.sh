@@ -8,6 +8,10 @@ set -uo pipefail
 surfrec=$1; work=$2
 source "$(dirname "$0")/fault_common.sh"
 command -v prlimit > /dev/null || skip "prlimit (util-linux) is not installed"
+# Sanitizer runtimes reserve terabytes of shadow address space: an address-space limit cannot apply.
+if grep -qa -e __asan_init -e __tsan_init -e __msan_init "$surfrec"; then
+  skip "$surfrec is a sanitizer build (its shadow memory needs more address space than any limit)"
+fi
 rm -rf "$work"; mkdir -p "$work"
 frame=$work/pool.xyz
 # Jittered lattice, spacing 2r with r = 0.01: raw little-endian float32 triples.
