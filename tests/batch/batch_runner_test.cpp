@@ -329,6 +329,17 @@ TEST_CASE("batch: each frame reports its own peak, not the process's running max
     MESSAGE("this system cannot reset the RSS high-water mark: frames report their accounted peak");
     return;
   }
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  // The sanitizer's quarantine keeps freed memory resident: a small frame after a large one then
+  // touches the large one's pages again, so RSS says nothing of the frame itself.
+  MESSAGE("sanitizer build: resident memory is the sanitizer's, not the frames'");
+  return;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+  MESSAGE("sanitizer build: resident memory is the sanitizer's, not the frames'");
+  return;
+#endif
+#endif
   // A large frame first, then small ones, one at a time (threads = 1): the old `peak RAM`, the
   // process's running maximum (stats.peak_rss_bytes), stays at the large frame's peak for every
   // later frame; each frame's own peak (peak_bytes, PeakKind::rss) does not.
