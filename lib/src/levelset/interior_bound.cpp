@@ -321,17 +321,8 @@ double InteriorBound::block_upper_bound(const BlockCoord& block) const {
   return sum - iso_;
 }
 
-bool InteriorBound::all_bricks_inside(const BlockCoord& block) const {
-  std::vector<double> lower;
-  brick_bounds(block, lower);
-  return std::all_of(lower.begin(), lower.end(), [](double l) { return l > kMargin; });
-}
-
-Field::Sign InteriorBound::classify(const BlockCoord& block) const {
-  if (!usable_) return Field::Sign::unknown;
-  // Blocks next to an empty bin are near the surface: not worth a proof attempt.
-  if (blocks_.surrounded(block)) return all_bricks_inside(block) ? Field::Sign::inside : Field::Sign::unknown;
-  return block_upper_bound(block) < -kMargin ? Field::Sign::outside : Field::Sign::unknown;
+bool InteriorBound::proven_outside(const BlockCoord& block) const {
+  return usable_ && block_upper_bound(block) < -kMargin;
 }
 
 }  // namespace surfrec::levelset::detail

@@ -36,17 +36,17 @@ namespace surfrec::levelset::detail {
 
 class InteriorBound {
  public:
-  /// `volumes` per sorted particle of `blocks`; `iso` is c. usable() is false (and classify()
-  /// answers unknown) if the table is not convex, non-negative and zero at the support.
+  /// `volumes` per sorted particle of `blocks`; `iso` is c. usable() is false (and nothing is
+  /// proven) if the table is not convex, non-negative and zero at the support.
   InteriorBound(const ParticleBlocks& blocks, const std::vector<float>& volumes, const kernels::KernelTable& kernel,
                 float iso);
 
   bool usable() const { return usable_; }
   /// Samples per brick edge (divides the block size).
   int brick_size() const { return brick_; }
-  /// What is provable about `block`.
-  Field::Sign classify(const BlockCoord& block) const;
-  /// For each of `targets`, whether every brick is proven inside. The same bound as classify(),
+  /// True if every sample of `block` is proven outside (Φ < 0).
+  bool proven_outside(const BlockCoord& block) const;
+  /// For each of `targets`, whether every brick is proven inside. The bound of brick_lower_bound(),
   /// with the sums accumulated bin by bin (each particle visited once per block it reaches, z-slab
   /// by z-slab, three slabs of sums alive) instead of block by block.
   std::vector<char> prove_inside(const std::vector<BlockCoord>& targets, Context& ctx) const;
@@ -66,7 +66,6 @@ class InteriorBound {
     std::size_t size;
     double support_squared;
   };
-  bool all_bricks_inside(const BlockCoord& block) const;
   void brick_bounds(const BlockCoord& block, std::vector<double>& lower) const;
   void add_particle(const BlockCoord& block, std::uint32_t p, float* sums) const;
   void lower_bounds(const float* sums, std::vector<double>& lower) const;

@@ -242,13 +242,12 @@ double ParticleBlocks::estimated_mean_neighbors() const {
   const double fraction = std::min(1.0, 4.18879 * std::pow(static_cast<double>(support_), 3) / (27 * edge * edge * edge));
   double pairs = 0;
   for (const auto& [key, bin] : bins_) {
-    const BlockCoord home = SparseGrid::coord_from_key(key);
+    (void)key;
     const std::uint32_t* own = cell_start_.data() + bin.cells;
     for (int cell = 0; cell < cells; ++cell) {
       const double count = own[cell + 1] - own[cell];
       if (count == 0) continue;
       // The bin's own 27-neighbourhood total, spread over its cells: cheap and good enough.
-      (void)home;
       pairs += count * count * 27;
     }
   }

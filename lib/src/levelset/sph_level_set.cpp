@@ -176,7 +176,7 @@ class SphField final : public Field {
         static_cast<std::int64_t>(fringe.size()), ctx, [] { return 0; },
         [&](int&, std::int64_t k) {
           const std::uint32_t b = fringe[static_cast<std::size_t>(k)];
-          signs_[b] = bound.classify(candidates[b]);
+          if (bound.proven_outside(candidates[b])) signs_[b] = Sign::outside;
         });
     for (Sign s : signs_) {
       stats_.proven_inside += s == Sign::inside;
