@@ -250,7 +250,7 @@ class StreamedExtraction {
   void find_vertices(std::int32_t z) {
     auto it = cell_slabs_.find(z);
     if (it == cell_slabs_.end()) return;
-    const auto [first, last] = it->second;
+    const std::size_t first = it->second.first, last = it->second.second;
     surfrec::detail::parallel_for(
         static_cast<std::int64_t>(last - first), ctx_, [] { return Scratch(); },
         [&](Scratch& scratch, std::int64_t k) { find_block_vertices(cells_[first + static_cast<std::size_t>(k)], scratch); }, 1);
@@ -348,7 +348,7 @@ class StreamedExtraction {
   void number_vertices(std::int32_t z) {
     auto it = cell_slabs_.find(z);
     if (it == cell_slabs_.end()) return;
-    const auto [first, last] = it->second;
+    const std::size_t first = it->second.first, last = it->second.second;
     std::size_t added = 0;
     for (std::size_t i = first; i < last; ++i) added += cells_[i].positions.size();
     grow_mesh(added, 0);
@@ -399,7 +399,7 @@ class StreamedExtraction {
   void make_triangles(std::int32_t z) {
     auto it = cell_slabs_.find(z);
     if (it == cell_slabs_.end()) return;
-    const auto [first, last] = it->second;
+    const std::size_t first = it->second.first, last = it->second.second;
     const std::size_t dense_size = static_cast<std::size_t>(B_) * B_ * B_ * D;
     surfrec::detail::parallel_for(
         static_cast<std::int64_t>(last - first), ctx_, [&] { return std::vector<std::int32_t>(dense_size, -1); },
