@@ -61,6 +61,8 @@ std::string range_text(const config::ParamInfo& info) {
     return (info.min_exclusive ? "(" : "[") + number_text(info.min, integer) + ", " + number_text(info.max, integer) +
            "]";
   }
+  if (info.kind == "vector3")
+    return "`null` or `[x, y, z]`, each in [" + number_text(info.min, false) + ", " + number_text(info.max, false) + "]";
   if (info.kind == "string_list") {
     std::string out = info.all_value.empty() ? "" : "`\"" + info.all_value + "\"` or ";
     if (info.choices.empty()) return out + "a list of names";
@@ -69,6 +71,15 @@ std::string range_text(const config::ParamInfo& info) {
     return out;
   }
   return "";
+}
+
+// One row per parameter: key, kind, default, range, description.
+void print_params(std::ostream& out, const std::vector<config::ParamInfo>& infos) {
+  out << "| key | kind | default | range or choices | description |\n|---|---|---|---|---|\n";
+  for (const auto& info : infos)
+    out << "| `" << info.key << "` | " << info.kind << " | `" << cell(info.default_value.dump()) << "` | "
+        << cell(range_text(info)) << " | " << cell(info.description) << " |\n";
+  out << "\n";
 }
 
 template <class I>
@@ -93,11 +104,7 @@ void print_registry(std::ostream& out, const std::string& key, const std::string
       out << "No parameters.\n\n";
       continue;
     }
-    out << "| key | kind | default | range or choices | description |\n|---|---|---|---|---|\n";
-    for (const auto& info : reader.infos())
-      out << "| `" << info.key << "` | " << info.kind << " | `" << cell(info.default_value.dump()) << "` | "
-          << cell(range_text(info)) << " | " << cell(info.description) << " |\n";
-    out << "\n";
+    print_params(out, reader.infos());
   }
 }
 
@@ -133,6 +140,8 @@ void print_reference(std::ostream& out) {
   out << "| `postprocess` | `[]` | list of post-processing steps `{\"type\", \"params\"}`, run in order (see below) |\n";
   out << "| `output` | `" << cell(d["output"].dump())
       << "` | `format`: mesh file extension (`vtk`, `ply`, `vtp`); `binary`: binary or ASCII |\n";
+  out << "| `particle_filter` | `" << cell(d["particle_filter"].dump())
+      << "` | particles dropped before the reconstruction: a box and a droplet filter (see below) |\n";
   out << "| `cluster` | see below | settings of `surfrec slurm` jobs |\n";
   out << "| `comment`, `$schema` | | free text, ignored |\n\n";
   out << "A component may also be given by its name alone (`\"kernel\": \"poly6\"`); its `params` then take "
@@ -143,6 +152,16 @@ void print_reference(std::ostream& out) {
   print_registry(out, "level_set", "level sets", levelset::level_set_registry());
   print_registry(out, "extractor", "surface extractors", recon::extractor_registry());
   print_registry(out, "postprocess", "post-processing steps (each list element)", post::post_step_registry(), true);
+
+  out << "## `particle_filter`: particles left out of the reconstruction\n\n"
+         "Off by default (then it costs nothing). Runs before the neighbour search: first the box (world units, "
+         "like splashsurf's `--particle-aabb-min/max`; a particle on the boundary is inside), then the droplet "
+         "filter on the particles in the box. The particles' attributes are filtered with them, so post steps "
+         "such as `transfer_attributes` see the kept particles only. The frame metrics report `particles_in`, "
+         "`particles_filtered_box`, `droplets` and `particles` (reconstructed); with `\"droplets\": \"spray\"` "
+         "also `spray`: `{count, listed, list_limit, indices, positions}` (input indices and positions of "
+         "the first 10000 droplets). A section that filters nothing leaves the config hash unchanged.\n\n";
+  print_params(out, config::particle_filter_params());
 
   out << "## `cluster`: Slurm job settings\n\n"
          "Read by `surfrec slurm`; each can be overridden by the option of the same name.\n\n"

@@ -59,6 +59,10 @@ int run_frame(const FrameOptions& o) {
   const auto& s = result.stats;
   std::printf("input       %s\n", io::display(input).c_str());
   std::printf("particles   %zu\nvertices    %zu\ntriangles   %zu\n", s.particles, s.vertices, s.triangles);
+  if (s.particle_filter.particles_in != s.particles)
+    std::printf("filtered    %zu of %zu particles: %zu outside the box, %zu droplets\n",
+                s.particle_filter.particles_in - s.particles, s.particle_filter.particles_in,
+                s.particle_filter.particles_filtered_box, s.particle_filter.droplets);
   std::printf("peak RAM    %s (working set %s)\n", megabytes(s.peak_rss_bytes).c_str(),
               megabytes(s.working_peak_bytes).c_str());
   if (s.field_blocks > 0)

@@ -14,8 +14,15 @@ add_library(surfrec_post
   src/point_grid.cpp
   src/smoothing.cpp
   src/decimate.cpp
+  src/qem_decimate.cpp
   src/cleanup.cpp
   src/transfer_attributes.cpp
+  src/local_collapse.cpp
+  src/mc_cleanup.cpp
+  src/barnacles.cpp
+  src/normals.cpp
+  src/clip_box.cpp
+  src/quads.cpp
   src/register_post_steps.cpp
 )
 add_library(surfrec::post ALIAS surfrec_post)

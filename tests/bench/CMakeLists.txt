@@ -12,3 +12,8 @@ if(TARGET surfrec::post)
   target_link_libraries(surfrec_bench PRIVATE surfrec::post)
   target_compile_definitions(surfrec_bench PRIVATE SURFREC_HAVE_OPENMESH=1)
 endif()
+if(TARGET surfrec::post)
+  # The decimate step's two implementations side by side on a mesh file (scripts/bench/decimate_vs_openmesh.sh).
+  add_executable(surfrec_decimate_compare decimate_compare.cpp)
+  target_link_libraries(surfrec_decimate_compare PRIVATE surfrec::core surfrec::post OpenMP::OpenMP_CXX)
+endif()

@@ -83,3 +83,33 @@ TEST_CASE("param_reader: an unknown key names the valid ones") {
   CHECK(error_of({{"iterations", 0}}, read) == "/step/params/iterations: value 0 is outside [1, 100]");
   CHECK(error_of({{"weighted", 1}}, read) == "/step/params/weighted: must be true or false, got 1");
 }
+
+TEST_CASE("param_reader: optional points [x, y, z]") {
+  const auto read = [](const nlohmann::json& params) {
+    ParamReader reader(params, "/step/params");
+    auto point = reader.vector3("corner", -10.0, 10.0, "a corner");
+    reader.finish();
+    return point;
+  };
+  CHECK_FALSE(read(nlohmann::json::object()).has_value());
+  CHECK_FALSE(read({{"corner", nullptr}}).has_value());
+  CHECK_FALSE(read({{"corner", nlohmann::json::array()}}).has_value());
+  CHECK(read({{"corner", {1, -2.5, 3}}}) == std::array<double, 3>{1, -2.5, 3});
+
+  const auto read_corner = [](ParamReader& r) { r.vector3("corner", -10.0, 10.0, "a corner"); };
+  CHECK(error_of({{"corner", {1, 2}}}, read_corner) == "/step/params/corner: must be a point [x, y, z], null or [], got [1,2]");
+  CHECK(error_of({{"corner", "origin"}}, read_corner).find("/step/params/corner: must be a point") == 0);
+  CHECK(error_of({{"corner", {1, true, 3}}}, read_corner).find("/step/params/corner: must be a point [x, y, z] of numbers") == 0);
+  CHECK(error_of({{"corner", {1, 2, 30}}}, read_corner) == "/step/params/corner: component 2 = 30.0 is outside [-10.0, 10.0]");
+
+  // Recorded as kind "vector3" with default null; the effective value spells "not set" as null.
+  ParamReader reader({{"corner", nlohmann::json::array()}}, "/p");
+  reader.vector3("corner", -1.0, 1.0, "a corner");
+  reader.vector3("other", -1.0, 1.0, "another");
+  REQUIRE(reader.infos().size() == 2);
+  CHECK(reader.infos()[0].kind == "vector3");
+  CHECK(reader.infos()[0].default_value.is_null());
+  CHECK(reader.infos()[0].min == -1.0);
+  CHECK(reader.effective() == nlohmann::json({{"corner", nullptr}, {"other", nullptr}}));
+  CHECK(reader.pointer_of("corner") == "/p/corner");
+}

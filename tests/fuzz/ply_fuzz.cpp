@@ -15,6 +15,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     for (const auto& t : mesh.triangles)
       for (std::uint32_t v : t)
         if (v >= mesh.vertices.size()) __builtin_trap();  // the reader promises valid indices
+    for (const auto& q : mesh.quads)
+      for (std::uint32_t v : q)
+        if (v >= mesh.vertices.size()) __builtin_trap();
   } catch (const surfrec::Error&) {
   }
   return 0;

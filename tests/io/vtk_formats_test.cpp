@@ -551,6 +551,7 @@ TriangleMesh octahedron() {
 void check_same_mesh(const TriangleMesh& a, const TriangleMesh& b, bool exact_normals) {
   CHECK(a.vertices == b.vertices);
   CHECK(a.triangles == b.triangles);
+  CHECK(a.quads == b.quads);
   REQUIRE(a.normals.size() == b.normals.size());
   for (std::size_t i = 0; i < a.normals.size(); ++i)
     for (int c = 0; c < 3; ++c) {
@@ -645,7 +646,7 @@ TEST_CASE("vtk: .vtp mesh round trip through the vtp writer and the vtk_mesh rea
   }
 }
 
-TEST_CASE("vtk: legacy .vtk meshes, polygons fan-triangulated") {
+TEST_CASE("vtk: legacy .vtk meshes, quads kept, other polygons fan-triangulated") {
   const fs::path dir = surfrec::test::scratch_dir("vtk_legacy_mesh");
   const auto& meshes = vtk_only().meshes;
 
@@ -664,10 +665,11 @@ TEST_CASE("vtk: legacy .vtk meshes, polygons fan-triangulated") {
                "SCALARS level int 1\nLOOKUP_TABLE default\n0 1 2 3 4 5 6 7 8\n");
     const TriangleMesh mesh = meshes.for_path(path, false).read(path);
     CHECK(mesh.vertex_count() == 9);
-    const std::vector<std::array<std::uint32_t, 3>> expected = {
-        {0, 1, 2}, {0, 2, 3}, {4, 5, 6}, {4, 6, 7}, {4, 7, 8}, {0, 1, 3}, {3, 1, 2}};
-    // Polygons are fans from their first point; strip triangles alternate orientation.
+    const std::vector<std::array<std::uint32_t, 3>> expected = {{4, 5, 6}, {4, 6, 7}, {4, 7, 8}, {0, 1, 3}, {3, 1, 2}};
+    // The quad stays a quad, other polygons are fans from their first point; strip triangles
+    // alternate orientation.
     CHECK(mesh.triangles == expected);
+    CHECK(mesh.quads == std::vector<std::array<std::uint32_t, 4>>{{0, 1, 2, 3}});
     REQUIRE(mesh.normals.size() == 9);
     CHECK(mesh.normals[4] == Vec3f{0, 0, 1});
     CHECK(mesh.attributes.size() == 1);

@@ -124,6 +124,7 @@ void check_same_particles(const ParticleSet& got, const ParticleSet& expected) {
 void check_same_mesh(const TriangleMesh& got, const TriangleMesh& expected) {
   CHECK(same_bits(got.vertices, expected.vertices));
   CHECK(got.triangles == expected.triangles);
+  CHECK(got.quads == expected.quads);
   CHECK(same_bits(got.normals, expected.normals));
   check_same_attributes(got.attributes, expected.attributes);
 }
@@ -573,16 +574,17 @@ TEST_CASE("vtk_legacy: generated meshes in every layout") {
           const std::string text = mesh_file(binary, offsets_layout, unstructured, double_normals);
           const TriangleMesh mesh = parse_mesh(text);
           CHECK(mesh.vertex_count() == 12);
-          // Polygons fanned from their first point, strips with alternating orientation.
+          // Quads kept, other polygons fanned from their first point, strips with alternating
+          // orientation.
           std::vector<std::array<std::uint32_t, 3>> expected;
           if (unstructured) {
-            expected = {{0, 1, 2}, {2, 3, 4}, {2, 4, 5}, {5, 6, 7}, {5, 7, 8},
-                        {5, 8, 9}, {0, 1, 2}, {2, 1, 3}, {2, 3, 4}, {10, 11, 9}};
+            expected = {{0, 1, 2}, {5, 6, 7}, {5, 7, 8}, {5, 8, 9}, {0, 1, 2}, {2, 1, 3}, {2, 3, 4}, {10, 11, 9}};
           } else {
-            expected = {{0, 1, 2}, {2, 3, 4}, {2, 4, 5}, {5, 6, 7}, {5, 7, 8}, {5, 8, 9},
-                        {3, 2, 1}, {0, 1, 2}, {2, 1, 3}, {4, 5, 6}, {6, 5, 7}, {6, 7, 8}};
+            expected = {{0, 1, 2}, {5, 6, 7}, {5, 7, 8}, {5, 8, 9}, {3, 2, 1},
+                        {0, 1, 2}, {2, 1, 3}, {4, 5, 6}, {6, 5, 7}, {6, 7, 8}};
           }
           CHECK(mesh.triangles == expected);
+          CHECK(mesh.quads == std::vector<std::array<std::uint32_t, 4>>{{2, 3, 4, 5}});
           REQUIRE(mesh.normals.size() == 12);
           CHECK(mesh.normals[0] ==
                 Vec3f{-1.0f, static_cast<float>(-1 + 1.0 / 7.0), static_cast<float>(-1 + 2.0 / 7.0)});

@@ -127,6 +127,7 @@ void check_same_particles(const ParticleSet& got, const ParticleSet& expected) {
 void check_same_mesh(const TriangleMesh& got, const TriangleMesh& expected) {
   CHECK(got.vertices == expected.vertices);
   CHECK(got.triangles == expected.triangles);
+  CHECK(got.quads == expected.quads);
   CHECK(got.normals == expected.normals);
   ParticleSet a, b;
   a.positions = got.vertices;
@@ -589,10 +590,11 @@ TEST_CASE("vtk_xml: meshes in every layout: polygons fanned, strips split, norma
     for (std::size_t i = 0; i < p.points.values.size(); i += 3)
       expected.vertices.push_back({static_cast<float>(p.points.values[i]), static_cast<float>(p.points.values[i + 1]),
                                    static_cast<float>(p.points.values[i + 2])});
-  // Polygons of both pieces first, then the strips; piece 1's indices are shifted by 8.
-  expected.triangles = {{0, 1, 5},   {0, 5, 4},    {1, 2, 6},    {1, 6, 7},   {1, 7, 5}, {8, 9, 13},
-                        {8, 13, 12}, {9, 10, 14},  {9, 14, 15},  {9, 15, 13}, {2, 3, 6}, {6, 3, 7},
-                        {6, 7, 5},   {10, 11, 14}, {14, 11, 15}, {14, 15, 13}};
+  // Polygons of both pieces first, then the strips; piece 1's indices are shifted by 8. The quads
+  // stay quads.
+  expected.triangles = {{1, 2, 6},  {1, 6, 7},  {1, 7, 5},  {9, 10, 14},  {9, 14, 15},  {9, 15, 13},
+                        {2, 3, 6},  {6, 3, 7},  {6, 7, 5},  {10, 11, 14}, {14, 11, 15}, {14, 15, 13}};
+  expected.quads = {{0, 1, 5, 4}, {8, 9, 13, 12}};
   expected.normals.assign(16, Vec3f{0, 0, 1});
   Attribute temperature{"temperature", ScalarType::Float32, 1, {}, {}};
   Attribute label{"label", ScalarType::Int32, 2, {}, {}};
@@ -654,8 +656,9 @@ TEST_CASE("vtk_xml: meshes in every layout: polygons fanned, strips split, norma
       CAPTURE(layout_label);
       const std::string text = vtk_xml("UnstructuredGrid", {p}, {layout, false, false, 32768, false});
       const TriangleMesh mesh = parse_mesh(text, "cells.vtu");
-      CHECK(mesh.triangles == std::vector<std::array<std::uint32_t, 3>>{
-                                  {0, 1, 2}, {0, 2, 3}, {0, 1, 2}, {2, 1, 3}, {2, 3, 4}, {0, 1, 2}});
+      CHECK(mesh.triangles ==
+            std::vector<std::array<std::uint32_t, 3>>{{0, 1, 2}, {2, 1, 3}, {2, 3, 4}, {0, 1, 2}});
+      CHECK(mesh.quads == std::vector<std::array<std::uint32_t, 4>>{{0, 1, 2, 3}});
       write_text(dir / "cells.vtu", text);
       check_mesh_against_oracle(dir / "cells.vtu", mesh);
     }

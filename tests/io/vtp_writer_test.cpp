@@ -130,3 +130,34 @@ TEST_CASE("the vtp writer refuses inconsistent meshes and leaves no file") {
   CHECK_FALSE(fs::exists(dir / "bad.vtp"));
   CHECK(fs::is_empty(dir));  // no temporary left behind either
 }
+
+TEST_CASE("quads: .vtk, .vtp and .ply files with quads open in VTK's own readers, cell for cell") {
+  // A strip of 8 unit cells: the first 5 as quads, the other 3 as triangle pairs.
+  TriangleMesh mesh = strip_mesh(8);
+  mesh.attributes.clear();
+  for (std::uint32_t i = 0; i < 5; ++i) mesh.quads.push_back({2 * i, 2 * i + 2, 2 * i + 3, 2 * i + 1});
+  mesh.triangles.erase(mesh.triangles.begin(), mesh.triangles.begin() + 10);
+  const fs::path dir = surfrec::test::scratch_dir("quad_files");
+  for (const char* ext : {".vtk", ".vtp", ".ply"})
+    for (const bool binary : {true, false}) {
+      CAPTURE(ext);
+      CAPTURE(binary);
+      const fs::path path = dir / (std::string(binary ? "binary" : "ascii") + ext);
+      surfrec::io::write_mesh(mesh, path, {.binary = binary});
+      const TriangleMesh back = surfrec::io::read_mesh(path);
+      CHECK(back.triangles == mesh.triangles);
+      CHECK(back.quads == mesh.quads);
+#if SURFREC_TEST_WITH_VTK
+      // VTK's stock reader: 3-point polygons are triangles, the 4-point ones "other cells".
+      const auto reference = surfrec::io::detail::read_with_vtk_reference_reader(path);
+      CHECK(reference.points.size() == mesh.vertices.size());
+      CHECK(reference.triangles == mesh.triangles);
+      CHECK(reference.other_cells == mesh.quads.size());
+      if (std::string(ext) != ".ply") {  // surfrec's conversion of VTK's data keeps the quads
+        const TriangleMesh converted = surfrec::io::detail::read_mesh_with_vtk(path);
+        CHECK(converted.triangles == mesh.triangles);
+        CHECK(converted.quads == mesh.quads);
+      }
+#endif
+    }
+}

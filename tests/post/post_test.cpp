@@ -1,5 +1,6 @@
 // Post-processing steps (surfrec::post) on surfaces reconstructed by the real pipeline.
 #include <doctest/doctest.h>
+#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -79,7 +80,7 @@ std::string config_error(const json& steps) {
 
 TEST_CASE("post: every step is registered and describes its parameters") {
   const auto names = post::post_step_registry().names();
-  CHECK(names == std::vector<std::string>{"cleanup", "decimate", "laplacian", "taubin", "transfer_attributes"});
+  CHECK(names == std::vector<std::string>{"barnacles", "cleanup", "clip_box", "decimate", "laplacian", "mc_cleanup", "normals", "quads", "taubin", "transfer_attributes"});
   for (const auto& name : names) {
     CAPTURE(name);
     config::ParamReader reader(json::object(), "/postprocess/0/params");
@@ -92,18 +93,18 @@ TEST_CASE("post: every step is registered and describes its parameters") {
 
 TEST_CASE("post: an unknown step, parameter or out-of-range value is a ConfigError listing the valid ones") {
   CHECK(config_error({{{"type", "smooth"}}}) ==
-        "/postprocess/0/type: unknown type \"smooth\"; valid: cleanup, decimate, laplacian, taubin, transfer_attributes");
+        "/postprocess/0/type: unknown type \"smooth\"; valid: barnacles, cleanup, clip_box, decimate, laplacian, mc_cleanup, normals, quads, taubin, transfer_attributes");
   CHECK(config_error({{{"type", "taubin"}}, {{"type", "taubin"}, {"params", {{"iters", 3}}}}}) ==
-        "/postprocess/1/params/iters: unknown parameter; valid: iterations, lambda, mu, weighting, full_weight_neighbors");
+        "/postprocess/1/params/iters: unknown parameter; valid: iterations, lambda, mu, weighting, full_weight_neighbors, feature_normalization");
   CHECK(config_error({{{"type", "decimate"}, {"params", {{"ratio", 0.1}, {"max_eror", 1}}}}})
-            .find("/postprocess/0/params/max_eror: unknown parameter; valid: ratio, triangles, max_error") == 0);
+            .find("/postprocess/0/params/max_eror: unknown parameter; valid: method, ratio, triangles, max_error") == 0);
   CHECK(config_error({{{"type", "laplacian"}, {"params", {{"lambda", 1.5}}}}}) ==
         "/postprocess/0/params/lambda: value 1.5 is outside (0.0, 1.0]");
   CHECK(config_error({{{"type", "taubin"}, {"params", {{"lambda", 0.5}, {"mu", -0.4}}}}}) ==
         "/postprocess/0/params/mu: value -0.4 is outside [-1.0, -0.5]");
   CHECK(config_error({{{"type", "taubin"}, {"params", {{"iterations", 2.5}}}}}).find("/postprocess/0/params/iterations: must be an integer") == 0);
   CHECK(config_error({{{"type", "taubin"}, {"params", {{"weighting", "cotan"}}}}}) ==
-        "/postprocess/0/params/weighting: must be one of uniform, neighbor_count, got \"cotan\"");
+        "/postprocess/0/params/weighting: must be one of uniform, neighbor_count, feature, got \"cotan\"");
   CHECK(config_error({{{"type", "decimate"}, {"params", {{"ratio", 0}}}}}).find("/postprocess/0/params/ratio: value 0") == 0);
   CHECK(config_error({{{"type", "cleanup"}, {"params", {{"min_triangles", -1}}}}}).find("/postprocess/0/params/min_triangles") == 0);
   CHECK(config_error({{{"type", "transfer_attributes"}, {"params", {{"attributes", 5}}}}}) ==
@@ -201,21 +202,36 @@ TEST_CASE("post: Taubin keeps the volume of a reconstructed sphere within 1 % an
   }
 }
 
-TEST_CASE("post: decimation to 10 % lands within 1 % of the target, within half a cube of the original") {
+TEST_CASE("post: decimation to 10 % lands near the target, every original vertex within half a cube of the result") {
   const Scene scene = sphere_scene(0.4f, 0.025f, 0.75);
   const TriangleMesh& raw = scene.rec.mesh;
   const float cube = scene.settings.pipeline.params.cube_size;
-  for (const json& params : {json{{"ratio", 0.1}}, json{{"triangles", raw.triangle_count() / 10}}}) {
+  // OpenMesh reaches 10 % within the default bound of half a cube; surfrec's own decimator stops
+  // within 7 % above it there (the bound refuses the rest). The bound is one-sided (every original
+  // vertex lies within it of the result); the sampled two-sided distance is checked against it for
+  // OpenMesh and against twice it for qem, whose triangles sag further on this coarse sphere.
+  for (const json& params : {json{{"method", "openmesh"}, {"ratio", 0.1}},
+                             json{{"method", "openmesh"}, {"triangles", raw.triangle_count() / 10}},
+                             json{{"method", "qem"}, {"ratio", 0.1}},
+                             json{{"method", "qem"}, {"triangles", raw.triangle_count() / 10}}}) {
     CAPTURE(params.dump());
     TriangleMesh mesh = raw;
     run_steps({{{"type", "decimate"}, {"params", params}}}, mesh, scene);
     const double target = 0.1 * static_cast<double>(raw.triangle_count());
+    const double bound = 0.5 * cube;
     const double d = test::hausdorff(raw, mesh, cube);
+    TriangleMesh raw_points;  // the original vertices as degenerate "triangles", sampled once each
+    raw_points.vertices = raw.vertices;
+    for (std::uint32_t v = 0; v < raw.vertices.size(); ++v) raw_points.triangles.push_back({v, v, v});
+    const double d_vertices = test::one_sided_hausdorff(raw_points, mesh, cube, 1);
     MESSAGE(raw.triangle_count() << " -> " << mesh.triangle_count() << " triangles (target " << target
-                                 << "), two-sided Hausdorff " << d << " = " << d / cube << " cube sizes");
-    CHECK(std::abs(static_cast<double>(mesh.triangle_count()) - target) <= 0.01 * target);
-    CHECK(d < 0.5 * cube);
+                                 << "), two-sided Hausdorff " << d / cube << " cube sizes, original vertices within "
+                                 << d_vertices / cube);
+    CHECK(std::abs(static_cast<double>(mesh.triangle_count()) - target) <= (params["method"] == "qem" ? 0.07 : 0.01) * target);
+    CHECK(d_vertices <= bound * 1.001);
+    CHECK(d < (params["method"] == "qem" ? 2 : 1) * bound);
     CHECK(analyze_topology(mesh).closed_manifold());
+    CHECK(std::abs(signed_volume(mesh) / signed_volume(raw) - 1) < 0.01);
   }
 }
 
@@ -223,18 +239,57 @@ TEST_CASE("post: decimation stops at max_error, measured from the original verti
   const Scene scene = sphere_scene(0.4f, 0.025f, 0.75);
   const TriangleMesh& raw = scene.rec.mesh;
   const float cube = scene.settings.pipeline.params.cube_size;
-  TriangleMesh loose = raw, tight = raw;
-  run_steps({{{"type", "decimate"}, {"params", {{"ratio", 0.01}, {"max_error", 0}}}}}, loose, scene);
-  run_steps({{{"type", "decimate"}, {"params", {{"ratio", 0.01}, {"max_error", 0.05}}}}}, tight, scene);
-  TriangleMesh raw_points;  // the original vertices as degenerate "triangles", sampled once each
-  raw_points.vertices = raw.vertices;
-  for (std::uint32_t v = 0; v < raw.vertices.size(); ++v) raw_points.triangles.push_back({v, v, v});
-  const double d_tight = test::one_sided_hausdorff(raw_points, tight, cube, 1);
-  MESSAGE("ratio 0.01: unlimited " << loose.triangle_count() << " triangles; max_error 0.05 cubes "
-                                   << tight.triangle_count() << " triangles, vertex distance " << d_tight / cube << " cubes");
-  CHECK(tight.triangle_count() > loose.triangle_count());
-  CHECK(d_tight <= 0.05 * cube * 1.001);
-  CHECK(analyze_topology(tight).closed_manifold());
+  for (const std::string method : {"qem", "openmesh"}) {
+    CAPTURE(method);
+    TriangleMesh loose = raw, tight = raw;
+    run_steps({{{"type", "decimate"}, {"params", {{"method", method}, {"ratio", 0.01}, {"max_error", 0}}}}}, loose, scene);
+    run_steps({{{"type", "decimate"}, {"params", {{"method", method}, {"ratio", 0.01}, {"max_error", 0.05}}}}}, tight, scene);
+    TriangleMesh raw_points;  // the original vertices as degenerate "triangles", sampled once each
+    raw_points.vertices = raw.vertices;
+    for (std::uint32_t v = 0; v < raw.vertices.size(); ++v) raw_points.triangles.push_back({v, v, v});
+    const double d_tight = test::one_sided_hausdorff(raw_points, tight, cube, 1);
+    MESSAGE(method << ", ratio 0.01: unlimited " << loose.triangle_count() << " triangles; max_error 0.05 cubes "
+                   << tight.triangle_count() << " triangles, vertex distance " << d_tight / cube << " cubes");
+    CHECK(tight.triangle_count() > loose.triangle_count());
+    CHECK(d_tight <= 0.05 * cube * 1.001);
+    CHECK(analyze_topology(tight).closed_manifold());
+    CHECK(analyze_topology(loose).closed_manifold());
+  }
+}
+
+TEST_CASE("post: both decimators keep a reconstructed sphere's volume within 1 % at a quarter of its triangles") {
+  const Scene scene = sphere_scene(0.4f, 0.025f, 0.75);
+  const TriangleMesh& raw = scene.rec.mesh;
+  for (const std::string method : {"qem", "openmesh"}) {
+    CAPTURE(method);
+    TriangleMesh mesh = raw;
+    run_steps({{{"type", "decimate"}, {"params", {{"method", method}, {"ratio", 0.25}}}}}, mesh, scene);
+    const double change = signed_volume(mesh) / signed_volume(raw) - 1;
+    MESSAGE(method << ": " << raw.triangle_count() << " -> " << mesh.triangle_count() << ", volume change " << 100 * change << " %");
+    CHECK(std::abs(static_cast<double>(mesh.triangle_count()) - 0.25 * static_cast<double>(raw.triangle_count())) <= 2);
+    CHECK(std::abs(change) < 0.01);
+    CHECK(analyze_topology(mesh).closed_manifold());
+  }
+}
+
+TEST_CASE("post: the qem decimator's tiles give the same mesh on 1 and 2 threads") {
+  // A sphere large enough for the tiled path (over 20000 triangles).
+  const Scene scene = sphere_scene(0.4f, 0.01f, 0.75);
+  REQUIRE(scene.rec.mesh.triangle_count() > 20000);
+  TriangleMesh one = scene.rec.mesh, two = scene.rec.mesh;
+  const json steps = {{{"type", "decimate"}, {"params", {{"ratio", 0.2}}}}};
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  run_steps(steps, one, scene);
+  omp_set_num_threads(2);
+  run_steps(steps, two, scene);
+  omp_set_num_threads(threads);
+  MESSAGE(scene.rec.mesh.triangle_count() << " -> " << one.triangle_count() << " (1 thread), " << two.triangle_count() << " (2 threads)");
+  CHECK(analyze_topology(one).closed_manifold());
+  CHECK(analyze_topology(two).closed_manifold());
+  CHECK(std::abs(static_cast<double>(two.triangle_count()) - 0.2 * static_cast<double>(scene.rec.mesh.triangle_count())) <= 2);
+  CHECK(one.triangles == two.triangles);
+  CHECK(one.vertices == two.vertices);
 }
 
 TEST_CASE("post: a linear velocity field is reproduced on the surface within the SPH interpolation error") {
@@ -387,7 +442,7 @@ TEST_CASE("post: cleanup merges duplicate vertices and drops degenerate and dupl
   CHECK(soup.attribute("tag")->size() == 6);
 }
 
-TEST_CASE("post: decimation of a mesh OpenMesh cannot hold (a pinched vertex) warns and keeps going") {
+TEST_CASE("post: decimating a pinched vertex: OpenMesh warns and keeps going, qem leaves the vertex alone") {
   // Two octahedra touching at one vertex: a vertex with two separate fans.
   TriangleMesh mesh = test::octahedron();
   const TriangleMesh second = test::octahedron();
@@ -402,16 +457,34 @@ TEST_CASE("post: decimation of a mesh OpenMesh cannot hold (a pinched vertex) wa
     std::vector<std::string> warnings;
     void warn(std::string_view m) override { warnings.emplace_back(m); }
   } ctx;
-  const config::Settings s = settings(0.025f, 1.0, {{{"type", "decimate"}, {"params", {{"ratio", 0.5}, {"max_error", 0}}}}});
   const post::PostInput input{nullptr, {}, nullptr, 0.025f, 0.025f};
-  const std::size_t before = mesh.triangle_count();
-  s.pipeline.post_steps[0]->apply(mesh, input, ctx);
-  MESSAGE(before << " -> " << mesh.triangle_count() << " triangles; warnings: " << (ctx.warnings.empty() ? "" : ctx.warnings[0]));
-  REQUIRE(ctx.warnings.size() == 1);
-  CHECK(ctx.warnings[0].find("kept apart") != std::string::npos);
-  CHECK(mesh.triangle_count() <= before);
-  CHECK(analyze_topology(mesh).nonmanifold_edges == 0);
-  CHECK(mesh.normals.size() == mesh.vertices.size());
+  const TriangleMesh pinched = mesh;
+  for (const std::string method : {"openmesh", "qem"}) {
+    CAPTURE(method);
+    mesh = pinched;
+    ctx.warnings.clear();
+    const config::Settings s =
+        settings(0.025f, 1.0, {{{"type", "decimate"}, {"params", {{"method", method}, {"ratio", 0.5}, {"max_error", 0}}}}});
+    const std::size_t before = mesh.triangle_count();
+    s.pipeline.post_steps[0]->apply(mesh, input, ctx);
+    MESSAGE(before << " -> " << mesh.triangle_count() << " triangles; warnings: " << (ctx.warnings.empty() ? "" : ctx.warnings[0]));
+    if (method == "openmesh") {
+      REQUIRE(ctx.warnings.size() == 1);
+      CHECK(ctx.warnings[0].find("kept apart") != std::string::npos);
+    } else {
+      CHECK(ctx.warnings.empty());
+      // The pinched vertex (position (1, 0, 0)) still joins both octahedra.
+      bool left = false, right = false;
+      for (const auto& t : mesh.triangles) {
+        if (mesh.vertices[t[0]] != Vec3f{1, 0, 0} && mesh.vertices[t[1]] != Vec3f{1, 0, 0} && mesh.vertices[t[2]] != Vec3f{1, 0, 0}) continue;
+        for (std::uint32_t v : t) left |= mesh.vertices[v].x < 0.5f, right |= mesh.vertices[v].x > 1.5f;
+      }
+      CHECK((left && right));
+    }
+    CHECK(mesh.triangle_count() <= before);
+    CHECK(analyze_topology(mesh).nonmanifold_edges == 0);
+    CHECK(mesh.normals.size() == mesh.vertices.size());
+  }
 }
 
 TEST_CASE("post: neighbour-count weighting smooths a lone droplet less than the bulk") {
@@ -479,4 +552,42 @@ TEST_CASE("post: shared data: damsmall frame 12 stays closed and manifold throug
   const MeshTopology topo = analyze_topology(rec.mesh);
   CHECK(topo.closed_manifold());
   CHECK(rec.mesh.attribute("velocity"));
+}
+
+TEST_CASE("post: configs/splashsurf_post.json is valid and keeps a sphere closed, with fewer triangles and unit normals") {
+  const json cfg = config::load_json_file(std::filesystem::path(SURFREC_SOURCE_DIR) / "configs/splashsurf_post.json");
+  const config::Settings s = config::build_settings(cfg);
+  REQUIRE(s.pipeline.post_steps.size() == 3);
+  CHECK(s.pipeline.post_steps[0]->name() == "mc_cleanup");
+  const Scene scene = sphere_scene();
+  TriangleMesh mesh = scene.rec.mesh;
+  run_steps(cfg["postprocess"], mesh, scene);
+  MESSAGE("sphere: " << scene.rec.mesh.triangle_count() << " -> " << mesh.triangle_count() << " triangles");
+  CHECK(mesh.triangle_count() < scene.rec.mesh.triangle_count());
+  CHECK(analyze_topology(mesh).closed_manifold());
+  REQUIRE(mesh.normals.size() == mesh.vertices.size());
+  for (const Vec3f& n : mesh.normals) CHECK(std::abs(norm(n) - 1) < 1e-4f);
+}
+
+TEST_CASE("post: shared data: every dataset stays closed and manifold through the splashsurf pipeline and decimation") {
+  const auto data = test::require_shared_data("post splashsurf pipeline");
+  if (!data) return;
+  json cfg = config::load_json_file(std::filesystem::path(SURFREC_SOURCE_DIR) / "configs/splashsurf_post.json");
+  cfg["postprocess"].push_back({{"type", "decimate"}, {"params", {{"ratio", 0.25}}}});
+  std::vector<std::pair<std::filesystem::path, double>> files{{*data / "sph/damsmall/bgeo/ParticleData_Fluid_12.bgeo", 0.016}};
+  for (const auto& entry : std::filesystem::directory_iterator(*data / "splashsurf")) {
+    const auto ext = entry.path().extension();
+    if (ext == ".vtk" || ext == ".bgeo" || ext == ".vtu") files.emplace_back(entry.path(), 0.025);
+  }
+  std::sort(files.begin(), files.end());
+  for (const auto& [file, r] : files) {
+    CAPTURE(file);
+    cfg["particle_radius"] = r;
+    const config::Settings s = config::build_settings(cfg);
+    const auto rec = recon::reconstruct_surface(io::read_particles(file), s.pipeline);
+    const MeshTopology topo = analyze_topology(rec.mesh);
+    MESSAGE(file.filename().string() << ": " << rec.mesh.triangle_count() << " triangles, " << topo.components << " components");
+    CHECK(topo.closed_manifold());
+    CHECK(rec.mesh.triangle_count() > 0);
+  }
 }

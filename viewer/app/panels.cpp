@@ -7,6 +7,7 @@
 
 #include "imgui.h"
 #include "imgui_stdlib.h"
+#include "surfrec/config/config.hpp"
 #include "surfrec/io/file_util.hpp"
 #include "surfrec/io/frame_sequence.hpp"
 #include "surfrec/io/mesh_io.hpp"
@@ -97,6 +98,19 @@ void param_editor(ConfigModel& config, const std::string& path, const config::Pa
       if (list.size() == 1 && !info.all_value.empty() && list[0] == info.all_value) config.set(path, info.all_value);
       else config.set(path, list);
     }
+  } else if (info.kind == "vector3") {
+    // The checkbox sets the point or clears it (null: not set); the fields apply with Enter.
+    bool set = value.is_array() && value.size() == 3;
+    double xyz[3] = {0, 0, 0};
+    for (std::size_t k = 0; set && k < 3; ++k) xyz[k] = value[k].is_number() ? value[k].get<double>() : 0.0;
+    if (ImGui::Checkbox(("##set" + path).c_str(), &set)) config.set(path, set ? json{xyz[0], xyz[1], xyz[2]} : json());
+    ImGui::SameLine();
+    const bool disabled = !set;
+    if (disabled) ImGui::BeginDisabled();
+    if (ImGui::InputScalarN(label.c_str(), ImGuiDataType_Double, xyz, 3, nullptr, nullptr, "%.6g",
+                            ImGuiInputTextFlags_EnterReturnsTrue))
+      config.set(path, json{xyz[0], xyz[1], xyz[2]});
+    if (disabled) ImGui::EndDisabled();
   } else {
     ImGui::Text("%s = %s", info.key.c_str(), value.dump().c_str());
   }
@@ -259,6 +273,14 @@ void draw_parameters(ViewerUi& ui) {
     ImGui::Unindent();
     ImGui::PopID();
   }
+
+  ImGui::Separator();
+  ImGui::Text("Particle filter");
+  help_marker("particles left out of the reconstruction: outside the box (world units), or droplets with fewer "
+              "than min_neighbors neighbours within the kernel support");
+  ImGui::Indent();
+  for (const auto& info : config::particle_filter_params()) param_editor(config, "particle_filter." + info.key, info);
+  ImGui::Unindent();
 
   ImGui::Separator();
   ImGui::Text("Post-processing");
@@ -432,6 +454,9 @@ void draw_metrics(ViewerUi& ui) {
   const auto& s = r->frame_result.stats;
   ImGui::Text("frame       %lld", r->frame);
   ImGui::Text("particles   %zu", s.particles);
+  if (s.particle_filter.particles_in != s.particles)
+    ImGui::Text("filtered    %zu by the box, %zu droplets", s.particle_filter.particles_filtered_box,
+                s.particle_filter.droplets);
   ImGui::Text("vertices    %zu", s.vertices);
   ImGui::Text("triangles   %zu", s.triangles);
   ImGui::Text("peak RAM    %s", megabytes(s.peak_rss_bytes).c_str());

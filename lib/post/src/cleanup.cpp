@@ -5,9 +5,11 @@
 #include <cmath>
 #include <numeric>
 #include <omp.h>
+#if defined(__GLIBCXX__) && defined(_OPENMP) && !defined(__clang__)
+#include <parallel/algorithm>
+#endif
 
 #include "mesh_util.hpp"
-#include "point_grid.hpp"
 #include "post_detail.hpp"
 #include "surfrec/core/error.hpp"
 
@@ -39,21 +41,38 @@ class UnionFind {
 };
 
 // Representative (smallest index) of each vertex's cluster of vertices within `tolerance`.
-std::vector<std::uint32_t> merge_clusters(const std::vector<Vec3f>& vertices, float tolerance, float cell, Context& ctx) {
-  const PointGrid grid(vertices, cell);
+// Vertices are sorted by their projection onto a generic direction d; two vertices within the
+// tolerance project within tolerance · |d| of each other (Cauchy–Schwarz), so each vertex is
+// compared only with the few that follow it in that order. A generic direction, unlike an axis,
+// spreads the vertices of a Marching Cubes mesh (many share a grid plane): nearly linear time.
+std::vector<std::uint32_t> merge_clusters(const std::vector<Vec3f>& vertices, float tolerance, Context& ctx) {
+  const double dx = 1.0, dy = 0.7548776662466927, dz = 0.5698402909980532;  // (1, 1/φ₃, 1/φ₃²), φ₃ the plastic number
+  const double window = tolerance * std::sqrt(dx * dx + dy * dy + dz * dz) * (1 + 1e-6) + 1e-30;
+  const std::size_t n = vertices.size();
+  std::vector<std::pair<double, std::uint32_t>> order(n);
+  parallel_for(n, ctx, [&](std::size_t v) {
+    const Vec3f p = vertices[v];
+    order[v] = {dx * p.x + dy * p.y + dz * p.z, static_cast<std::uint32_t>(v)};
+  });
+#if defined(__GLIBCXX__) && defined(_OPENMP) && !defined(__clang__)
+  __gnu_parallel::sort(order.begin(), order.end());
+#else
+  std::sort(order.begin(), order.end());
+#endif
   const float tol2 = tolerance * tolerance;
   std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> pairs(static_cast<std::size_t>(omp_get_max_threads()));
-  parallel_for(vertices.size(), ctx, [&](std::size_t v) {
-    auto& mine = pairs[static_cast<std::size_t>(omp_get_thread_num())];
-    grid.for_each_within(vertices[v], cell, [&](std::uint32_t u, float d2) {
-      if (u < v && d2 <= tol2) mine.emplace_back(u, static_cast<std::uint32_t>(v));
-    });
+  parallel_for(n, ctx, [&](std::size_t i) {
+    for (std::size_t j = i + 1; j < n && order[j].first - order[i].first <= window; ++j) {
+      const std::uint32_t a = order[i].second, b = order[j].second;
+      if (squared_norm(vertices[a] - vertices[b]) <= tol2)
+        pairs[static_cast<std::size_t>(omp_get_thread_num())].emplace_back(std::min(a, b), std::max(a, b));
+    }
   });
-  UnionFind sets(vertices.size());
+  UnionFind sets(n);
   for (const auto& list : pairs)
     for (const auto& [u, v] : list) sets.unite(u, v);
-  std::vector<std::uint32_t> rep(vertices.size());
-  for (std::size_t v = 0; v < vertices.size(); ++v) rep[v] = sets.find(static_cast<std::uint32_t>(v));
+  std::vector<std::uint32_t> rep(n);
+  for (std::size_t v = 0; v < n; ++v) rep[v] = sets.find(static_cast<std::uint32_t>(v));
   return rep;
 }
 
@@ -70,12 +89,34 @@ void drop_degenerate_and_duplicates(TriangleMesh& mesh) {
     std::rotate(t.begin(), t.begin() + m, t.end());
   }
   auto sorted_key = [](const Tri& t) { return t[1] < t[2] ? t : Tri{t[0], t[2], t[1]}; };
-  std::vector<std::uint32_t> order(tris.size());
-  std::iota(order.begin(), order.end(), 0u);
-  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
-    const Tri ka = sorted_key(tris[a]), kb = sorted_key(tris[b]);
-    return ka != kb ? ka < kb : a < b;
-  });
+  // Sorted by a 64-bit mix of the vertex triple, then exactly: triangles on the same three
+  // vertices end up next to each other (a mix collision only costs a comparison).
+  auto mix = [&](const Tri& t) {
+    const Tri k = sorted_key(t);
+    std::uint64_t h = (static_cast<std::uint64_t>(k[0]) << 32 | k[1]) * 0x9E3779B97F4A7C15ull;
+    return h ^ (static_cast<std::uint64_t>(k[2]) * 0xC2B2AE3D27D4EB4Full + (h >> 29));
+  };
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed(tris.size());
+  for (std::size_t t = 0; t < tris.size(); ++t) keyed[t] = {mix(tris[t]), static_cast<std::uint32_t>(t)};
+#if defined(__GLIBCXX__) && defined(_OPENMP) && !defined(__clang__)
+  __gnu_parallel::sort(keyed.begin(), keyed.end());
+#else
+  std::sort(keyed.begin(), keyed.end());
+#endif
+  std::vector<std::uint32_t> order;  // triangles of hash groups with more than one member, grouped by key
+  for (std::size_t g = 0; g < keyed.size();) {
+    std::size_t e = g + 1;
+    while (e < keyed.size() && keyed[e].first == keyed[g].first) ++e;
+    if (e - g > 1) {
+      const std::size_t start = order.size();
+      for (std::size_t k = g; k < e; ++k) order.push_back(keyed[k].second);
+      std::sort(order.begin() + static_cast<std::ptrdiff_t>(start), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+        const Tri ka = sorted_key(tris[a]), kb = sorted_key(tris[b]);
+        return ka != kb ? ka < kb : a < b;
+      });
+    }
+    g = e;
+  }
   std::vector<char> keep(tris.size(), 1);
   for (std::size_t g = 0; g < order.size();) {
     std::size_t e = g + 1;
@@ -136,20 +177,16 @@ class Cleanup final : public PostStep {
 
   void apply(TriangleMesh& mesh, const PostInput& input, Context& ctx) const override {
     check_indices(mesh, "cleanup");
+    require_no_quads(mesh, "cleanup");
     if (mesh.vertices.empty()) return;
     if (p_.merge_distance > 0 && !(input.cube_size > 0))
       throw InvalidInput("cleanup: merge_distance is in cube sizes, but the cube size is unknown");
     if (p_.min_volume > 0 && !(input.particle_radius > 0))
       throw InvalidInput("cleanup: min_volume is in particle volumes (2r)^3, but the particle radius is unknown");
 
-    // 1. Merge vertices. The grid cell only has to be positive: distances are checked exactly.
-    Aabb box;
-    for (const Vec3f& v : mesh.vertices) box.extend(v);
-    const Vec3f extent = box.extent();
-    const float largest = std::max({extent.x, extent.y, extent.z, 1e-30f});
+    // 1. Merge vertices.
     const float tolerance = static_cast<float>(p_.merge_distance * input.cube_size);
-    const float cell = std::max(tolerance, largest * 1e-6f);
-    const std::vector<std::uint32_t> rep = merge_clusters(mesh.vertices, tolerance, cell, ctx);
+    const std::vector<std::uint32_t> rep = merge_clusters(mesh.vertices, tolerance, ctx);
     for (auto& t : mesh.triangles)
       for (auto& v : t) v = rep[v];
 

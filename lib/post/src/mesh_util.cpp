@@ -13,6 +13,8 @@ VertexGraph build_vertex_graph(const TriangleMesh& mesh, Context& ctx) {
   std::vector<std::uint64_t> start(n + 1, 0);
   for (const auto& t : mesh.triangles)
     for (int k = 0; k < 3; ++k) start[t[k] + 1] += 2;
+  for (const auto& q : mesh.quads)
+    for (int k = 0; k < 4; ++k) start[q[k] + 1] += 2;
   for (std::size_t v = 0; v < n; ++v) start[v + 1] += start[v];
   std::vector<std::uint32_t> raw(start[n]);
   {
@@ -22,6 +24,12 @@ VertexGraph build_vertex_graph(const TriangleMesh& mesh, Context& ctx) {
         const std::uint32_t a = t[k];
         raw[fill[a]++] = t[(k + 1) % 3];
         raw[fill[a]++] = t[(k + 2) % 3];
+      }
+    for (const auto& q : mesh.quads)
+      for (int k = 0; k < 4; ++k) {
+        const std::uint32_t a = q[k];
+        raw[fill[a]++] = q[(k + 1) % 4];
+        raw[fill[a]++] = q[(k + 3) % 4];
       }
   }
   std::vector<std::uint64_t> unique_count(n, 0);
@@ -74,6 +82,8 @@ void remove_unreferenced_vertices(TriangleMesh& mesh) {
   std::vector<std::uint32_t> new_index(mesh.vertices.size(), kNone);
   for (const auto& t : mesh.triangles)
     for (std::uint32_t v : t) new_index[v] = 0;
+  for (const auto& q : mesh.quads)
+    for (std::uint32_t v : q) new_index[v] = 0;
   // Kept vertices stay in their original order (stable output, cache-friendly for the next step).
   std::vector<std::uint32_t> old_index;
   old_index.reserve(mesh.vertices.size());
@@ -85,6 +95,8 @@ void remove_unreferenced_vertices(TriangleMesh& mesh) {
   if (old_index.size() == mesh.vertices.size()) return;
   for (auto& t : mesh.triangles)
     for (auto& v : t) v = new_index[v];
+  for (auto& q : mesh.quads)
+    for (auto& v : q) v = new_index[v];
   gather_vertices(mesh, old_index);
 }
 
@@ -95,6 +107,15 @@ void check_indices(const TriangleMesh& mesh, const std::string& step) {
       if (v >= n)
         throw InvalidInput(step + ": triangle " + std::to_string(t) + " refers to vertex " + std::to_string(v) +
                            " of a mesh with " + std::to_string(n) + " vertices");
+  for (std::size_t q = 0; q < mesh.quads.size(); ++q)
+    for (std::uint32_t v : mesh.quads[q])
+      if (v >= n)
+        throw InvalidInput(step + ": quad " + std::to_string(q) + " refers to vertex " + std::to_string(v) +
+                           " of a mesh with " + std::to_string(n) + " vertices");
+}
+
+void require_no_quads(const TriangleMesh& mesh, const std::string& step) {
+  if (!mesh.quads.empty()) throw InvalidInput(step + ": the mesh has quads; run \"quads\" as the last step");
 }
 
 }  // namespace surfrec::post::detail

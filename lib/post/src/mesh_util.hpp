@@ -20,18 +20,23 @@ struct VertexGraph {
   std::size_t size() const { return offsets.size() - 1; }
 };
 
-/// The edge graph of the mesh's vertices (vertices in no triangle have no neighbours).
+/// The edge graph of the mesh's vertices (vertices in no cell have no neighbours); a quad joins
+/// each corner to its two neighbours along the sides, not across the diagonal.
 VertexGraph build_vertex_graph(const TriangleMesh& mesh, Context& ctx);
 
 /// Replaces vertices, normals and every vertex attribute by their values at `old_index`, in that
-/// order (triangles are left alone: the caller has already renumbered them).
+/// order (triangles and quads are left alone: the caller has already renumbered them).
 void gather_vertices(TriangleMesh& mesh, std::span<const std::uint32_t> old_index);
 
-/// Drops vertices no triangle uses, renumbering the triangles.
+/// Drops vertices no triangle or quad uses, renumbering the triangles and quads.
 void remove_unreferenced_vertices(TriangleMesh& mesh);
 
-/// Throws InvalidInput naming `step` if a triangle refers to a vertex that does not exist.
+/// Throws InvalidInput naming `step` if a triangle or quad refers to a vertex that does not exist.
 void check_indices(const TriangleMesh& mesh, const std::string& step);
+
+/// Throws InvalidInput("<step>: the mesh has quads; run \"quads\" as the last step") if the mesh
+/// has quads: the check of every step that edits triangles and knows nothing of quads.
+void require_no_quads(const TriangleMesh& mesh, const std::string& step);
 
 /// f(i) for i in [0, n) on all OpenMP threads; polls ctx between chunks and throws Cancelled
 /// afterwards if it was cancelled. f must not throw.

@@ -13,5 +13,10 @@ std::unique_ptr<PostStep> make_taubin(config::ParamReader& reader);
 std::unique_ptr<PostStep> make_decimate(config::ParamReader& reader);
 std::unique_ptr<PostStep> make_cleanup(config::ParamReader& reader);
 std::unique_ptr<PostStep> make_transfer_attributes(config::ParamReader& reader);
+std::unique_ptr<PostStep> make_mc_cleanup(config::ParamReader& reader);
+std::unique_ptr<PostStep> make_barnacles(config::ParamReader& reader);
+std::unique_ptr<PostStep> make_normals(config::ParamReader& reader);
+std::unique_ptr<PostStep> make_clip_box(config::ParamReader& reader);
+std::unique_ptr<PostStep> make_quads(config::ParamReader& reader);
 
 }  // namespace surfrec::post::detail

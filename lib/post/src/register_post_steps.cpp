@@ -21,6 +21,16 @@ void register_post_steps(Registry<PostStep>& registry) {
                detail::make_cleanup);
   registry.add("transfer_attributes", "SPH-interpolate particle attributes (velocity, density, ...) onto the vertices",
                detail::make_transfer_attributes);
+  registry.add("mc_cleanup", "merge the Marching Cubes vertices crowding a grid point, dropping their sliver triangles",
+               detail::make_mc_cleanup);
+  registry.add("barnacles", "collapse the small Marching Cubes stars that Laplacian smoothing turns into bumps",
+               detail::make_barnacles);
+  registry.add("normals", "vertex normals from the faces or the SPH colour field, optionally smoothed",
+               detail::make_normals);
+  registry.add("clip_box", "mesh bounding box: remove triangles with a vertex outside, or clamp the vertices into it",
+               detail::make_clip_box);
+  registry.add("quads", "merge pairs of adjacent triangles into quads (splashsurf's --generate-quads); run it last",
+               detail::make_quads);
 }
 
 }  // namespace surfrec::post

@@ -46,6 +46,17 @@ std::uint64_t attribute_bytes(const std::vector<Attribute>& attributes) {
   return bytes;
 }
 
+// The spray points of the droplet filter (mode "spray"): the count and the first listed ones.
+json spray_json(const recon::ParticleFilterStats& f) {
+  json positions = json::array();
+  for (const Vec3f& p : f.spray_positions) positions.push_back({p.x, p.y, p.z});
+  return {{"count", f.droplets},
+          {"listed", f.spray_indices.size()},
+          {"list_limit", recon::max_listed_spray_points},
+          {"indices", f.spray_indices},
+          {"positions", std::move(positions)}};
+}
+
 PeakKind peak_kind_from_name(const std::string& name) {
   for (PeakKind k : {PeakKind::none, PeakKind::rss, PeakKind::accounted, PeakKind::process})
     if (name == peak_kind_name(k)) return k;
@@ -109,12 +120,15 @@ json metrics_json(const FrameResult& r) {
                        {"triangles", st.triangles},
                        {"peak_rss_bytes", st.peak_rss_bytes}});
   }
-  return {{"frame", r.number},
+  json metrics = {{"frame", r.number},
           {"input", io::display(r.input)},
           {"output", io::display(r.mesh)},
           {"status", status_name(r.status)},
           {"message", r.message},
           {"particles", s.particles},
+          {"particles_in", s.particle_filter.particles_in},
+          {"particles_filtered_box", s.particle_filter.particles_filtered_box},
+          {"droplets", s.particle_filter.droplets},
           {"vertices", s.vertices},
           {"triangles", s.triangles},
           {"peak_bytes", r.peak_bytes},
@@ -132,6 +146,8 @@ json metrics_json(const FrameResult& r) {
           {"stages", stages},
           {"stage_details", details},
           {"warnings", s.warnings}};
+  if (s.particle_filter.spray) metrics["spray"] = spray_json(s.particle_filter);
+  return metrics;
 }
 
 FrameResult reconstruct_frame_to_file(const fs::path& input, const fs::path& mesh, const config::Settings& settings,
@@ -167,6 +183,8 @@ FrameResult reconstruct_frame_to_file(const fs::path& input, const fs::path& mes
   note_process_peak(high_water);  // Linux updates VmHWM lazily: what we saw here may be lost after frees
   result.stats.peak_rss_bytes = process_peak_rss_bytes();
   result.accounted_bytes = accounted_peak_bytes(result.stats.working_peak_bytes, particles, rec.mesh);
+  if (rec.filtered_particles)  // the filtered copy was held beside the particles read
+    result.accounted_bytes += accounted_peak_bytes(0, *rec.filtered_particles, TriangleMesh{});
   if (peak == PeakKind::rss && high_water_reset && high_water > 0) {
     result.peak_bytes = high_water;
     result.peak_kind = PeakKind::rss;
@@ -195,7 +213,7 @@ FrameResult reconstruct_frame_to_file(const fs::path& input, const fs::path& mes
     if (!out) throw IoError(side, "write failed (disk full?)");
   });
   if (keep) {
-    keep->particles = std::move(particles);
+    keep->particles = rec.filtered_particles ? std::move(*rec.filtered_particles) : std::move(particles);
     keep->mesh = std::move(rec.mesh);
     keep->densities = std::move(rec.densities);
   }
@@ -234,6 +252,9 @@ FrameResult read_sidecar(const fs::path& sidecar) {
     r.mesh = fs::u8path(m.at("output").get<std::string>());
     r.status = FrameResult::Status::done;
     r.stats.particles = m.at("particles");
+    r.stats.particle_filter.particles_in = m.value("particles_in", r.stats.particles);
+    r.stats.particle_filter.particles_filtered_box = m.value("particles_filtered_box", std::size_t{0});
+    r.stats.particle_filter.droplets = m.value("droplets", std::size_t{0});
     r.stats.vertices = m.at("vertices");
     r.stats.triangles = m.at("triangles");
     r.stats.peak_rss_bytes = m.at("peak_rss_bytes");

@@ -31,7 +31,45 @@ json default_config() {
       {"extractor", {{"type", "marching_cubes"}, {"params", json::object()}}},
       {"postprocess", json::array()},
       {"output", {{"format", "vtk"}, {"binary", true}}},
+      {"particle_filter", {{"aabb_min", nullptr}, {"aabb_max", nullptr}, {"min_neighbors", 0}, {"droplets", "drop"}}},
   };
+}
+
+recon::ParticleFilterSettings read_particle_filter(ParamReader& reader) {
+  constexpr double kFar = 1e30;  // world units; beyond any simulation, within float
+  const auto corner = [](const std::array<double, 3>& c) {
+    return Vec3f{static_cast<float>(c[0]), static_cast<float>(c[1]), static_cast<float>(c[2])};
+  };
+  recon::ParticleFilterSettings s;
+  const auto low = reader.vector3("aabb_min", -kFar, kFar,
+                                  "lower corner [x, y, z] of the particle box, world units: particles outside the box "
+                                  "are dropped before the reconstruction; null or []: unbounded below");
+  const auto high = reader.vector3("aabb_max", -kFar, kFar,
+                                   "upper corner [x, y, z] of the particle box, world units; null or []: unbounded above");
+  if (low && high)
+    for (std::size_t k = 0; k < 3; ++k)
+      if ((*high)[k] < (*low)[k])
+        throw ConfigError(reader.pointer_of("aabb_max"),
+                          std::string("lies below aabb_min on the ") + "xyz"[k] + " axis (" + json((*high)[k]).dump() +
+                              " < " + json((*low)[k]).dump() + ")");
+  if (low) s.box_min = corner(*low);
+  if (high) s.box_max = corner(*high);
+  s.min_neighbors = static_cast<std::uint32_t>(reader.integer(
+      "min_neighbors", 0, 0, 100000,
+      "particles with fewer other particles than this within the kernel support 2h (among those in the box) are "
+      "droplets, left out of the level set; 0: off"));
+  const std::string mode = reader.choice("droplets", "drop", {"drop", "spray"},
+                                         "\"drop\": droplets are left out; \"spray\": left out as well, and listed as "
+                                         "spray points in the frame metrics (count, input indices and positions of the "
+                                         "first 10000)");
+  s.droplets = mode == "spray" ? recon::DropletMode::spray : recon::DropletMode::drop;
+  return s;
+}
+
+std::vector<ParamInfo> particle_filter_params() {
+  ParamReader reader(json::object(), "/particle_filter");
+  (void)read_particle_filter(reader);
+  return reader.infos();
 }
 
 namespace {
@@ -239,6 +277,12 @@ Settings build_settings(const json& config) {
   p.level_set = build_component(levelset::level_set_registry(), e["level_set"], "level_set");
   p.extractor = build_component(recon::extractor_registry(), e["extractor"], "extractor");
 
+  json& filter = e["particle_filter"];
+  ParamReader filter_reader(filter, "/particle_filter");
+  p.particle_filter = read_particle_filter(filter_reader);
+  filter_reader.finish();
+  filter = filter_reader.effective();
+
   json& steps = e["postprocess"];
   if (!steps.is_array()) throw ConfigError("/postprocess", "must be a list of {\"type\", \"params\"} steps");
   for (std::size_t k = 0; k < steps.size(); ++k) {
@@ -269,8 +313,23 @@ Settings build_settings(const json& config) {
   return s;
 }
 
+namespace {
+// Without a droplet filter (min_neighbors 0) its mode changes nothing and is not hashed; a section
+// that then filters nothing is erased, leaving the hash as it was before the section existed.
+void erase_inactive_particle_filter(json& relevant) {
+  const auto filter = relevant.find("particle_filter");
+  if (filter == relevant.end() || !filter->is_object()) return;
+  const auto min_neighbors = filter->find("min_neighbors");
+  if (min_neighbors == filter->end() || *min_neighbors == json(0)) filter->erase("droplets");
+  json defaults = default_config()["particle_filter"];
+  defaults.erase("droplets");
+  if (*filter == defaults) relevant.erase(filter);
+}
+}  // namespace
+
 std::string config_hash(const json& effective) {
   json relevant = effective;
+  erase_inactive_particle_filter(relevant);
   relevant.erase("output");
   relevant.erase("cluster");
   relevant.erase("comment");

@@ -96,11 +96,32 @@ std::vector<std::string> ParamReader::string_list(const std::string& key, const 
   return names;
 }
 
+std::optional<std::array<double, 3>> ParamReader::vector3(const std::string& key, double min, double max,
+                                                         const std::string& description) {
+  infos_.push_back({key, "vector3", nullptr, min, max, {}, description, false, {}});
+  const nlohmann::json* v = find(key);
+  if (!v || v->is_null() || (v->is_array() && v->empty())) return std::nullopt;
+  if (!v->is_array() || v->size() != 3)
+    throw ConfigError(pointer_ + "/" + key, "must be a point [x, y, z], null or [], got " + v->dump());
+  std::array<double, 3> point{};
+  for (std::size_t k = 0; k < 3; ++k) {
+    const nlohmann::json& c = (*v)[k];
+    if (!c.is_number()) throw ConfigError(pointer_ + "/" + key, "must be a point [x, y, z] of numbers, got " + v->dump());
+    point[k] = c.get<double>();
+    if (!std::isfinite(point[k]) || point[k] < min || point[k] > max)
+      throw ConfigError(pointer_ + "/" + key, "component " + std::to_string(k) + " = " + format_number(point[k]) +
+                                                  " is outside [" + format_number(min) + ", " + format_number(max) + "]");
+  }
+  return point;
+}
+
 nlohmann::json ParamReader::effective() const {
   nlohmann::json out = nlohmann::json::object();
   for (const auto& info : infos_) {
     auto it = params_.find(info.key);
     out[info.key] = it == params_.end() ? info.default_value : *it;
+    // "Not set" has one spelling in the effective configuration (and its hash): null.
+    if (info.kind == "vector3" && out[info.key].is_array() && out[info.key].empty()) out[info.key] = nullptr;
   }
   return out;
 }

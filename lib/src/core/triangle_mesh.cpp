@@ -25,60 +25,105 @@ std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t x) {
   return x;
 }
 
+template <std::size_t N>
+bool repeats_vertex(const std::array<std::uint32_t, N>& cell) {
+  for (std::size_t i = 0; i < N; ++i)
+    for (std::size_t j = i + 1; j < N; ++j)
+      if (cell[i] == cell[j]) return true;
+  return false;
+}
+
+double triangle_volume6(const Vec3f& a, const Vec3f& b, const Vec3f& c) {
+  return static_cast<double>(a.x) * (static_cast<double>(b.y) * c.z - static_cast<double>(b.z) * c.y) -
+         static_cast<double>(a.y) * (static_cast<double>(b.x) * c.z - static_cast<double>(b.z) * c.x) +
+         static_cast<double>(a.z) * (static_cast<double>(b.x) * c.y - static_cast<double>(b.y) * c.x);
+}
+
+/// Edge uses and vertex unions of the cells of a mesh, for analyze_topology().
+class EdgeCounter {
+ public:
+  explicit EdgeCounter(const TriangleMesh& mesh) : parent_(mesh.vertices.size()), used_(mesh.vertices.size(), 0) {
+    edges_.reserve(mesh.triangles.size() * 2 + mesh.quads.size() * 2);
+    std::iota(parent_.begin(), parent_.end(), 0u);
+  }
+
+  /// Counts the sides of `cell`; false (nothing counted) if it repeats a vertex.
+  template <std::size_t N>
+  bool add(const std::array<std::uint32_t, N>& cell) {
+    if (repeats_vertex(cell)) return false;
+    for (std::size_t k = 0; k < N; ++k) {
+      const std::uint32_t a = cell[k], b = cell[(k + 1) % N];
+      EdgeUse& e = edges_[edge_key(a, b)];
+      ++e.count;
+      if (a < b) ++e.forward;
+      const std::uint32_t ra = find_root(parent_, a), rb = find_root(parent_, b);
+      if (ra != rb) parent_[ra] = rb;
+      used_[a] = 1;
+    }
+    return true;
+  }
+
+  void summarize(MeshTopology& topo) {
+    topo.edges = edges_.size();
+    for (const auto& [key, e] : edges_) {
+      if (e.count == 1) ++topo.boundary_edges;
+      else if (e.count > 2) ++topo.nonmanifold_edges;
+      else if (e.forward != 1) ++topo.misoriented_edges;
+    }
+    for (std::uint32_t v = 0; v < parent_.size(); ++v)
+      if (used_[v] && find_root(parent_, v) == v) ++topo.components;
+  }
+
+ private:
+  std::unordered_map<std::uint64_t, EdgeUse> edges_;
+  std::vector<std::uint32_t> parent_;
+  std::vector<char> used_;
+};
+
 }  // namespace
 
 MeshTopology analyze_topology(const TriangleMesh& mesh) {
   MeshTopology topo;
-  std::unordered_map<std::uint64_t, EdgeUse> edges;
-  edges.reserve(mesh.triangles.size() * 2);
-  std::vector<std::uint32_t> parent(mesh.vertices.size());
-  std::iota(parent.begin(), parent.end(), 0u);
-  std::vector<char> used(mesh.vertices.size(), 0);
-
-  for (const auto& t : mesh.triangles) {
-    if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {
-      ++topo.degenerate_triangles;
-      continue;
-    }
-    for (int k = 0; k < 3; ++k) {
-      const std::uint32_t a = t[k], b = t[(k + 1) % 3];
-      EdgeUse& e = edges[edge_key(a, b)];
-      ++e.count;
-      if (a < b) ++e.forward;
-      const std::uint32_t ra = find_root(parent, a), rb = find_root(parent, b);
-      if (ra != rb) parent[ra] = rb;
-      used[a] = 1;
-    }
-  }
-  topo.edges = edges.size();
-  for (const auto& [key, e] : edges) {
-    if (e.count == 1) ++topo.boundary_edges;
-    else if (e.count > 2) ++topo.nonmanifold_edges;
-    else if (e.forward != 1) ++topo.misoriented_edges;
-  }
-  for (std::uint32_t v = 0; v < parent.size(); ++v)
-    if (used[v] && find_root(parent, v) == v) ++topo.components;
+  EdgeCounter counter(mesh);
+  for (const auto& t : mesh.triangles)
+    if (!counter.add(t)) ++topo.degenerate_triangles;
+  for (const auto& q : mesh.quads)
+    if (!counter.add(q)) ++topo.degenerate_triangles;
+  counter.summarize(topo);
   return topo;
 }
 
 double signed_volume(const TriangleMesh& mesh) {
+  const auto& x = mesh.vertices;
   double volume = 0;
-  for (const auto& t : mesh.triangles) {
-    const Vec3f a = mesh.vertices[t[0]], b = mesh.vertices[t[1]], c = mesh.vertices[t[2]];
-    volume += static_cast<double>(a.x) * (static_cast<double>(b.y) * c.z - static_cast<double>(b.z) * c.y) -
-              static_cast<double>(a.y) * (static_cast<double>(b.x) * c.z - static_cast<double>(b.z) * c.x) +
-              static_cast<double>(a.z) * (static_cast<double>(b.x) * c.y - static_cast<double>(b.y) * c.x);
-  }
+  for (const auto& t : mesh.triangles) volume += triangle_volume6(x[t[0]], x[t[1]], x[t[2]]);
+  for (const auto& q : mesh.quads)
+    volume += triangle_volume6(x[q[0]], x[q[1]], x[q[2]]) + triangle_volume6(x[q[0]], x[q[2]], x[q[3]]);
   return volume / 6.0;
 }
 
 void compute_face_weighted_normals(TriangleMesh& mesh) {
-  mesh.normals.assign(mesh.vertices.size(), Vec3f{});
+  const auto& x = mesh.vertices;
+  mesh.normals.assign(x.size(), Vec3f{});
   for (const auto& t : mesh.triangles) {
-    const Vec3f n = cross(mesh.vertices[t[1]] - mesh.vertices[t[0]], mesh.vertices[t[2]] - mesh.vertices[t[0]]);
+    const Vec3f n = cross(x[t[1]] - x[t[0]], x[t[2]] - x[t[0]]);
     for (int k = 0; k < 3; ++k) mesh.normals[t[k]] += n;
   }
+  for (const auto& q : mesh.quads) {
+    // Twice the vector area of the (possibly non-planar) quad: the sum over its two triangles.
+    const Vec3f n = cross(x[q[1]] - x[q[0]], x[q[2]] - x[q[0]]) + cross(x[q[2]] - x[q[0]], x[q[3]] - x[q[0]]);
+    for (int k = 0; k < 4; ++k) mesh.normals[q[k]] += n;
+  }
   for (Vec3f& n : mesh.normals) n = normalized(n);
+}
+
+void split_quads(TriangleMesh& mesh) {
+  mesh.triangles.reserve(mesh.triangles.size() + 2 * mesh.quads.size());
+  for (const auto& q : mesh.quads) {
+    mesh.triangles.push_back({q[0], q[1], q[2]});
+    mesh.triangles.push_back({q[0], q[2], q[3]});
+  }
+  mesh.quads.clear();
 }
 
 }  // namespace surfrec

@@ -57,6 +57,13 @@ void check_mesh_for_writing(const TriangleMesh& mesh, const std::filesystem::pat
                                 std::to_string(v) + " of " + std::to_string(n));
     }
   }
+  for (std::size_t q = 0; q < mesh.quads.size(); ++q) {
+    for (const std::uint32_t v : mesh.quads[q]) {
+      if (v >= n)
+        throw IoError(path, "cannot write the mesh: quad " + std::to_string(q) + " refers to vertex " +
+                                std::to_string(v) + " of " + std::to_string(n));
+    }
+  }
   if (!mesh.normals.empty() && mesh.normals.size() != n)
     throw IoError(path, "cannot write the mesh: it has " + std::to_string(mesh.normals.size()) + " normals for " +
                             std::to_string(n) + " vertices");

@@ -1,5 +1,6 @@
 // Stanford PLY: point clouds (vertex element only) and triangle meshes (vertex + face),
-// ASCII, binary little-endian and binary big-endian. Multi-component attributes are stored as
+// ASCII, binary little-endian and binary big-endian. Faces of 4 indices are read and written as
+// quads, other polygons are fan-triangulated on reading. Multi-component attributes are stored as
 // properties "<name>_x", "<name>_y", "<name>_z", "<name>_w" and regrouped on reading.
 #include <algorithm>
 #include <charconv>
@@ -367,7 +368,14 @@ class PlyMeshFormat final : public MeshFormat {
         if (f->list_values[j] < 0 || static_cast<std::size_t>(f->list_values[j]) >= mesh.vertices.size())
           throw IoError(path, "face " + std::to_string(i) + " refers to vertex " + std::to_string(f->list_values[j]) +
                                   " of " + std::to_string(mesh.vertices.size()));
-      for (std::uint32_t j = begin + 1; j + 1 < end; ++j)  // fan-triangulate polygons
+      if (end - begin == 4) {  // quads stay quads
+        mesh.quads.push_back({static_cast<std::uint32_t>(f->list_values[begin]),
+                              static_cast<std::uint32_t>(f->list_values[begin + 1]),
+                              static_cast<std::uint32_t>(f->list_values[begin + 2]),
+                              static_cast<std::uint32_t>(f->list_values[begin + 3])});
+        continue;
+      }
+      for (std::uint32_t j = begin + 1; j + 1 < end; ++j)  // fan-triangulate other polygons
         mesh.triangles.push_back({static_cast<std::uint32_t>(f->list_values[begin]),
                                   static_cast<std::uint32_t>(f->list_values[j]),
                                   static_cast<std::uint32_t>(f->list_values[j + 1])});
@@ -388,14 +396,15 @@ class PlyMeshFormat final : public MeshFormat {
         out << "property " << (a.type == ScalarType::Int32 ? "int " : "float ") << a.name
             << (a.components > 1 ? suffixes[c] : "") << "\n";
     }
-    out << "element face " << mesh.triangles.size() << "\nproperty list uchar uint vertex_indices\nend_header\n";
+    out << "element face " << mesh.triangles.size() + mesh.quads.size()
+        << "\nproperty list uchar uint vertex_indices\nend_header\n";
     if (options.binary) {
       // The body goes out in chunks of 1 MB built in memory: one stream call per value costs more
       // than the rest of the writing, and a buffer of the whole file would double the mesh's memory.
       std::size_t vertex_bytes = normals ? 24 : 12;
       for (const auto& a : mesh.attributes) vertex_bytes += 4 * static_cast<std::size_t>(a.components);
       constexpr std::size_t kChunk = std::size_t{1} << 20;
-      std::vector<char> chunk(kChunk + std::max<std::size_t>(vertex_bytes, 13));
+      std::vector<char> chunk(kChunk + std::max<std::size_t>(vertex_bytes, 17));
       char* at = chunk.data();
       auto flush_if_full = [&] {
         if (static_cast<std::size_t>(at - chunk.data()) < kChunk) return;
@@ -418,6 +427,11 @@ class PlyMeshFormat final : public MeshFormat {
         at = put_binary(at, t[0]); at = put_binary(at, t[1]); at = put_binary(at, t[2]);
         flush_if_full();
       }
+      for (const auto& q : mesh.quads) {
+        at = put_binary(at, std::uint8_t{4});
+        for (std::uint32_t v : q) at = put_binary(at, v);
+        flush_if_full();
+      }
       out.write(chunk.data(), at - chunk.data());
     } else {
       out.precision(9);
@@ -429,6 +443,7 @@ class PlyMeshFormat final : public MeshFormat {
         out << '\n';
       }
       for (const auto& t : mesh.triangles) out << "3 " << t[0] << ' ' << t[1] << ' ' << t[2] << '\n';
+      for (const auto& q : mesh.quads) out << "4 " << q[0] << ' ' << q[1] << ' ' << q[2] << ' ' << q[3] << '\n';
     }
     out.flush();
     if (!out) throw IoError(path, "write failed (disk full?)");

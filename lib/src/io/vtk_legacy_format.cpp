@@ -1100,14 +1100,20 @@ ParticleSet to_particles(LegacyContent&& content, const fs::path& path) {
   return out;
 }
 
-/// Collects triangles from cells, checking their point indices.
+/// Collects triangles and quads from cells, checking their point indices.
 class Triangulator {
  public:
-  Triangulator(std::vector<std::array<std::uint32_t, 3>>& out, std::uint64_t points, const fs::path& path)
-      : out_(out), points_(points), path_(path) {}
+  Triangulator(TriangleMesh& out, std::uint64_t points, const fs::path& path)
+      : out_(out.triangles), quads_(out.quads), points_(points), path_(path) {}
 
+  /// A polygon: 4 points give a quad, others are fanned.
   void fan(const std::int64_t* ids, std::size_t n, std::uint64_t cell) {
     check(ids, n, cell);
+    if (n == 4) {
+      quads_.push_back({static_cast<std::uint32_t>(ids[0]), static_cast<std::uint32_t>(ids[1]),
+                        static_cast<std::uint32_t>(ids[2]), static_cast<std::uint32_t>(ids[3])});
+      return;
+    }
     for (std::size_t j = 1; j + 1 < n; ++j) add(ids[0], ids[j], ids[j + 1]);
   }
   void strip(const std::int64_t* ids, std::size_t n, std::uint64_t cell) {
@@ -1133,6 +1139,7 @@ class Triangulator {
     out_.push_back({static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b), static_cast<std::uint32_t>(c)});
   }
   std::vector<std::array<std::uint32_t, 3>>& out_;
+  std::vector<std::array<std::uint32_t, 4>>& quads_;
   std::uint64_t points_;
   const fs::path& path_;
 };
@@ -1152,7 +1159,7 @@ TriangleMesh to_mesh(LegacyContent&& content, const fs::path& path) {
   if (n > std::numeric_limits<std::uint32_t>::max())
     throw IoError(path, "has more points than a mesh can index with 32 bits");
   TriangleMesh mesh;
-  Triangulator triangles(mesh.triangles, n, path);
+  Triangulator triangles(mesh, n, path);
   if (!content.unstructured) {
     for_each_cell(content.polygons,
                   [&](const std::int64_t* ids, std::size_t k, std::uint64_t c) { triangles.fan(ids, k, c); });

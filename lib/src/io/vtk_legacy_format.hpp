@@ -23,7 +23,8 @@ namespace surfrec::io::detail {
 std::unique_ptr<ParticleFormat> make_vtk_legacy_particle_format();
 
 /// \brief Triangle meshes from and to legacy `.vtk` files: name "vtk", extension ".vtk". Reading
-/// fans polygons, splits triangle strips and rejects volume cells; writing is the legacy writer of
+/// keeps 4-point polygons (and VTK_QUAD cells) as quads, fans other polygons, splits triangle
+/// strips and rejects volume cells; writing is the legacy writer of
 /// make_vtk_legacy_mesh_writer() (POLYDATA, binary or ASCII).
 std::unique_ptr<MeshFormat> make_vtk_legacy_mesh_format();
 

@@ -1,5 +1,5 @@
 // Legacy VTK writer ("# vtk DataFile Version 3.0", POLYDATA, binary big-endian or ASCII) with point
-// normals and point attributes. Self-contained, so meshes can be written without the VTK library.
+// normals and point attributes. POLYGONS holds the triangles, then the quads (4-vertex polygons). Self-contained, so meshes can be written without the VTK library.
 #include <cstring>
 #include <fstream>
 
@@ -35,7 +35,7 @@ class VtkLegacyMeshWriter final : public MeshFormat {
     std::ofstream out(path, std::ios::binary);
     if (!out) throw IoError(path, "cannot be opened for writing");
     const bool binary = options.binary;
-    const std::size_t nv = mesh.vertices.size(), nt = mesh.triangles.size();
+    const std::size_t nv = mesh.vertices.size(), nt = mesh.triangles.size(), nq = mesh.quads.size();
     out << "# vtk DataFile Version 3.0\nsurfrec surface mesh\n" << (binary ? "BINARY" : "ASCII")
         << "\nDATASET POLYDATA\nPOINTS " << nv << " float\n";
     // Binary sections go out through a buffer of about 1 MB (not a copy of the whole section).
@@ -66,17 +66,23 @@ class VtkLegacyMeshWriter final : public MeshFormat {
     };
     static_assert(sizeof(Vec3f) == 12, "Vec3f must be three packed floats");
     floats(reinterpret_cast<const float*>(mesh.vertices.data()), nv * 3, 3);
-    out << "POLYGONS " << nt << ' ' << nt * 4 << '\n';
-    if (binary) {
-      for (const auto& t : mesh.triangles) {
-        put_be32(buffer, 3u);
-        for (std::uint32_t v : t) put_be32(buffer, v);
-        flush_if_full();
+    out << "POLYGONS " << nt + nq << ' ' << nt * 4 + nq * 5 << '\n';
+    auto cells = [&](const auto& list) {
+      for (const auto& cell : list) {
+        if (binary) {
+          put_be32(buffer, static_cast<std::uint32_t>(cell.size()));
+          for (std::uint32_t v : cell) put_be32(buffer, v);
+          flush_if_full();
+        } else {
+          out << cell.size();
+          for (std::uint32_t v : cell) out << ' ' << v;
+          out << '\n';
+        }
       }
-      flush_block();
-    } else {
-      for (const auto& t : mesh.triangles) out << "3 " << t[0] << ' ' << t[1] << ' ' << t[2] << '\n';
-    }
+    };
+    cells(mesh.triangles);
+    cells(mesh.quads);
+    if (binary) flush_block();
     const bool normals = nv > 0 && mesh.normals.size() == nv;
     if (normals || !mesh.attributes.empty()) out << "POINT_DATA " << nv << '\n';
     if (normals) {

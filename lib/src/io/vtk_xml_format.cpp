@@ -1178,7 +1178,7 @@ class XmlVtkReader {
   TriangleMesh mesh() {
     TriangleMesh mesh;
     mesh.vertices = positions();
-    mesh.triangles = triangles();
+    read_cells(mesh.triangles, mesh.quads);
     const PointArray* normals = normals_array();
     if (normals != nullptr) {
       for (const Piece& piece : pieces_) read_vec3(normals->pieces[piece.index], piece, mesh.normals);
@@ -1448,7 +1448,13 @@ class XmlVtkReader {
     }
   }
 
-  static void fan(std::vector<std::array<std::uint32_t, 3>>& out, const std::uint32_t* ids, std::size_t n) {
+  /// A polygon: 4 points become a quad in `quads`, others are fanned into `out`.
+  static void fan(std::vector<std::array<std::uint32_t, 3>>& out, std::vector<std::array<std::uint32_t, 4>>& quads,
+                  const std::uint32_t* ids, std::size_t n) {
+    if (n == 4) {
+      quads.push_back({ids[0], ids[1], ids[2], ids[3]});
+      return;
+    }
     for (std::size_t j = 1; j + 1 < n; ++j) out.push_back({ids[0], ids[j], ids[j + 1]});
   }
 
@@ -1468,8 +1474,8 @@ class XmlVtkReader {
     return count;
   }
 
-  std::vector<std::array<std::uint32_t, 3>> triangles() const {
-    std::vector<std::array<std::uint32_t, 3>> out;
+  /// The triangles and quads of all cell blocks.
+  void read_cells(std::vector<std::array<std::uint32_t, 3>>& out, std::vector<std::array<std::uint32_t, 4>>& quads) const {
     if (total_points_ > std::numeric_limits<std::uint32_t>::max())
       err_.plain("has more points than a mesh can index with 32 bits");
     if (settings_.type == "PolyData") {
@@ -1486,10 +1492,10 @@ class XmlVtkReader {
       }
       out.reserve(count);
       for (const CellBlock& b : polys)
-        for_each_cell(b, [&](std::size_t, const std::uint32_t* ids, std::size_t n) { fan(out, ids, n); });
+        for_each_cell(b, [&](std::size_t, const std::uint32_t* ids, std::size_t n) { fan(out, quads, ids, n); });
       for (const CellBlock& b : strips)
         for_each_cell(b, [&](std::size_t, const std::uint32_t* ids, std::size_t n) { strip(out, ids, n); });
-      return out;
+      return;
     }
     std::size_t volume_cells = 0, cells_before = 0;
     for (const Piece& piece : pieces_) {
@@ -1501,7 +1507,7 @@ class XmlVtkReader {
           case 5:  // triangle
           case 7:  // polygon
           case 9:  // quad
-            fan(out, ids, n);
+            fan(out, quads, ids, n);
             break;
           case 6:
             strip(out, ids, n);
@@ -1520,7 +1526,6 @@ class XmlVtkReader {
     if (volume_cells > 0)
       err_.plain("holds " + std::to_string(volume_cells) +
                  " cells that are neither surface polygons, lines nor vertices; only surface meshes are supported");
-    return out;
   }
 
   std::string_view text_;

@@ -1,4 +1,5 @@
-// VTK XML PolyData writer (.vtp) of our own: triangles, point normals and point attributes.
+// VTK XML PolyData writer (.vtp) of our own: triangles and quads (as 3- and 4-vertex Polys),
+// point normals and point attributes.
 // Binary meshes go into one appended raw section, each array zlib-compressed in independent blocks
 // (compressed in parallel); `binary = false` writes every array inline as ASCII. Files follow the
 // VTK XML format (version 1.0, UInt64 headers) that ParaView and VTK's readers open.
@@ -146,7 +147,7 @@ class VtpMeshWriter final : public MeshFormat {
   void write(const TriangleMesh& mesh, const std::filesystem::path& path,
              const MeshWriteOptions& options) const override {
     check_mesh_for_writing(mesh, path);
-    const std::size_t nv = mesh.vertices.size(), nt = mesh.triangles.size();
+    const std::size_t nv = mesh.vertices.size(), nt = mesh.triangles.size() + mesh.quads.size();
     static_assert(sizeof(Vec3f) == 12, "Vec3f must be three packed floats");
     Array points{"Points", "Float32", 3, to_bytes(reinterpret_cast<const float*>(mesh.vertices.data()), 3 * nv), {}};
     std::vector<Array> point_data;
@@ -160,7 +161,8 @@ class VtpMeshWriter final : public MeshFormat {
         point_data.push_back({a.name, "Int32", a.components, to_bytes(a.ints.data(), a.ints.size()), {}});
     }
     Array connectivity{"connectivity", "", 1, {}, {}}, offsets{"offsets", "", 1, {}, {}};
-    if (3 * nt <= static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max())) {
+    const std::size_t ids = 3 * mesh.triangles.size() + 4 * mesh.quads.size();
+    if (ids <= static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max())) {
       fill_cells<std::int32_t>(mesh, connectivity, offsets, "Int32");
     } else {
       fill_cells<std::int64_t>(mesh, connectivity, offsets, "Int64");
@@ -235,12 +237,17 @@ class VtpMeshWriter final : public MeshFormat {
  private:
   template <class Index>
   static void fill_cells(const TriangleMesh& mesh, Array& connectivity, Array& offsets, const char* type) {
-    const std::size_t nt = mesh.triangles.size();
-    std::vector<Index> ids(3 * nt), ends(nt);
-    for (std::size_t t = 0; t < nt; ++t) {
-      for (int c = 0; c < 3; ++c) ids[3 * t + static_cast<std::size_t>(c)] = static_cast<Index>(mesh.triangles[t][c]);
-      ends[t] = static_cast<Index>(3 * (t + 1));
-    }
+    std::vector<Index> ids, ends;
+    ids.reserve(3 * mesh.triangles.size() + 4 * mesh.quads.size());
+    ends.reserve(mesh.triangles.size() + mesh.quads.size());
+    auto add = [&](const auto& cells) {
+      for (const auto& cell : cells) {
+        for (std::uint32_t v : cell) ids.push_back(static_cast<Index>(v));
+        ends.push_back(static_cast<Index>(ids.size()));
+      }
+    };
+    add(mesh.triangles);
+    add(mesh.quads);
     connectivity.type = offsets.type = type;
     connectivity.bytes = to_bytes(ids.data(), ids.size());
     offsets.bytes = to_bytes(ends.data(), ends.size());

@@ -33,22 +33,48 @@ void check_params(const ReconstructionParams& p) {
   positive(p.cube_size, "cube size");
   if (!(p.iso_value > 0 && p.iso_value < 1)) throw InvalidInput("iso value must lie in (0, 1)");
 }
+
+// Runs the particle filter if one is on (stage "particle_filter"); returns the kept particles
+// if it removed any, nothing otherwise (then the input is used as it is, without a copy).
+std::optional<ParticleSet> apply_particle_filter(const ParticleSet& particles, const ParticleFilterSettings& settings,
+                                                 float support, ReconstructionStats& stats, Context& ctx) {
+  stats.particle_filter.particles_in = particles.size();
+  if (!settings.active()) return std::nullopt;
+  const auto start = std::chrono::steady_clock::now();
+  ctx.begin_stage("particle filter", 0);
+  ParticleSelection selection = select_particles(particles.positions, settings, support, ctx);
+  stats.particle_filter = std::move(selection.stats);
+  std::optional<ParticleSet> kept;
+  if (selection.kept.size() < particles.size()) kept = gather_particles(particles, selection.kept);
+  stats.stages.push_back(
+      {"particle_filter", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()});
+  return kept;
+}
 }  // namespace
 
-Reconstruction reconstruct_surface(const ParticleSet& particles, const Pipeline& pipeline, Context& ctx) {
+Reconstruction reconstruct_surface(const ParticleSet& input_particles, const Pipeline& pipeline, Context& ctx) {
   const auto start = std::chrono::steady_clock::now();
   check_params(pipeline.params);
-  if (particles.positions.empty()) throw InvalidInput("no particles to reconstruct");
+  if (input_particles.positions.empty()) throw InvalidInput("no particles to reconstruct");
   if (!pipeline.kernel || !pipeline.level_set || !pipeline.extractor ||
       (pipeline.level_set->needs_neighbor_search() && !pipeline.neighbor_search))
     throw InvalidInput("pipeline is missing a component");
 
   Reconstruction out;
   ReconstructionStats& stats = out.stats;
-  stats.particles = particles.size();
   StageClock clock(stats);
   const ReconstructionParams& p = pipeline.params;
   const kernels::KernelTable table = pipeline.kernel->make_table(p.smoothing_length);
+  out.filtered_particles = apply_particle_filter(input_particles, pipeline.particle_filter, table.support(), stats, ctx);
+  const ParticleSet& particles = out.filtered_particles ? *out.filtered_particles : input_particles;
+  stats.particles = particles.size();
+  if (particles.positions.empty()) {
+    stats.warnings.push_back("the particle filter removed all " + std::to_string(input_particles.size()) +
+                             " particles; the mesh is empty");
+    stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    stats.peak_rss_bytes = platform::peak_rss_bytes();
+    return out;
+  }
 
   MemoryBudget budget(p.memory_budget_bytes);
   levelset::LevelSetInput input;

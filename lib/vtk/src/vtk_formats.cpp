@@ -914,11 +914,18 @@ ParticleSet to_particles(vtkPointSet* data, const fs::path& path) {
 
 class TriangleSink {
  public:
-  TriangleSink(std::vector<std::array<std::uint32_t, 3>>& out, vtkIdType points, const fs::path& path)
-      : out_(out), points_(points), path_(path) {}
+  TriangleSink(std::vector<std::array<std::uint32_t, 3>>& out, std::vector<std::array<std::uint32_t, 4>>& quads,
+               vtkIdType points, const fs::path& path)
+      : out_(out), quads_(quads), points_(points), path_(path) {}
 
+  /// A polygon: 4 points give a quad (like surfrec's own readers), others are fanned.
   void fan(vtkIdType n, const vtkIdType* ids, vtkIdType cell) {
     check(n, ids, cell);
+    if (n == 4) {
+      quads_.push_back({static_cast<std::uint32_t>(ids[0]), static_cast<std::uint32_t>(ids[1]),
+                        static_cast<std::uint32_t>(ids[2]), static_cast<std::uint32_t>(ids[3])});
+      return;
+    }
     for (vtkIdType j = 1; j + 1 < n; ++j) add(ids[0], ids[j], ids[j + 1]);
   }
   void strip(vtkIdType n, const vtkIdType* ids, vtkIdType cell) {
@@ -941,6 +948,7 @@ class TriangleSink {
     out_.push_back({static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b), static_cast<std::uint32_t>(c)});
   }
   std::vector<std::array<std::uint32_t, 3>>& out_;
+  std::vector<std::array<std::uint32_t, 4>>& quads_;
   vtkIdType points_;
   const fs::path& path_;
 };
@@ -958,16 +966,16 @@ void for_each_cell(vtkCellArray* cells, F&& f) {
   }
 }
 
-std::vector<std::array<std::uint32_t, 3>> triangles_of(vtkPointSet* data, const fs::path& path) {
-  std::vector<std::array<std::uint32_t, 3>> out;
+/// Fills mesh.triangles and mesh.quads from the cells of `data`.
+void cells_of(vtkPointSet* data, const fs::path& path, TriangleMesh& mesh) {
   const vtkIdType points = data->GetNumberOfPoints();
   if (points > static_cast<vtkIdType>(std::numeric_limits<std::uint32_t>::max()))
     throw IoError(path, "has more points than a mesh can index with 32 bits");
-  TriangleSink sink(out, points, path);
+  TriangleSink sink(mesh.triangles, mesh.quads, points, path);
   if (auto* poly = vtkPolyData::SafeDownCast(data)) {
     for_each_cell(poly->GetPolys(), [&](vtkIdType n, const vtkIdType* ids, vtkIdType c) { sink.fan(n, ids, c); });
     for_each_cell(poly->GetStrips(), [&](vtkIdType n, const vtkIdType* ids, vtkIdType c) { sink.strip(n, ids, c); });
-    return out;
+    return;
   }
   auto* grid = vtkUnstructuredGrid::SafeDownCast(data);
   if (grid == nullptr) throw IoError(path, std::string("dataset type ") + data->GetClassName() + " holds no surface");
@@ -990,7 +998,6 @@ std::vector<std::array<std::uint32_t, 3>> triangles_of(vtkPointSet* data, const 
   if (volume_cells > 0)
     throw IoError(path, "holds " + std::to_string(volume_cells) +
                             " cells that are neither surface polygons, lines nor vertices; only surface meshes are supported");
-  return out;
 }
 
 /// The point normals: the active normals, else a 3-component floating array called "Normals".
@@ -1007,7 +1014,7 @@ TriangleMesh to_mesh(vtkPointSet* data, const fs::path& path) {
   TriangleMesh mesh;
   const vtkIdType n = data->GetNumberOfPoints();
   mesh.vertices = positions_of(data, path);
-  mesh.triangles = triangles_of(data, path);
+  cells_of(data, path, mesh);
   vtkPointData* point_data = data->GetPointData();
   vtkDataArray* normals = normals_of(point_data);
   if (normals != nullptr) {
@@ -1045,34 +1052,39 @@ vtkSmartPointer<vtkFloatArray> vec3_array(const char* name, const std::vector<Ve
   return array;
 }
 
+/// The triangles, then the quads, as the polygons of `cells`.
+template <class Array, class Index>
+void fill_cells(const TriangleMesh& mesh, vtkCellArray* cells) {
+  vtkNew<Array> offsets;
+  vtkNew<Array> connectivity;
+  const std::size_t t = mesh.triangles.size(), q = mesh.quads.size();
+  offsets->SetNumberOfValues(static_cast<vtkIdType>(t + q + 1));
+  connectivity->SetNumberOfValues(static_cast<vtkIdType>(3 * t + 4 * q));
+  vtkIdType cell = 0, at = 0;
+  offsets->SetValue(0, 0);
+  auto add = [&](const auto& list) {
+    for (const auto& c : list) {
+      for (std::uint32_t v : c) connectivity->SetValue(at++, static_cast<Index>(v));
+      offsets->SetValue(++cell, static_cast<Index>(at));
+    }
+  };
+  add(mesh.triangles);
+  add(mesh.quads);
+  cells->SetData(offsets, connectivity);
+}
+
 vtkSmartPointer<vtkPolyData> to_polydata(const TriangleMesh& mesh) {
   auto poly = vtkSmartPointer<vtkPolyData>::New();
   vtkNew<vtkPoints> points;
   points->SetData(vec3_array("Points", mesh.vertices));
   poly->SetPoints(points);
 
-  const std::size_t t = mesh.triangles.size();
   vtkNew<vtkCellArray> cells;
-  if (3 * t <= static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max())) {
-    vtkNew<vtkTypeInt32Array> offsets;
-    vtkNew<vtkTypeInt32Array> connectivity;
-    offsets->SetNumberOfValues(static_cast<vtkIdType>(t + 1));
-    connectivity->SetNumberOfValues(static_cast<vtkIdType>(3 * t));
-    for (std::size_t i = 0; i <= t; ++i) offsets->SetValue(static_cast<vtkIdType>(i), static_cast<std::int32_t>(3 * i));
-    for (std::size_t i = 0; i < t; ++i)
-      for (int c = 0; c < 3; ++c)
-        connectivity->SetValue(static_cast<vtkIdType>(3 * i + c), static_cast<std::int32_t>(mesh.triangles[i][c]));
-    cells->SetData(offsets, connectivity);
+  const std::size_t ids = 3 * mesh.triangles.size() + 4 * mesh.quads.size();
+  if (ids <= static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max())) {
+    fill_cells<vtkTypeInt32Array, std::int32_t>(mesh, cells);
   } else {
-    vtkNew<vtkTypeInt64Array> offsets;
-    vtkNew<vtkTypeInt64Array> connectivity;
-    offsets->SetNumberOfValues(static_cast<vtkIdType>(t + 1));
-    connectivity->SetNumberOfValues(static_cast<vtkIdType>(3 * t));
-    for (std::size_t i = 0; i <= t; ++i) offsets->SetValue(static_cast<vtkIdType>(i), static_cast<std::int64_t>(3 * i));
-    for (std::size_t i = 0; i < t; ++i)
-      for (int c = 0; c < 3; ++c)
-        connectivity->SetValue(static_cast<vtkIdType>(3 * i + c), static_cast<std::int64_t>(mesh.triangles[i][c]));
-    cells->SetData(offsets, connectivity);
+    fill_cells<vtkTypeInt64Array, std::int64_t>(mesh, cells);
   }
   poly->SetPolys(cells);
 

@@ -69,7 +69,7 @@ std::uint64_t process_peak_rss_bytes();
 
 /// \brief What a caller may keep of a frame besides its statistics (the viewer shows them).
 struct FrameData {
-  ParticleSet particles;
+  ParticleSet particles;         ///< the particles reconstructed (without those the particle filter removed)
   TriangleMesh mesh;             ///< the mesh as written
   std::vector<float> densities;  ///< per particle (empty if the level set computes none)
 };
@@ -100,9 +100,12 @@ std::uint64_t accounted_peak_bytes(std::uint64_t working_peak_bytes, const Parti
 bool output_is_current(const std::filesystem::path& input, const std::filesystem::path& mesh,
                        const std::string& config_hash);
 
-/// \brief The metrics of a result as JSON (particles, vertices, triangles, peak_bytes, peak_kind,
+/// \brief The metrics of a result as JSON (particles (reconstructed), particles_in (read),
+/// particles_filtered_box, droplets, vertices, triangles, peak_bytes, peak_kind,
 /// accounted_peak_bytes, working_peak_bytes, peak_rss_bytes, seconds, stages{…}, …), as printed
-/// by `surfrec frame --json` and stored in sidecars.
+/// by `surfrec frame --json` and stored in sidecars. With the droplet filter in mode "spray", also
+/// `spray`: {count, listed, list_limit, indices (into the input file), positions [[x, y, z], ...]}
+/// of the first recon::max_listed_spray_points droplets.
 nlohmann::json metrics_json(const FrameResult& result);
 
 /// \brief Reads a sidecar back into a FrameResult (status done). A sidecar written before frames had

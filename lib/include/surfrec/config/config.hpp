@@ -7,7 +7,8 @@
 /// `particle_radius` (absolute r), `smoothing_length` (l: h = l·r, kernel support 2h),
 /// `cube_size` (grid spacing in r), `iso_value` (c of eq. 12), `memory_budget_mb`, then one
 /// `{"type", "params"}` block each for `kernel`, `neighbor_search`, `level_set`, `extractor`,
-/// a list `postprocess`, and `output` settings.
+/// a list `postprocess`, `output` settings, and the `particle_filter` section (in world units:
+/// `aabb_min`, `aabb_max`, `min_neighbors`, `droplets`; see read_particle_filter()).
 
 #include <filesystem>
 #include <string>
@@ -16,6 +17,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "surfrec/config/param_reader.hpp"
+#include "surfrec/recon/particle_filter.hpp"
 #include "surfrec/recon/reconstruct.hpp"
 
 namespace surfrec::config {
@@ -56,9 +59,22 @@ void apply_override(nlohmann::json& config, const std::string& assignment);
 /// \throw ConfigError naming the JSON pointer of the first problem.
 Settings build_settings(const nlohmann::json& config);
 
+/// \brief Reads the `"particle_filter"` section: `aabb_min`, `aabb_max` (corners [x, y, z] of the
+/// particle box in world units; null or [] leave that side unbounded), `min_neighbors` (particles
+/// with fewer other particles within the kernel support 2h are droplets; 0: off) and `droplets`
+/// (`"drop"`, or `"spray"`: dropped as well and listed in the frame metrics).
+/// \throw ConfigError naming the key, e.g. `/particle_filter/aabb_max` when it lies below
+/// `aabb_min` on an axis.
+recon::ParticleFilterSettings read_particle_filter(ParamReader& reader);
+
+/// \brief What the `"particle_filter"` keys are (read_particle_filter() of `{}`), for the
+/// configuration reference and the viewer.
+std::vector<ParamInfo> particle_filter_params();
+
 /// \brief Eight hex digits identifying everything in the effective config that changes the mesh
-/// (not `output`, `cluster`, `comment`, `memory_budget_mb` or `level_set.params.simd`); used in
-/// output file names.
+/// (not `output`, `cluster`, `comment`, `memory_budget_mb` or `level_set.params.simd`, nor a
+/// `particle_filter` section that is off, so that hashes from before the section existed stay the
+/// same); used in output file names.
 std::string config_hash(const nlohmann::json& effective);
 
 }  // namespace surfrec::config

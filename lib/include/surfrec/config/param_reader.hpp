@@ -2,6 +2,8 @@
 /// \file
 /// \brief Reading a component's `"params"` object with defaults, ranges and unknown-key errors.
 
+#include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -12,9 +14,9 @@ namespace surfrec::config {
 /// \brief What a component parameter is, for documentation and the viewer's editors.
 struct ParamInfo {
   std::string key;
-  std::string kind;  ///< "number", "integer", "boolean", "choice" or "string_list"
+  std::string kind;  ///< "number", "integer", "boolean", "choice", "string_list" or "vector3"
   nlohmann::json default_value;
-  double min = 0, max = 0;           ///< allowed range for numbers and integers
+  double min = 0, max = 0;           ///< allowed range for numbers and integers (vector3: of each component)
   std::vector<std::string> choices;  ///< "choice": the allowed values; "string_list": the allowed names (empty: any)
   std::string description;
   bool min_exclusive = false;        ///< numbers: the range is (min, max] rather than [min, max]
@@ -49,6 +51,13 @@ class ParamReader {
   std::vector<std::string> string_list(const std::string& key, const std::vector<std::string>& default_value,
                                        const std::string& all_value, const std::vector<std::string>& allowed,
                                        const std::string& description);
+  /// \brief An optional point `[x, y, z]` of finite numbers, each in [min, max]. Absent, `null` or
+  /// an empty list `[]` mean "not set" (std::nullopt); the default is always "not set" (null).
+  std::optional<std::array<double, 3>> vector3(const std::string& key, double min, double max,
+                                               const std::string& description);
+  /// \brief The JSON pointer of `key` in this object (e.g. "/kernel/params/x"), for a factory's own
+  /// ConfigError about a combination of values.
+  std::string pointer_of(const std::string& key) const { return pointer_ + "/" + key; }
   /// \throw ConfigError for keys that were not read.
   void finish() const;
   const std::vector<ParamInfo>& infos() const { return infos_; }

@@ -59,8 +59,8 @@ class MeshFormatRegistry {
 /// \brief The process-wide mesh format registry, with the built-in formats registered.
 MeshFormatRegistry& mesh_formats();
 
-/// \brief Checks that `mesh` can be written: at most 2^31 - 1 vertices, every triangle index in
-/// range, one normal per vertex (or none), every attribute named, with 1-4 components per vertex,
+/// \brief Checks that `mesh` can be written: at most 2^31 - 1 vertices, every triangle and quad
+/// index in range, one normal per vertex (or none), every attribute named, with 1-4 components per vertex,
 /// and none called "Normals" beside vertex normals.
 /// \throw IoError naming `path` and the first problem.
 void check_mesh_for_writing(const TriangleMesh& mesh, const std::filesystem::path& path);
@@ -70,7 +70,9 @@ void check_mesh_for_writing(const TriangleMesh& mesh, const std::filesystem::pat
 /// \throw IoError naming the file.
 void write_mesh(const TriangleMesh& mesh, const std::filesystem::path& path, const MeshWriteOptions& options = {});
 
-/// \brief Reads a triangle mesh; format by extension.
+/// \brief Reads a triangle mesh; format by extension. Quads: every built-in mesh format (legacy
+/// `.vtk`, `.vtp`, `.ply`) writes `mesh.quads` as 4-vertex polygons and reads 4-vertex polygons
+/// (and VTK_QUAD cells) back into `quads`; other polygons are fan-triangulated.
 TriangleMesh read_mesh(const std::filesystem::path& path);
 
 /// \brief Reads a mesh from file contents in memory, the format chosen by the extension of `name`.

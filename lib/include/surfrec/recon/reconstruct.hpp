@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,7 @@
 #include "surfrec/levelset/level_set.hpp"
 #include "surfrec/neighbors/neighbor_search.hpp"
 #include "surfrec/post/post_step.hpp"
+#include "surfrec/recon/particle_filter.hpp"
 #include "surfrec/recon/surface_extractor.hpp"
 
 namespace surfrec::recon {
@@ -35,6 +37,7 @@ struct ReconstructionParams {
 /// \ingroup recon
 struct Pipeline {
   ReconstructionParams params;
+  ParticleFilterSettings particle_filter;  ///< applied before the neighbour search (off by default)
   std::unique_ptr<kernels::Kernel> kernel;
   std::unique_ptr<neighbors::NeighborSearch> neighbor_search;
   std::unique_ptr<levelset::LevelSet> level_set;
@@ -53,7 +56,9 @@ struct StageTime {
 /// \brief Metrics of one reconstruction.
 /// \ingroup recon
 struct ReconstructionStats {
-  std::size_t particles = 0, vertices = 0, triangles = 0;
+  std::size_t particles = 0;  ///< particles reconstructed (after the particle filter)
+  std::size_t vertices = 0, triangles = 0;
+  ParticleFilterStats particle_filter;  ///< what the particle filter removed (particles_in: all given)
   std::vector<StageTime> stages;  ///< in pipeline order
   double seconds = 0;             ///< total wall time
   std::uint64_t peak_rss_bytes = 0;
@@ -70,12 +75,17 @@ struct ReconstructionStats {
 struct Reconstruction {
   TriangleMesh mesh;
   ReconstructionStats stats;
-  std::vector<float> densities;  ///< per particle (empty if the level set computes none)
+  std::vector<float> densities;  ///< per reconstructed particle (empty if the level set computes none)
+  /// The particles reconstructed (with all attributes) when the particle filter removed some;
+  /// empty otherwise: then they are the input particles. `densities` belong to these.
+  std::optional<ParticleSet> filtered_particles;
 };
 
 /// \brief Reconstructs the surface of one frame.
 ///
-/// Stages: neighbour search (if the level set needs it), densities (eq. 14), classification (blocks
+/// Stages: the particle filter (if one is on: stage "particle_filter"; particles outside the box
+/// and droplets are removed, with all their attributes, and everything after sees only the rest;
+/// if it removes every particle, the mesh is empty and a warning says why), neighbour search (if the level set needs it), densities (eq. 14), classification (blocks
 /// proven inside or outside), then splat and extraction, which are streamed together slab by slab
 /// (Φ, eq. 12, is evaluated for the blocks near the surface only; each stage's own wall time is
 /// reported), then each post-processing step (stage name "post:<type>"). Every large allocation is
