@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Renders raw, smoothed and decimated surfaces of one frame side by side (the spec's Figure 7).
 
-Reconstructs the frame three times with the surfrec CLI (raw Marching Cubes; Taubin smoothing;
-the same smoothing followed by decimation), then renders the three meshes with VTK's Python
+Reconstructs the frame three times with the surfrec CLI (raw Marching Cubes; Marching Cubes cleanup
+and feature-weighted smoothing as in configs/splashsurf_post.json; the same followed by decimation), then renders the three meshes with VTK's Python
 modules, lit, in one row, each labelled with its triangle count. Runs under python3 with
 python3-vtk9 (installed with libvtk9-dev) or under ParaView's pvpython; headless under Xvfb:
 
@@ -11,7 +11,7 @@ python3-vtk9 (installed with libvtk9-dev) or under ParaView's pvpython; headless
 
 Options: --surfrec BIN (default build/cli/surfrec), --input FILE (default damsmall frame 12 in
 ../shared/data), --config FILE (default configs/damsmall.json), --cube-size C (in particle radii,
-default 1.0), --ratio R (decimation target, default 0.1), --workdir DIR, --output PNG
+default 1.0), --ratio R (decimation target, default 0.25), --workdir DIR, --output PNG
 (default docs/images/postprocess.png), --size WxH.
 """
 import argparse
@@ -31,7 +31,7 @@ def parse_args():
                                                    "ParticleData_Fluid_12.bgeo"))
     p.add_argument("--config", default=os.path.join(ROOT, "configs", "damsmall.json"))
     p.add_argument("--cube-size", type=float, default=1.0)
-    p.add_argument("--ratio", type=float, default=0.1)
+    p.add_argument("--ratio", type=float, default=0.25)
     p.add_argument("--workdir", default=os.path.join(ROOT, "build", "render_postprocess"))
     p.add_argument("--output", default=os.path.join(ROOT, "docs", "images", "postprocess.png"))
     p.add_argument("--size", default="2400x900")
@@ -58,12 +58,15 @@ def main():
     args = parse_args()
     os.makedirs(args.workdir, exist_ok=True)
     os.makedirs(os.path.dirname(os.path.abspath(args.output)), exist_ok=True)
-    smooth = {"type": "taubin", "params": {"iterations": 20}}
+    # configs/splashsurf_post.json without its normals step: Marching Cubes cleanup, then 25 passes
+    # of feature-weighted Laplacian smoothing; then surfrec's own decimator.
+    with open(os.path.join(ROOT, "configs", "splashsurf_post.json")) as f:
+        smooth = [s for s in json.load(f)["postprocess"] if s["type"] != "normals"]
     decimate = {"type": "decimate", "params": {"ratio": args.ratio}}
     panels = [
         ("raw Marching Cubes", "raw", []),
-        ("Taubin smoothing (20 iterations)", "smoothed", [smooth]),
-        ("smoothed, decimated to %g %%" % (100 * args.ratio), "decimated", [smooth, decimate]),
+        ("mc_cleanup + weighted smoothing x25", "smoothed", smooth),
+        ("cleaned + smoothed, decimated to %g %%" % (100 * args.ratio), "decimated", smooth + [decimate]),
     ]
     meshes = []
     for title, name, steps in panels:

@@ -3,7 +3,7 @@
 # decimation to 25 % within half a cube of large reconstructed meshes, time and memory of the step,
 # mean distance and sampled Hausdorff distance to the raw mesh (docs/benchmarks.md).
 #   scripts/bench/decimate_vs_openmesh.sh [BUILD_DIR] [REPEAT]
-# Meshes: dam320k at cube size 0.5 (1.16M triangles) and dam1m at cube size 0.7 (about 1.45M),
+# Meshes: dam320k at cube size 0.5 (1.16M triangles) and dam1m at cube size 0.63 (about 1.5M),
 # generated from build/bench-data (scripts/bench/vs_splashsurf.py makes the particle files).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -22,7 +22,7 @@ mesh() {  # name particles r c
 [[ -f $data/dam320k.vtk && -f $data/dam1m.vtk ]] ||
   { echo "missing $data/dam320k.vtk or dam1m.vtk: run scripts/bench/vs_splashsurf.py once to generate them"; exit 1; }
 mesh dam320k-c0.5 "$data/dam320k.vtk" 0.0065 0.5
-mesh dam1m-c0.7 "$data/dam1m.vtk" 0.025 0.7
+mesh dam1m-c0.63 "$data/dam1m.vtk" 0.025 0.63
 
 run() {  # mesh cube_world method
   for ((k = 0; k < repeat; ++k)); do
@@ -32,8 +32,8 @@ run() {  # mesh cube_world method
 {
   run dam320k-c0.5 0.00325 qem
   run dam320k-c0.5 0.00325 openmesh
-  run dam1m-c0.7 0.0175 qem
-  run dam1m-c0.7 0.0175 openmesh
+  run dam1m-c0.63 0.01575 qem
+  run dam1m-c0.63 0.01575 openmesh
 } | tee "$out/results.jsonl"
 python3 - "$out/results.jsonl" <<'EOF'
 import json, statistics, sys

@@ -79,7 +79,7 @@ def cases(shared, data_dir, which):
             out.append((f"damsmall{k}", shared / "data/sph/damsmall/bgeo" / f"ParticleData_Fluid_{k}.bgeo", 0.016, 1.0))
     if "splashsurf" in which:
         for f in sorted(ss.iterdir()):
-            if f.suffix in (".vtk", ".bgeo", ".vtu") and "encoded" not in f.name:
+            if f.suffix in (".vtk", ".bgeo"):  # splashsurf 0.14 does not read the .vtu files
                 out.append((f.stem.split("_particles")[0], f, 0.025, 1.0))
     return out
 
@@ -118,8 +118,8 @@ def main(argv):
             for tool, cmd in (("surfrec", sr_cmd), ("splashsurf", ss_cmd)):
                 m = vs.run_measured(cmd, 1800)
                 if m["rc"] != 0:
-                    vs.log(m["stderr"])
-                    raise SystemExit(f"{tool} failed on {name}")
+                    vs.log(m["stderr"][-2000:])
+                    raise SystemExit(f"{tool} failed on {name}: {m['cmd']}")
                 runs[tool].append(m)
         row = {"case": name, "input": str(path), "r": r, "c": c}
         for tool, out in (("surfrec", sr_out), ("splashsurf", ss_out)):

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <limits>
 #include <map>
+#include <unordered_map>
 #include <numeric>
 #include <vector>
 
@@ -128,7 +129,12 @@ inline double one_sided_hausdorff(const TriangleMesh& from, const TriangleMesh& 
                                static_cast<long>(std::floor((p.y - box.min.y) / cell)),
                                static_cast<long>(std::floor((p.z - box.min.z) / cell))};
   };
-  std::map<std::array<long, 3>, std::vector<std::uint32_t>> bins;
+  struct KeyHash {
+    std::size_t operator()(const std::array<long, 3>& k) const {
+      return static_cast<std::size_t>((k[0] * 73856093L) ^ (k[1] * 19349663L) ^ (k[2] * 83492791L));
+    }
+  };
+  std::unordered_map<std::array<long, 3>, std::vector<std::uint32_t>, KeyHash> bins;
   for (std::uint32_t t = 0; t < to.triangles.size(); ++t) {
     Aabb tb;
     for (std::uint32_t v : to.triangles[t]) tb.extend(to.vertices[v]);

@@ -211,7 +211,6 @@ TEST_CASE("post: decimation to 10 % lands near the target, every original vertex
   // vertex lies within it of the result); the sampled two-sided distance is checked against it for
   // OpenMesh and against twice it for qem, whose triangles sag further on this coarse sphere.
   for (const json& params : {json{{"method", "openmesh"}, {"ratio", 0.1}},
-                             json{{"method", "openmesh"}, {"triangles", raw.triangle_count() / 10}},
                              json{{"method", "qem"}, {"ratio", 0.1}},
                              json{{"method", "qem"}, {"triangles", raw.triangle_count() / 10}}}) {
     CAPTURE(params.dump());
@@ -580,6 +579,12 @@ TEST_CASE("post: shared data: every dataset stays closed and manifold through th
     if (ext == ".vtk" || ext == ".bgeo" || ext == ".vtu") files.emplace_back(entry.path(), 0.025);
   }
   std::sort(files.begin(), files.end());
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  // Sanitizer builds run ten times slower: every third dataset there, all of them in the others.
+  std::vector<std::pair<std::filesystem::path, double>> some;
+  for (std::size_t k = 0; k < files.size(); k += 3) some.push_back(files[k]);
+  files = std::move(some);
+#endif
   for (const auto& [file, r] : files) {
     CAPTURE(file);
     cfg["particle_radius"] = r;

@@ -144,6 +144,7 @@ std::shared_ptr<ReconstructionResult> ReconstructionJob::run(const Reconstructio
     for (const auto& w : ctx.warnings()) result->warnings.push_back(w);
     result->metrics = batch::metrics_json(frame);
     result->frame_result = std::move(frame);
+    split_quads(data.mesh);  // the renderer draws triangles; the file keeps the quads
     result->mesh = std::make_shared<const TriangleMesh>(std::move(data.mesh));
     result->particles = std::make_shared<const ParticleSet>(std::move(data.particles));
     result->densities = std::move(data.densities);

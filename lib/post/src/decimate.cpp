@@ -131,7 +131,7 @@ std::unique_ptr<PostStep> make_decimate(config::ParamReader& reader) {
   DecimateParams p;
   p.openmesh = reader.choice("method", "qem", {"qem", "openmesh"},
                              "qem: surfrec's own parallel quadric decimator (fast); openmesh: OpenMesh's "
-                             "Decimater (about 30x slower, error measured to the original vertices)") == "openmesh";
+                             "Decimater (about 15x slower)") == "openmesh";
   p.ratio = reader.number("ratio", 0.25, 0, 1, "target triangle count as a fraction of the input's", true);
   p.triangles = reader.integer("triangles", 0, 0, 4000000000LL, "target triangle count; 0: use ratio");
   p.max_error = reader.number("max_error", 0.5, 0, 1000,

@@ -275,9 +275,11 @@ struct State {
   std::vector<Quadric> quadrics;
   Fans fans;
   std::vector<std::uint32_t> degree, version, tile;
-  // With an error bound: the original vertex positions, each filed under one triangle within the
+  // With an error bound: the original vertex positions (a copy only where collapses move vertices;
+  // half-edge collapses keep them in mesh.vertices), each filed under one triangle within the
   // bound (lists per triangle from first_point, linked through next_point).
-  std::vector<Vec3f> original;
+  std::vector<Vec3f> moved_originals;
+  const Vec3f& original(std::uint32_t v) const { return moved_originals.empty() ? mesh.vertices[v] : moved_originals[v]; }
   std::vector<std::uint32_t> first_point, next_point;
   std::vector<std::uint8_t> regular, locked, dead, alive;
 };
@@ -416,7 +418,7 @@ class TileDecimator {
       for (std::uint32_t t : s_.fans.of(v)) {
         if (s_.dead[t] || (v == w && has_vertex(t, u))) continue;
         for (std::uint32_t point = s_.first_point[t]; point != kNone; point = s_.next_point[point]) {
-          const Vec3f x = s_.original[point];
+          const Vec3f x = s_.original(point);
           std::size_t k = 0;
           while (k < fan_.size() && point_triangle_distance(x, fan_[k][0], fan_[k][1], fan_[k][2]) > max_error_) ++k;
           if (k == fan_.size()) return false;
@@ -481,7 +483,7 @@ class TileDecimator {
   void apply(std::uint32_t u, std::uint32_t w, const std::uint32_t (&dying)[2], const std::uint32_t (&opposite)[2],
              Vec3f target) {
     auto& tris = s_.mesh.triangles;
-    if (!s_.original.empty()) move_points(u, w);
+    if (!s_.first_point.empty()) move_points(u, w);
     s_.dead[dying[0]] = s_.dead[dying[1]] = 1;
     merged_.clear();
     for (std::uint32_t t : s_.fans.of(u))
@@ -523,7 +525,7 @@ class TileDecimator {
   std::vector<std::pair<std::uint32_t, std::uint32_t>> moved_;  // original vertex, its new triangle
 };
 
-State make_state(TriangleMesh& mesh, bool track_originals, Context& ctx) {
+State make_state(TriangleMesh& mesh, bool track_originals, bool half_edge, Context& ctx) {
   Incidence inc = build_incidence(mesh.triangles, mesh.vertices.size(), ctx);
   State s{mesh, vertex_quadrics(mesh.vertices, mesh.triangles, inc, ctx), {}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}};
   const std::size_t n = mesh.vertices.size();
@@ -537,7 +539,7 @@ State make_state(TriangleMesh& mesh, bool track_originals, Context& ctx) {
   s.regular = std::move(inc.regular);
   s.version.assign(n, 0);
   if (track_originals) {  // every vertex filed under its first triangle
-    s.original = mesh.vertices;
+    if (!half_edge) s.moved_originals = mesh.vertices;
     s.next_point.assign(n, kNone);
     s.first_point.assign(mesh.triangles.size(), kNone);
     for (std::size_t v = 0; v < n; ++v) {
@@ -738,7 +740,7 @@ QemResult decimate_qem(TriangleMesh& mesh, const QemOptions& options, Context& c
   const double tile = 64 * mean_edge_length(mesh);
   const bool tiled = before > 20000 && tile > 0;
   if (tiled) order_by_tiles(mesh, tile);
-  State s = make_state(mesh, options.max_error > 0, ctx);
+  State s = make_state(mesh, options.max_error > 0, options.half_edge, ctx);
   std::size_t live = before;
   Workspace workspace(s, options);
   if (tiled) {
