@@ -16,4 +16,5 @@ if(TARGET surfrec::post)
   # The decimate step's two implementations side by side on a mesh file (scripts/bench/decimate_vs_openmesh.sh).
   add_executable(surfrec_decimate_compare decimate_compare.cpp)
   target_link_libraries(surfrec_decimate_compare PRIVATE surfrec::core surfrec::post OpenMP::OpenMP_CXX)
+  target_include_directories(surfrec_decimate_compare PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # post/mesh_metrics.hpp
 endif()

@@ -17,6 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "post/mesh_metrics.hpp"
 #include "surfrec/config/config.hpp"
 #include "surfrec/core/error.hpp"
 #include "surfrec/core/platform.hpp"
@@ -27,27 +28,6 @@ namespace {
 
 using surfrec::TriangleMesh;
 using surfrec::Vec3f;
-
-double point_triangle_distance(Vec3f p, Vec3f a, Vec3f b, Vec3f c) {
-  const Vec3f ab = b - a, ac = c - a, ap = p - a;
-  const float d1 = dot(ab, ap), d2 = dot(ac, ap);
-  if (d1 <= 0 && d2 <= 0) return norm(ap);
-  const Vec3f bp = p - b;
-  const float d3 = dot(ab, bp), d4 = dot(ac, bp);
-  if (d3 >= 0 && d4 <= d3) return norm(bp);
-  const float vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return norm(ap - ab * (d1 / (d1 - d3)));
-  const Vec3f cp = p - c;
-  const float d5 = dot(ab, cp), d6 = dot(ac, cp);
-  if (d6 >= 0 && d5 <= d6) return norm(cp);
-  const float vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return norm(ap - ac * (d2 / (d2 - d6)));
-  const float va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return norm(bp - (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))));
-  const float denom = va + vb + vc;
-  if (!(denom > 0)) return std::min({norm(ap), norm(bp), norm(cp)});
-  return norm(ap - ab * (vb / denom) - ac * (vc / denom));
-}
 
 // Triangles of a mesh hashed into cubic cells, for distance queries within a few cells.
 class TriangleGrid {
@@ -75,7 +55,7 @@ class TriangleGrid {
           if (it == bins_.end()) continue;
           for (std::uint32_t t : it->second) {
             const auto& tri = mesh_.triangles[t];
-            best = std::min(best, point_triangle_distance(p, mesh_.vertices[tri[0]], mesh_.vertices[tri[1]], mesh_.vertices[tri[2]]));
+            best = std::min(best, surfrec::test::point_triangle_distance(p, mesh_.vertices[tri[0]], mesh_.vertices[tri[1]], mesh_.vertices[tri[2]]));
           }
         }
     return best;

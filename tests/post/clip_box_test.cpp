@@ -6,6 +6,7 @@
 #include <set>
 #include <string>
 
+#include "post/post_fixtures.hpp"
 #include "surfrec/config/config.hpp"
 #include "surfrec/core/error.hpp"
 #include "surfrec/post/openmesh_steps.hpp"
@@ -15,10 +16,6 @@ using nlohmann::json;
 
 namespace {
 
-const bool registered = [] {
-  post::register_post_steps(post::post_step_registry());
-  return true;
-}();
 
 constexpr int kSide = 11;  // vertices per row: x, y = 0 … 10
 
@@ -45,9 +42,7 @@ TriangleMesh ramp() {
 
 /// Runs one clip_box step with `params` (validated by build_settings) on `mesh`.
 void clip(TriangleMesh& mesh, const json& params) {
-  json cfg = config::default_config();
-  cfg["postprocess"] = {{{"type", "clip_box"}, {"params", params}}};
-  const config::Settings s = config::build_settings(cfg);
+  const config::Settings s = test::post_settings(0.025f, 1.0, {{{"type", "clip_box"}, {"params", params}}});
   REQUIRE(s.pipeline.post_steps.size() == 1);
   s.pipeline.post_steps[0]->apply(mesh, post::PostInput{}, null_context());
 }

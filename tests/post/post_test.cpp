@@ -9,6 +9,7 @@
 #include "helpers/synthetic.hpp"
 #include "helpers/test_data.hpp"
 #include "post/mesh_metrics.hpp"
+#include "post/post_fixtures.hpp"
 #include "surfrec/config/config.hpp"
 #include "surfrec/config/param_reader.hpp"
 #include "surfrec/core/error.hpp"
@@ -21,19 +22,9 @@ using nlohmann::json;
 
 namespace {
 
-const bool registered = [] {
-  post::register_post_steps(post::post_step_registry());
-  return true;
-}();
+const bool registered = (test::register_post_steps_once(), true);
 
-/// Settings for particle radius r, cube size c (in r) and a postprocess list.
-config::Settings settings(float r, double cube, json steps = json::array()) {
-  json cfg = config::default_config();
-  cfg["particle_radius"] = r;
-  cfg["cube_size"] = cube;
-  cfg["postprocess"] = std::move(steps);
-  return config::build_settings(cfg);
-}
+config::Settings settings(float r, double cube, json steps = json::array()) { return test::post_settings(r, cube, std::move(steps)); }
 
 /// A raw reconstruction with everything a post step needs (PostInput points into it).
 struct Scene {

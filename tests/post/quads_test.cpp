@@ -10,6 +10,7 @@
 #include "helpers/synthetic.hpp"
 #include "helpers/test_data.hpp"
 #include "mesh_util.hpp"
+#include "post/post_fixtures.hpp"
 #include "surfrec/config/config.hpp"
 #include "surfrec/core/error.hpp"
 #include "surfrec/io/mesh_io.hpp"
@@ -21,18 +22,10 @@ using nlohmann::json;
 
 namespace {
 
-const bool registered = [] {
-  post::register_post_steps(post::post_step_registry());
-  return true;
-}();
 
 /// The steps of a postprocess list, built by build_settings (so the configuration is validated).
 config::Settings settings_with(json steps, float r = 0.025f, double cube = 1.0) {
-  json cfg = config::default_config();
-  cfg["particle_radius"] = r;
-  cfg["cube_size"] = cube;
-  cfg["postprocess"] = std::move(steps);
-  return config::build_settings(cfg);
+  return test::post_settings(r, cube, std::move(steps));
 }
 
 void run(TriangleMesh& mesh, const json& steps, const post::PostInput& input = {}) {

@@ -9,6 +9,7 @@
 
 #include "helpers/synthetic.hpp"
 #include "post/mesh_metrics.hpp"
+#include "post/post_fixtures.hpp"
 #include "surfrec/config/config.hpp"
 #include "surfrec/post/openmesh_steps.hpp"
 #include "surfrec/recon/reconstruct.hpp"
@@ -18,18 +19,7 @@ using nlohmann::json;
 
 namespace {
 
-const bool registered = [] {
-  post::register_post_steps(post::post_step_registry());
-  return true;
-}();
 
-config::Settings make_settings(float r, double cube, json steps = json::array()) {
-  json cfg = config::default_config();
-  cfg["particle_radius"] = r;
-  cfg["cube_size"] = cube;
-  cfg["postprocess"] = std::move(steps);
-  return config::build_settings(cfg);
-}
 
 /// A raw reconstruction and what a post step needs (PostInput points into it).
 struct Frame {
@@ -44,13 +34,13 @@ struct Frame {
   float cube() const { return settings.pipeline.params.cube_size; }
   void run(const json& steps, TriangleMesh& mesh) const {
     const auto& p = settings.pipeline.params;
-    const config::Settings s = make_settings(p.particle_radius, p.cube_size / p.particle_radius, steps);
+    const config::Settings s = test::post_settings(p.particle_radius, p.cube_size / p.particle_radius, steps);
     for (const auto& step : s.pipeline.post_steps) step->apply(mesh, input(), null_context());
   }
 };
 
 Frame reconstruct(ParticleSet particles, float r, double cube) {
-  Frame f{std::move(particles), make_settings(r, cube), {}, {}};
+  Frame f{std::move(particles), test::post_settings(r, cube), {}, {}};
   f.table = f.settings.pipeline.kernel->make_table(f.settings.pipeline.params.smoothing_length);
   f.rec = recon::reconstruct_surface(f.particles, f.settings.pipeline);
   return f;
@@ -175,7 +165,7 @@ TEST_CASE("barnacles: a valence-4 star is collapsed into its centre; a reconstru
   }
   REQUIRE(analyze_topology(m).closed_manifold());
   REQUIRE(signed_volume(m) > 0);
-  const config::Settings s = make_settings(0.025f, 1.0, {{{"type", "barnacles"}}});
+  const config::Settings s = test::post_settings(0.025f, 1.0, {{{"type", "barnacles"}}});
   const post::PostInput input{nullptr, {}, nullptr, 0.025f, 0.025f};
   s.pipeline.post_steps[0]->apply(m, input, null_context());
   CHECK(m.triangle_count() == 8);
