@@ -59,7 +59,7 @@ std::string range_text(const config::ParamInfo& info) {
   if (info.kind == "number" || info.kind == "integer") {
     const bool integer = info.kind == "integer";
     return (info.min_exclusive ? "(" : "[") + number_text(info.min, integer) + ", " + number_text(info.max, integer) +
-           "]";
+           (info.max_exclusive ? ")" : "]");
   }
   if (info.kind == "vector3")
     return "`null` or `[x, y, z]`, each in [" + number_text(info.min, false) + ", " + number_text(info.max, false) + "]";
@@ -73,12 +73,17 @@ std::string range_text(const config::ParamInfo& info) {
   return "";
 }
 
+// Said of parameters that change the speed, not the mesh.
+std::string neutral_note(const config::ParamInfo& info) {
+  return info.affects_output ? "" : " (changes the speed, not the mesh: not part of the config hash)";
+}
+
 // One row per parameter: key, kind, default, range, description.
 void print_params(std::ostream& out, const std::vector<config::ParamInfo>& infos) {
   out << "| key | kind | default | range or choices | description |\n|---|---|---|---|---|\n";
   for (const auto& info : infos)
     out << "| `" << info.key << "` | " << info.kind << " | `" << cell(info.default_value.dump()) << "` | "
-        << cell(range_text(info)) << " | " << cell(info.description) << " |\n";
+        << cell(range_text(info)) << " | " << cell(info.description + neutral_note(info)) << " |\n";
   out << "\n";
 }
 
@@ -120,15 +125,9 @@ void print_reference(std::ostream& out) {
          "radius r, as in splashsurf.\n\n"
          "## Top-level keys\n\n"
          "| key | default | meaning |\n|---|---|---|\n";
-  const auto row = [&](const std::string& key, const std::string& meaning) {
-    out << "| `" << key << "` | `" << cell(d.at(key).dump()) << "` | " << cell(meaning) << " |\n";
-  };
-  row("particle_radius", "r, absolute (world units); > 0");
-  row("smoothing_length", "l in multiples of r: h = l·r, kernel support 2h; in (0, 100] (2.0 is usual)");
-  row("cube_size", "grid spacing in multiples of r; in (0, 100] (0.5–1.0 typical; smaller keeps thin sheets and spray); "
-                   "the kernel support may span at most 64 cubes");
-  row("iso_value", "c of the level set Φ = Σ_j W/ρ_j − c; in (0, 1) (0.6 is usual)");
-  row("memory_budget_mb", "largest working set of one frame, in MB (0: 80 % of physical memory, or of the Slurm job's); in [0, 1e9]; a frame that would need more fails before allocating, naming what and the parameter to change");
+  for (const config::ParamInfo& info : config::top_level_params())
+    out << "| `" << info.key << "` | `" << cell(d.at(info.key).dump()) << "` | "
+        << cell(info.description + "; " + range_text(info) + neutral_note(info)) << " |\n";
   out << "| `kernel` | `{\"type\": \"" << d["kernel"]["type"].get<std::string>()
       << "\"}` | the SPH smoothing kernel W (see below) |\n";
   out << "| `neighbor_search` | `{\"type\": \"" << d["neighbor_search"]["type"].get<std::string>()

@@ -219,10 +219,10 @@ TEST_CASE("config: unknown keys and impossible values are rejected with the key 
     return "";
   };
   CHECK(error({{"particle_radiuss", 0.1}}).find("/particle_radiuss: unknown key; valid:") == 0);
-  CHECK(error({{"particle_radius", 0}}).find("/particle_radius: value 0 is outside (0") == 0);
+  CHECK(error({{"particle_radius", 0}}).find("/particle_radius: value 0 is outside (0.0, 1e+30]") == 0);
   CHECK(error({{"particle_radius", -1}}).find("/particle_radius") == 0);
   CHECK(error({{"cube_size", 0}}).find("/cube_size") == 0);
-  CHECK(error({{"iso_value", 1.0}}).find("/iso_value: value 1.0 is outside (0, 1)") == 0);
+  CHECK(error({{"iso_value", 1.0}}).find("/iso_value: value 1.0 is outside (0.0, 1.0)") == 0);
   CHECK(error({{"iso_value", "high"}}).find("/iso_value: must be a number") == 0);
   CHECK(error({{"kernel", {{"type", "gauss"}}}}).find("/kernel/type: unknown type \"gauss\"; valid: cubic_spline") == 0);
   CHECK(error({{"kernel", {{"type", "poly6"}, {"params", {{"table_sise", 10}}}}}})

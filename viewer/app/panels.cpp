@@ -117,8 +117,8 @@ void param_editor(ConfigModel& config, const std::string& path, const config::Pa
   std::string help = info.description;
   if (info.kind == "number" || info.kind == "integer") {
     std::ostringstream range;
-    range << " " << (info.min_exclusive ? "(" : "[") << info.min << ", " << info.max << "], default "
-          << info.default_value.dump();
+    range << " " << (info.min_exclusive ? "(" : "[") << info.min << ", " << info.max
+          << (info.max_exclusive ? ")" : "]") << ", default " << info.default_value.dump();
     help += range.str();
   }
   if (info.kind == "string_list") {
@@ -127,13 +127,7 @@ void param_editor(ConfigModel& config, const std::string& path, const config::Pa
     help += "; comma-separated" + (names.empty() ? std::string() : ", from: " + names) +
             (info.all_value.empty() ? std::string() : "; or \"" + info.all_value + "\"") + "; Enter to apply";
   }
-  help_marker(help);
-}
-
-void number_field(ConfigModel& config, const char* key, const char* label, const char* help) {
-  const json v = config.get(key);
-  double d = v.is_number() ? v.get<double>() : 0.0;
-  if (ImGui::InputDouble(label, &d, 0.0, 0.0, "%.6g")) config.set(key, d);
+  if (!info.affects_output) help += " (changes the speed, not the mesh)";
   help_marker(help);
 }
 
@@ -256,12 +250,7 @@ void draw_simulation(ViewerUi& ui) {
 
 void draw_parameters(ViewerUi& ui) {
   ConfigModel& config = ui.app.config();
-  number_field(config, "particle_radius", "particle radius", "absolute particle radius r (world units)");
-  number_field(config, "smoothing_length", "smoothing length", "l in multiples of r: h = l*r, kernel support 2h");
-  number_field(config, "cube_size", "cube size", "grid spacing in multiples of r");
-  number_field(config, "iso_value", "iso value", "c of the level set, in (0, 1)");
-  number_field(config, "memory_budget_mb", "memory budget MB",
-               "largest working set of a frame, in MB (0: 80 % of the machine's memory)");
+  for (const auto& info : config::top_level_params()) param_editor(config, info.key, info);
 
   for (const auto slot : all_component_slots) {
     ImGui::PushID(slot_key(slot));

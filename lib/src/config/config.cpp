@@ -12,19 +12,50 @@
 #include "surfrec/core/registry.hpp"
 #include "surfrec/io/file_util.hpp"
 #include "surfrec/io/mesh_io.hpp"
+#include "surfrec/levelset/level_set.hpp"
 #include "surfrec/post/post_step.hpp"
 
 namespace surfrec::config {
 
 using nlohmann::json;
 
+TopLevelSettings read_top_level(ParamReader& reader) {
+  TopLevelSettings t;
+  t.particle_radius = reader.number("particle_radius", 0.025, 0, 1e30,
+                                    "r, the particle radius, absolute (world units); every other length is a multiple of it",
+                                    true);
+  t.smoothing_length = reader.number("smoothing_length", 2.0, 0, 100,
+                                     "l in multiples of r: h = l·r, kernel support 2h (2.0 is usual)", true);
+  t.cube_size = reader.number("cube_size", 1.0, 0, 100,
+                              "grid spacing in multiples of r (0.5–1.0 typical; smaller keeps thin sheets and spray); "
+                              "the kernel support 2h may span at most 64 cubes",
+                              true);
+  t.iso_value = reader.number("iso_value", 0.6, 0, 1, "c of the level set Φ = Σ_j W/ρ_j − c (0.6 is usual)", true, true);
+  t.memory_budget_mb = reader.number(
+      "memory_budget_mb", 0, 0, 1e9,
+      "largest working set of one frame, in MB (0: 80 % of physical memory, or of the Slurm job's); a frame that "
+      "would need more fails before allocating, naming what and the parameter to change");
+  reader.mark_output_neutral("memory_budget_mb");
+  const double support_cubes = 2 * t.smoothing_length / t.cube_size;
+  if (support_cubes > levelset::max_support_cubes)
+    throw ConfigError(reader.pointer_of("cube_size"),
+                      "cube_size " + json(t.cube_size).dump() + " is too small for smoothing_length " +
+                          json(t.smoothing_length).dump() + ": the kernel support 2h would span " +
+                          json(support_cubes).dump() + " cubes, at most " +
+                          std::to_string(static_cast<int>(levelset::max_support_cubes)) + " are supported");
+  return t;
+}
+
+std::vector<ParamInfo> top_level_params() {
+  ParamReader reader(json::object(), "");
+  (void)read_top_level(reader);
+  return reader.infos();
+}
+
 json default_config() {
-  return json{
-      {"particle_radius", 0.025},
-      {"smoothing_length", 2.0},
-      {"cube_size", 1.0},
-      {"iso_value", 0.6},
-      {"memory_budget_mb", 0},
+  json config = json::object();
+  for (const ParamInfo& info : top_level_params()) config[info.key] = info.default_value;
+  config.update(json{
       {"kernel", {{"type", "cubic_spline"}, {"params", json::object()}}},
       {"neighbor_search", {{"type", "sorted_grid"}, {"params", json::object()}}},
       {"level_set", {{"type", "sph"}, {"params", json::object()}}},
@@ -32,7 +63,8 @@ json default_config() {
       {"postprocess", json::array()},
       {"output", {{"format", "vtk"}, {"binary", true}}},
       {"particle_filter", {{"aabb_min", nullptr}, {"aabb_max", nullptr}, {"min_neighbors", 0}, {"droplets", "drop"}}},
-  };
+  });
+  return config;
 }
 
 recon::ParticleFilterSettings read_particle_filter(ParamReader& reader) {
@@ -215,18 +247,12 @@ json merged_with_defaults(const json& config) {
   return out;
 }
 
-double number(const json& config, const std::string& key, double min, double max, bool min_exclusive,
-              bool max_exclusive, const std::string& meaning) {
-  const json& v = config.at(key);
-  if (!v.is_number()) throw ConfigError("/" + key, "must be a number (" + meaning + "), got " + v.dump());
-  const double x = v.get<double>();
-  const bool ok = std::isfinite(x) && (min_exclusive ? x > min : x >= min) && (max_exclusive ? x < max : x <= max);
-  if (!ok) {
-    std::ostringstream range;
-    range << (min_exclusive ? "(" : "[") << min << ", " << max << (max_exclusive ? ")" : "]");
-    throw ConfigError("/" + key, "value " + v.dump() + " is outside " + range.str() + " (" + meaning + ")");
-  }
-  return x;
+// The top-level scalar keys of `config` (the ones read_top_level() reads) as their own object.
+json top_level_of(const json& config) {
+  json values = json::object();
+  for (const ParamInfo& info : top_level_params())
+    if (const auto it = config.find(info.key); it != config.end()) values[info.key] = *it;
+  return values;
 }
 
 template <class I>
@@ -255,15 +281,11 @@ Settings build_settings(const json& config) {
   Settings s;
   s.effective = merged_with_defaults(config);
   json& e = s.effective;
-  const double r = number(e, "particle_radius", 0, 1e30, true, false, "absolute particle radius");
-  const double l = number(e, "smoothing_length", 0, 100, true, false, "in multiples of the particle radius; h = l*r");
-  const double cube = number(e, "cube_size", 0, 100, true, false, "grid spacing in multiples of the particle radius");
-  const double iso = number(e, "iso_value", 0, 1, true, true, "c of eq. 12");
-  const double budget = number(e, "memory_budget_mb", 0, 1e9, false, false,
-                               "largest working set of a frame in MB; 0: a share of physical memory (or of the Slurm job's)");
-  if (cube * r / (l * r) < 1.0 / 64)
-    throw ConfigError("/cube_size", "cube_size " + e["cube_size"].dump() + " is too small for smoothing_length " +
-                                        e["smoothing_length"].dump() + " (the kernel support may span at most 64 cubes)");
+  ParamReader top_reader(top_level_of(e), "");
+  const TopLevelSettings top = read_top_level(top_reader);
+  for (const ParamInfo& info : top_level_params()) e[info.key] = top_reader.effective()[info.key];
+  const double r = top.particle_radius, l = top.smoothing_length, cube = top.cube_size, iso = top.iso_value;
+  const double budget = top.memory_budget_mb;
 
   recon::Pipeline& p = s.pipeline;
   p.params.particle_radius = static_cast<float>(r);
@@ -327,21 +349,48 @@ void erase_inactive_particle_filter(json& relevant) {
 }
 }  // namespace
 
+namespace {
+// Removes from `params` the keys the schema marks as not changing the output.
+void erase_output_neutral(json& params, const std::vector<ParamInfo>& infos) {
+  if (!params.is_object()) return;
+  for (const ParamInfo& info : infos)
+    if (!info.affects_output) params.erase(info.key);
+}
+
+void erase_output_neutral_component(json& block, std::string_view slot) {
+  if (!block.is_object() || !block.contains("type") || !block["type"].is_string()) return;
+  if (const auto params = block.find("params"); params != block.end())
+    erase_output_neutral(*params, component_params(slot, block["type"].get<std::string>()));
+}
+}  // namespace
+
+std::vector<ParamInfo> component_params(std::string_view slot, const std::string& type) {
+  const auto describe = [&](const auto& registry) {
+    const auto* entry = registry.find(type);
+    if (!entry) return std::vector<ParamInfo>{};
+    ParamReader reader(json::object(), "/" + std::string(slot) + "/params");
+    (void)entry->factory(reader);
+    return reader.infos();
+  };
+  if (slot == "kernel") return describe(kernels::kernel_registry());
+  if (slot == "neighbor_search") return describe(neighbors::neighbor_search_registry());
+  if (slot == "level_set") return describe(levelset::level_set_registry());
+  if (slot == "extractor") return describe(recon::extractor_registry());
+  if (slot == "postprocess") return describe(post::post_step_registry());
+  return {};
+}
+
 std::string config_hash(const json& effective) {
   json relevant = effective;
   erase_inactive_particle_filter(relevant);
-  relevant.erase("output");
-  relevant.erase("cluster");
-  relevant.erase("comment");
-  relevant.erase("memory_budget_mb");
-  // Settings that change the speed, not the mesh (level_set.params.simd and .skip_interior: bit for
-  // bit; .densities: the same sums in another order, within float rounding).
-  if (auto level_set = relevant.find("level_set"); level_set != relevant.end() && level_set->is_object())
-    if (auto params = level_set->find("params"); params != level_set->end() && params->is_object()) {
-      params->erase("simd");
-      params->erase("skip_interior");
-      params->erase("densities");
-    }
+  // Sections about running and naming, not about the mesh.
+  for (const char* key : {"output", "cluster", "comment", "$schema"}) relevant.erase(key);
+  // Whatever the schema marks as changing the speed only (memory_budget_mb, a level set's simd …).
+  erase_output_neutral(relevant, top_level_params());
+  for (const char* slot : {"kernel", "neighbor_search", "level_set", "extractor"})
+    if (const auto block = relevant.find(slot); block != relevant.end()) erase_output_neutral_component(*block, slot);
+  if (const auto steps = relevant.find("postprocess"); steps != relevant.end() && steps->is_array())
+    for (json& step : *steps) erase_output_neutral_component(step, "postprocess");
   const std::string text = relevant.dump();
   std::uint64_t h = 1469598103934665603ull;  // FNV-1a
   for (unsigned char ch : text) h = (h ^ ch) * 1099511628211ull;

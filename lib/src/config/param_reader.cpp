@@ -26,17 +26,18 @@ const nlohmann::json* ParamReader::find(const std::string& key) {
 }
 
 double ParamReader::number(const std::string& key, double default_value, double min, double max,
-                           const std::string& description, bool min_exclusive) {
-  infos_.push_back({key, "number", default_value, min, max, {}, description, min_exclusive, {}});
+                           const std::string& description, bool min_exclusive, bool max_exclusive) {
+  infos_.push_back({key, "number", default_value, min, max, {}, description, min_exclusive, {}, max_exclusive});
   const nlohmann::json* v = find(key);
   if (!v) return default_value;
   if (!v->is_number()) throw ConfigError(pointer_ + "/" + key, "must be a number, got " + v->dump());
   const double x = v->get<double>();
   const bool low = min_exclusive ? !(x > min) : !(x >= min);
-  if (!std::isfinite(x) || low || x > max)
-    throw ConfigError(pointer_ + "/" + key, "value " + format_number(x) + " is outside " +
+  const bool high = max_exclusive ? !(x < max) : !(x <= max);
+  if (!std::isfinite(x) || low || high)
+    throw ConfigError(pointer_ + "/" + key, "value " + v->dump() + " is outside " +
                                                 (min_exclusive ? "(" : "[") + format_number(min) + ", " +
-                                                format_number(max) + "]");
+                                                format_number(max) + (max_exclusive ? ")" : "]"));
   return x;
 }
 
@@ -124,6 +125,11 @@ nlohmann::json ParamReader::effective() const {
     if (info.kind == "vector3" && out[info.key].is_array() && out[info.key].empty()) out[info.key] = nullptr;
   }
   return out;
+}
+
+void ParamReader::mark_output_neutral(const std::string& key) {
+  for (auto& info : infos_)
+    if (info.key == key) info.affects_output = false;
 }
 
 void ParamReader::finish() const {

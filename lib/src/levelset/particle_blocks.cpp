@@ -7,6 +7,7 @@
 #include <string>
 
 #include "surfrec/core/error.hpp"
+#include "surfrec/levelset/level_set.hpp"
 #include "../core/parallel.hpp"
 
 namespace surfrec::levelset::detail {
@@ -67,9 +68,9 @@ ParticleBlocks::ParticleBlocks(std::span<const Vec3f> positions, float cube_size
                                MemoryBudget* budget, Context& ctx)
     : block_size_(block_size), cube_size_(cube_size), support_(support), fine_(fine_cells_for(block_size, cube_size, support)) {
   if (!(cube_size > 0) || !(support > 0)) throw InvalidInput("cube size and kernel support must be positive");
-  if (static_cast<double>(support) / cube_size > 64.0)
-    throw InvalidInput("the kernel support is " + std::to_string(support / cube_size) +
-                       " cube sizes; at most 64 are supported (increase cube_size)");
+  if (static_cast<double>(support) / cube_size > max_support_cubes)
+    throw InvalidInput("the kernel support is " + std::to_string(support / cube_size) + " cube sizes; at most " +
+                       std::to_string(static_cast<int>(max_support_cubes)) + " are supported (increase cube_size)");
   const std::size_t n = positions.size();
   const int m = fine_, cells = m * m * m;
   {

@@ -312,6 +312,9 @@ std::unique_ptr<levelset::LevelSet> make_sph_level_set(config::ParamReader& read
       "densities", "blocks", {"blocks", "neighbor_search"},
       "how particle densities are found: over the level set's own sorted fine cells (no neighbour lists), or "
       "with the configured neighbor_search (lists in batches; the reference path)");
+  // The mesh is the same either way (the densities: the same sums in another order, within float
+  // rounding), so none of the three is part of the config hash.
+  for (const char* key : {"simd", "skip_interior", "densities"}) reader.mark_output_neutral(key);
   return std::make_unique<levelset::SphLevelSet>(simd, skip, densities == "neighbor_search");
 }
 }  // namespace surfrec::detail

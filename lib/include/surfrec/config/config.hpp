@@ -37,6 +37,29 @@ struct Settings {
   OutputSettings output;
 };
 
+/// \brief The top-level numbers of a configuration, as given (lengths in multiples of r).
+struct TopLevelSettings {
+  double particle_radius = 0;   ///< r, world units
+  double smoothing_length = 0;  ///< l: h = l·r
+  double cube_size = 0;         ///< grid spacing in multiples of r
+  double iso_value = 0;         ///< c of eq. 12
+  double memory_budget_mb = 0;  ///< 0: a share of physical memory
+};
+
+/// \brief Reads the top-level numbers (`particle_radius`, `smoothing_length`, `cube_size`,
+/// `iso_value`, `memory_budget_mb`): their one description, default and range, for validation,
+/// default_config(), the configuration reference, the viewer and the Python module alike.
+/// \throw ConfigError naming the key, also when the kernel support 2h would span more than
+/// levelset::max_support_cubes cubes (`/cube_size`).
+TopLevelSettings read_top_level(ParamReader& reader);
+
+/// \brief What the top-level numbers are (read_top_level() of `{}`).
+std::vector<ParamInfo> top_level_params();
+
+/// \brief The parameters of component `type` in `slot` ("kernel", "neighbor_search", "level_set",
+/// "extractor" or "postprocess"), as its factory reads them; empty for an unknown slot or type.
+std::vector<ParamInfo> component_params(std::string_view slot, const std::string& type);
+
 /// \brief The built-in defaults as JSON (what `configs/default.json` holds).
 nlohmann::json default_config();
 
@@ -71,10 +94,11 @@ recon::ParticleFilterSettings read_particle_filter(ParamReader& reader);
 /// configuration reference and the viewer.
 std::vector<ParamInfo> particle_filter_params();
 
-/// \brief Eight hex digits identifying everything in the effective config that changes the mesh
-/// (not `output`, `cluster`, `comment`, `memory_budget_mb` or `level_set.params.simd`, nor a
-/// `particle_filter` section that is off, so that hashes from before the section existed stay the
-/// same); used in output file names.
+/// \brief Eight hex digits identifying everything in the effective config that changes the mesh;
+/// used in output file names. Left out: the sections `output`, `cluster` and `comment`, every
+/// parameter the schema marks as not changing the output (ParamInfo::affects_output: e.g.
+/// `memory_budget_mb`, the `sph` level set's `simd`), and a `particle_filter` section that filters
+/// nothing (so that hashes from before the section existed stay the same).
 std::string config_hash(const nlohmann::json& effective);
 
 }  // namespace surfrec::config

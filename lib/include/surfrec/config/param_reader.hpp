@@ -19,8 +19,12 @@ struct ParamInfo {
   double min = 0, max = 0;           ///< allowed range for numbers and integers (vector3: of each component)
   std::vector<std::string> choices;  ///< "choice": the allowed values; "string_list": the allowed names (empty: any)
   std::string description;
-  bool min_exclusive = false;        ///< numbers: the range is (min, max] rather than [min, max]
+  bool min_exclusive = false;        ///< numbers: the range excludes min
   std::string all_value;             ///< "string_list": a single string standing for every name (e.g. "all"), or empty
+  bool max_exclusive = false;        ///< numbers: the range excludes max
+  /// False for settings that change the speed or memory of a run but not its mesh (SIMD, a memory
+  /// budget): config_hash() leaves them out, so output file names do not depend on them.
+  bool affects_output = true;
 };
 
 /// \brief Reads parameters from a JSON object; every read names its default and range.
@@ -35,9 +39,9 @@ class ParamReader {
   /// \param pointer JSON pointer of that object, used in messages (e.g. "/kernel/params")
   ParamReader(const nlohmann::json& params, std::string pointer);
 
-  /// \brief A number in [min, max] (`min_exclusive`: in (min, max]).
+  /// \brief A number in [min, max] (`min_exclusive` / `max_exclusive`: without that end).
   double number(const std::string& key, double default_value, double min, double max, const std::string& description,
-                bool min_exclusive = false);
+                bool min_exclusive = false, bool max_exclusive = false);
   /// \brief An integer in [min, max].
   long long integer(const std::string& key, long long default_value, long long min, long long max,
                     const std::string& description);
@@ -58,6 +62,9 @@ class ParamReader {
   /// \brief The JSON pointer of `key` in this object (e.g. "/kernel/params/x"), for a factory's own
   /// ConfigError about a combination of values.
   std::string pointer_of(const std::string& key) const { return pointer_ + "/" + key; }
+  /// \brief Marks the parameter `key`, read before, as one that does not change the output
+  /// (ParamInfo::affects_output = false): e.g. a SIMD switch whose results are the same bit for bit.
+  void mark_output_neutral(const std::string& key);
   /// \throw ConfigError for keys that were not read.
   void finish() const;
   const std::vector<ParamInfo>& infos() const { return infos_; }

@@ -18,6 +18,10 @@
 
 namespace surfrec::levelset {
 
+/// \brief The kernel support 2h may span at most this many cube sizes (the block layout's limit;
+/// the configuration checks it before anything is built).
+inline constexpr double max_support_cubes = 64;
+
 /// \brief Everything a level set may use, in absolute units.
 struct LevelSetInput {
   std::span<const Vec3f> positions;
