@@ -32,20 +32,24 @@ struct FrameOptions {
 
 int run_frame(const FrameOptions& o) {
   if (o.threads > 0) omp_set_num_threads(o.threads);
-  const config::Settings settings = load_settings(o.config_path, o.overrides);
+  recon::Reconstructor reconstructor(load_settings(o.config_path, o.overrides));
   const fs::path input = !o.input.empty() ? fs::path(o.input) : io::find_frame(o.folder, o.frame, o.pattern);
   fs::path output;
   if (!o.output.empty()) {
     output = o.output;
     if (io::lower_extension(output).empty()) throw IoError(output, "output needs an extension (.vtk or .ply)");
   } else {
-    output = batch::mesh_path_for(input, "", config::config_hash(settings.effective), settings.output.format);
+    output = batch::mesh_path_for(input, "", reconstructor.config_hash(), reconstructor.settings().output.format);
   }
   io::mesh_formats().for_path(output, true);  // fail early on an unwritable extension
 
   ConsoleProgress progress(!o.quiet && !o.json_output && platform::stderr_is_terminal());
   cancel_on_interrupt(progress);
-  batch::FrameResult result = batch::reconstruct_frame_to_file(input, output, settings, progress);
+  batch::FrameResult result;
+  {
+    const batch::Frame frame = batch::reconstruct_frame(input, reconstructor, progress);
+    result = batch::write_frame(frame, output, reconstructor, progress);
+  }  // the frame's memory is released before the report
   progress.finish();
   for (const auto& w : progress.warnings()) result.stats.warnings.push_back(w);
 

@@ -35,6 +35,7 @@ add_library(surfrec_core
   src/recon/marching_cubes.cpp
   src/recon/marching_tetrahedra.cpp
   src/recon/reconstruct.cpp
+  src/recon/reconstructor.cpp
   src/recon/particle_filter.cpp
   src/register_builtins.cpp
   src/batch/frame_job.cpp

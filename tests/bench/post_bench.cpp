@@ -44,9 +44,11 @@ struct Frame12Fine {
     cfg["postprocess"] = std::move(steps);
     return cfg;
   }
+  mutable surfrec::ParticleView view;  ///< of `particles`, remade by input()
   surfrec::post::PostInput input() const {
     const auto& p = settings.pipeline.params;
-    return {&particles, raw.densities, &table, p.particle_radius, p.cube_size};
+    view = surfrec::ParticleView(particles);
+    return {&view, raw.densities, &table, p.particle_radius, p.cube_size};
   }
   static Frame12Fine& get() {
     static Frame12Fine f;

@@ -27,9 +27,11 @@ struct Frame {
   config::Settings settings;
   kernels::KernelTable table;
   recon::Reconstruction rec;
+  mutable ParticleView view;  ///< of `particles`, remade by input()
   post::PostInput input() const {
     const auto& p = settings.pipeline.params;
-    return {&particles, rec.densities, &table, p.particle_radius, p.cube_size};
+    view = ParticleView(particles);
+    return {&view, rec.densities, &table, p.particle_radius, p.cube_size};
   }
   float cube() const { return settings.pipeline.params.cube_size; }
   void run(const json& steps, TriangleMesh& mesh) const {

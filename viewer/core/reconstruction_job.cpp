@@ -132,22 +132,25 @@ std::shared_ptr<ReconstructionResult> ReconstructionJob::run(const Reconstructio
   result->input = request.input;
   const std::string where = "frame " + std::to_string(request.frame) + " (" + io::display(request.input) + ")";
   try {
-    config::Settings settings = config::build_settings(request.config);
-    result->config_hash = config::config_hash(settings.effective);
-    result->mesh_path = batch::mesh_path_for(request.input, "", result->config_hash, settings.output.format);
+    recon::Reconstructor reconstructor(request.config);
+    result->config_hash = reconstructor.config_hash();
+    result->mesh_path =
+        batch::mesh_path_for(request.input, "", result->config_hash, reconstructor.settings().output.format);
     io::mesh_formats().for_path(result->mesh_path, true);
 
-    batch::FrameData data;
-    batch::FrameResult frame = batch::reconstruct_frame_to_file(request.input, result->mesh_path, settings, ctx, &data);
+    batch::Frame data = batch::reconstruct_frame(request.input, reconstructor, ctx, batch::PeakKind::process, true);
+    batch::FrameResult frame = batch::write_frame(data, result->mesh_path, reconstructor, ctx);
     frame.number = request.frame;
     result->warnings = frame.stats.warnings;
     for (const auto& w : ctx.warnings()) result->warnings.push_back(w);
     result->metrics = batch::metrics_json(frame);
     result->frame_result = std::move(frame);
-    split_quads(data.mesh);  // the renderer draws triangles; the file keeps the quads
-    result->mesh = std::make_shared<const TriangleMesh>(std::move(data.mesh));
-    result->particles = std::make_shared<const ParticleSet>(std::move(data.particles));
-    result->densities = std::move(data.densities);
+    recon::Reconstruction& rec = data.reconstruction;
+    split_quads(rec.mesh);  // the renderer draws triangles; the file keeps the quads
+    result->mesh = std::make_shared<const TriangleMesh>(std::move(rec.mesh));
+    result->particles = std::make_shared<const ParticleSet>(
+        rec.filtered_particles ? std::move(*rec.filtered_particles) : std::move(data.particles));
+    result->densities = std::move(rec.densities);
     result->status = ReconstructionResult::Status::done;
   } catch (const Cancelled&) {
     result->status = ReconstructionResult::Status::cancelled;

@@ -52,7 +52,7 @@ float support_radius(const PostInput& input) {
 }
 
 std::vector<float> particle_densities(const PostInput& input, const PointGrid& grid, Context& ctx) {
-  const ParticleSet& particles = *input.particles;
+  const ParticleView& particles = *input.particles;
   if (input.densities.size() == particles.size()) return {input.densities.begin(), input.densities.end()};
   if (!input.kernel) throw InvalidInput("particle densities are missing and there is no kernel to compute them");
   const kernels::KernelTable& W = *input.kernel;

@@ -27,8 +27,8 @@ class TransferAttributes final : public PostStep {
     if (!input.particles || input.particles->positions.empty())
       throw InvalidInput("transfer_attributes: needs the frame's particles");
     if (!input.kernel) throw InvalidInput("transfer_attributes: needs the reconstruction's kernel");
-    const ParticleSet& particles = *input.particles;
-    const std::vector<const Attribute*> sources = select(particles);
+    const ParticleView& particles = *input.particles;
+    const std::vector<const AttributeView*> sources = select(particles);
     if (sources.empty()) {
       ctx.warn("transfer_attributes: the particles have no float attributes to transfer");
       return;
@@ -37,12 +37,12 @@ class TransferAttributes final : public PostStep {
 
     // Interleave all requested components per particle, as floats: one gather per neighbour.
     std::size_t width = 0;
-    for (const Attribute* a : sources) width += static_cast<std::size_t>(a->components);
+    for (const AttributeView* a : sources) width += static_cast<std::size_t>(a->components);
     const std::size_t n = particles.size();
     std::vector<float> packed(n * width);
     parallel_for(n, ctx, [&](std::size_t j) {
       std::size_t c0 = 0;
-      for (const Attribute* a : sources) {
+      for (const AttributeView* a : sources) {
         for (int c = 0; c < a->components; ++c) packed[j * width + c0 + static_cast<std::size_t>(c)] = static_cast<float>(a->value(j, c));
         c0 += static_cast<std::size_t>(a->components);
       }
@@ -83,7 +83,7 @@ class TransferAttributes final : public PostStep {
                " vertices have no particle within the kernel support; they got the nearest particle's values");
 
     std::size_t c0 = 0;
-    for (const Attribute* a : sources) {
+    for (const AttributeView* a : sources) {
       Attribute result;
       result.name = a->name;
       result.type = ScalarType::Float32;
@@ -99,18 +99,18 @@ class TransferAttributes final : public PostStep {
   }
 
  private:
-  std::vector<const Attribute*> select(const ParticleSet& particles) const {
-    std::vector<const Attribute*> out;
+  std::vector<const AttributeView*> select(const ParticleView& particles) const {
+    std::vector<const AttributeView*> out;
     if (all_) {
-      for (const Attribute& a : particles.attributes)
+      for (const AttributeView& a : particles.attributes)
         if (a.type == ScalarType::Float32 && a.size() == particles.size()) out.push_back(&a);
       return out;
     }
     for (const std::string& name : names_) {
-      const Attribute* a = particles.attribute(name);
+      const AttributeView* a = particles.attribute(name);
       if (!a) {
         std::vector<std::string> available;
-        for (const Attribute& b : particles.attributes) available.push_back(b.name);
+        for (const AttributeView& b : particles.attributes) available.push_back(b.name);
         throw InvalidInput("transfer_attributes: the particles have no attribute \"" + name + "\"; they have: " +
                            (available.empty() ? std::string("none") : join_names(available)));
       }

@@ -156,12 +156,13 @@ std::vector<FrameResult> run_batch(const std::vector<io::FrameFile>& frames, con
   }
 
   // One frame: never throws; the error becomes the frame's result.
-  auto run_one = [&](const config::Settings& settings, std::size_t i, PeakKind peak) {
+  auto run_one = [&](recon::Reconstructor& reconstructor, std::size_t i, PeakKind peak) {
     FrameResult& r = results[i];
     FrameContext frame_ctx(ctx);
     try {
       if (ctx.cancelled()) throw Cancelled();
-      FrameResult done = reconstruct_frame_to_file(r.input, r.mesh, settings, frame_ctx, nullptr, peak);
+      const Frame frame = reconstruct_frame(r.input, reconstructor, frame_ctx, peak);
+      FrameResult done = write_frame(frame, r.mesh, reconstructor, frame_ctx);
       done.number = r.number;
       r = std::move(done);
     } catch (const Cancelled&) {
@@ -184,7 +185,7 @@ std::vector<FrameResult> run_batch(const std::vector<io::FrameFile>& frames, con
   const FrameResult* measured = nullptr;
   if (!todo.empty()) {
     omp_set_num_threads(threads);
-    const config::Settings alone = config::build_settings(config_with_budget(limit));
+    recon::Reconstructor alone(config_with_budget(limit));
     while (next < todo.size() && !ctx.cancelled()) {
       const std::size_t i = todo[next++];
       run_one(alone, i, PeakKind::rss);
@@ -216,8 +217,8 @@ std::vector<FrameResult> run_batch(const std::vector<io::FrameFile>& frames, con
     {
       omp_set_num_threads(inner);
       // Each worker has its own components: searches keep per-frame state.
-      config::Settings settings = config::build_settings(frame_config);
-      for (std::size_t k = cursor++; k < todo.size(); k = cursor++) run_one(settings, todo[k], peak);
+      recon::Reconstructor reconstructor(frame_config);
+      for (std::size_t k = cursor++; k < todo.size(); k = cursor++) run_one(reconstructor, todo[k], peak);
     }
     omp_set_max_active_levels(saved_levels);
   }

@@ -150,59 +150,54 @@ json metrics_json(const FrameResult& r) {
   return metrics;
 }
 
-FrameResult reconstruct_frame_to_file(const fs::path& input, const fs::path& mesh, const config::Settings& settings,
-                                      Context& ctx, FrameData* keep, PeakKind peak) {
-  bool high_water_reset = false;
+Frame reconstruct_frame(const fs::path& input, recon::Reconstructor& reconstructor, Context& ctx, PeakKind peak,
+                        bool keep_attributes) {
+  Frame frame;
+  frame.input = input;
+  frame.peak = peak;
   if (peak == PeakKind::rss) {
     note_process_peak(platform::peak_rss_bytes());  // kept for process_peak_rss_bytes()
-    high_water_reset = platform::reset_peak_rss();
+    frame.high_water_reset = platform::reset_peak_rss();
   }
-  const auto start = std::chrono::steady_clock::now();
+  frame.start = std::chrono::steady_clock::now();
   ctx.begin_stage("read", 0);
-  ParticleSet particles = io::read_particles(input);
-  const double read_seconds = seconds_since(start);
-  // Attributes (velocity, id, …) are for post steps that transfer them; without one they would
-  // only add to the frame's memory.
-  const auto& steps = settings.pipeline.post_steps;
-  if (!keep && std::none_of(steps.begin(), steps.end(), [](const auto& step) { return step->uses_particle_attributes(); }))
-    std::vector<Attribute>().swap(particles.attributes);
-  recon::Reconstruction rec = recon::reconstruct_surface(particles, settings.pipeline, ctx);
-  FrameResult result;
-  result.input = input;
-  result.mesh = mesh;
-  result.stats = std::move(rec.stats);
-  result.stats.stages.insert(result.stats.stages.begin(), {"read", read_seconds});
+  frame.particles = io::read_particles(input);
+  frame.read_seconds = seconds_since(frame.start);
+  if (!keep_attributes && !reconstructor.uses_particle_attributes())
+    std::vector<Attribute>().swap(frame.particles.attributes);
+  frame.reconstruction = reconstructor.reconstruct(frame.particles, ctx);
+  return frame;
+}
 
-  ctx.begin_stage("write", 0);
-  ctx.throw_if_cancelled();
-  const auto write_start = std::chrono::steady_clock::now();
-  io::write_mesh(rec.mesh, mesh, {settings.output.binary});
-  result.stats.stages.push_back({"write", seconds_since(write_start)});
-  result.seconds = seconds_since(start);
+namespace {
+
+// The frame's own peak memory, as reconstruct_frame() was told to measure it.
+void measure_peak(const Frame& frame, FrameResult& result) {
   const std::uint64_t high_water = platform::peak_rss_bytes();
   note_process_peak(high_water);  // Linux updates VmHWM lazily: what we saw here may be lost after frees
   result.stats.peak_rss_bytes = process_peak_rss_bytes();
-  result.accounted_bytes = accounted_peak_bytes(result.stats.working_peak_bytes, particles, rec.mesh);
+  const recon::Reconstruction& rec = frame.reconstruction;
+  result.accounted_bytes = accounted_peak_bytes(result.stats.working_peak_bytes, frame.particles, rec.mesh);
   if (rec.filtered_particles)  // the filtered copy was held beside the particles read
     result.accounted_bytes += accounted_peak_bytes(0, *rec.filtered_particles, TriangleMesh{});
-  if (peak == PeakKind::rss && high_water_reset && high_water > 0) {
+  if (frame.peak == PeakKind::rss && frame.high_water_reset && high_water > 0) {
     result.peak_bytes = high_water;
     result.peak_kind = PeakKind::rss;
-  } else if (peak == PeakKind::process && result.stats.peak_rss_bytes > 0) {
+  } else if (frame.peak == PeakKind::process && result.stats.peak_rss_bytes > 0) {
     result.peak_bytes = result.stats.peak_rss_bytes;
     result.peak_kind = PeakKind::process;
   } else {
     result.peak_bytes = result.accounted_bytes;
     result.peak_kind = PeakKind::accounted;
   }
-  result.status = FrameResult::Status::done;
+}
 
-  // The sidecar is written last: its presence marks the frame as finished.
+void write_sidecar(const fs::path& mesh, const FrameResult& result, const recon::Reconstructor& reconstructor) {
   std::error_code ec;
   const json sidecar = {{"surfrec_version", "0.1.0"},
-                        {"config_hash", config::config_hash(settings.effective)},
-                        {"config", settings.effective},
-                        {"input", input_stamp(input)},
+                        {"config_hash", reconstructor.config_hash()},
+                        {"config", reconstructor.effective_config()},
+                        {"input", input_stamp(result.input)},
                         {"mesh_bytes", fs::file_size(mesh, ec)},
                         {"metrics", metrics_json(result)}};
   const fs::path side = sidecar_path_for(mesh);
@@ -212,11 +207,28 @@ FrameResult reconstruct_frame_to_file(const fs::path& input, const fs::path& mes
     out.flush();
     if (!out) throw IoError(side, "write failed (disk full?)");
   });
-  if (keep) {
-    keep->particles = rec.filtered_particles ? std::move(*rec.filtered_particles) : std::move(particles);
-    keep->mesh = std::move(rec.mesh);
-    keep->densities = std::move(rec.densities);
-  }
+}
+
+}  // namespace
+
+FrameResult write_frame(const Frame& frame, const fs::path& mesh, const recon::Reconstructor& reconstructor,
+                        Context& ctx) {
+  FrameResult result;
+  result.input = frame.input;
+  result.mesh = mesh;
+  result.stats = frame.reconstruction.stats;
+  result.stats.stages.insert(result.stats.stages.begin(), {"read", frame.read_seconds});
+
+  ctx.begin_stage("write", 0);
+  ctx.throw_if_cancelled();
+  const auto write_start = std::chrono::steady_clock::now();
+  io::write_mesh(frame.reconstruction.mesh, mesh, {reconstructor.settings().output.binary});
+  result.stats.stages.push_back({"write", seconds_since(write_start)});
+  result.seconds = seconds_since(frame.start);
+  measure_peak(frame, result);
+  result.status = FrameResult::Status::done;
+  // The sidecar is written last: its presence marks the frame as finished.
+  write_sidecar(mesh, result, reconstructor);
   return result;
 }
 

@@ -87,7 +87,7 @@ std::vector<std::uint32_t> indices_inside_box(std::span<const Vec3f> positions, 
 }
 
 template <class T>
-std::vector<T> gather_values(const std::vector<T>& values, std::size_t components, std::span<const std::uint32_t> indices) {
+std::vector<T> gather_values(std::span<const T> values, std::size_t components, std::span<const std::uint32_t> indices) {
   std::vector<T> out(indices.size() * components);
   for (std::size_t k = 0; k < indices.size(); ++k)
     std::copy_n(values.begin() + static_cast<std::ptrdiff_t>(indices[k] * components), components,
@@ -164,7 +164,7 @@ ParticleSelection select_particles(std::span<const Vec3f> positions, const Parti
   return out;
 }
 
-ParticleSet gather_particles(const ParticleSet& particles, std::span<const std::uint32_t> indices) {
+ParticleSet gather_particles(const ParticleView& particles, std::span<const std::uint32_t> indices) {
   const std::size_t n = particles.size();
   ParticleSet out;
   out.positions.reserve(indices.size());
@@ -172,7 +172,7 @@ ParticleSet gather_particles(const ParticleSet& particles, std::span<const std::
     if (i >= n) throw InvalidInput("particle index " + std::to_string(i) + " is beyond the " + std::to_string(n) + " particles");
     out.positions.push_back(particles.positions[i]);
   }
-  for (const Attribute& a : particles.attributes) {
+  for (const AttributeView& a : particles.attributes) {
     if (a.size() != n)
       throw InvalidInput("particle attribute \"" + a.name + "\" has " + std::to_string(a.size()) + " values for " +
                          std::to_string(n) + " particles");

@@ -36,7 +36,7 @@ void check_params(const ReconstructionParams& p) {
 
 // Runs the particle filter if one is on (stage "particle_filter"); returns the kept particles
 // if it removed any, nothing otherwise (then the input is used as it is, without a copy).
-std::optional<ParticleSet> apply_particle_filter(const ParticleSet& particles, const ParticleFilterSettings& settings,
+std::optional<ParticleSet> apply_particle_filter(const ParticleView& particles, const ParticleFilterSettings& settings,
                                                  float support, ReconstructionStats& stats, Context& ctx) {
   stats.particle_filter.particles_in = particles.size();
   if (!settings.active()) return std::nullopt;
@@ -52,7 +52,7 @@ std::optional<ParticleSet> apply_particle_filter(const ParticleSet& particles, c
 }
 }  // namespace
 
-Reconstruction reconstruct_surface(const ParticleSet& input_particles, const Pipeline& pipeline, Context& ctx) {
+Reconstruction reconstruct_surface(const ParticleView& input_particles, const Pipeline& pipeline, Context& ctx) {
   const auto start = std::chrono::steady_clock::now();
   check_params(pipeline.params);
   if (input_particles.positions.empty()) throw InvalidInput("no particles to reconstruct");
@@ -66,7 +66,8 @@ Reconstruction reconstruct_surface(const ParticleSet& input_particles, const Pip
   const ReconstructionParams& p = pipeline.params;
   const kernels::KernelTable table = pipeline.kernel->make_table(p.smoothing_length);
   out.filtered_particles = apply_particle_filter(input_particles, pipeline.particle_filter, table.support(), stats, ctx);
-  const ParticleSet& particles = out.filtered_particles ? *out.filtered_particles : input_particles;
+  const ParticleView filtered_view = out.filtered_particles ? ParticleView(*out.filtered_particles) : ParticleView();
+  const ParticleView& particles = out.filtered_particles ? filtered_view : input_particles;
   stats.particles = particles.size();
   if (particles.positions.empty()) {
     stats.warnings.push_back("the particle filter removed all " + std::to_string(input_particles.size()) +

@@ -3,6 +3,7 @@
 /// \brief One frame from file to mesh on disk: the unit of work of `surfrec frame`, `surfrec batch`
 /// and the viewer, with the output naming scheme and the sidecar that makes batches resumable.
 
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -13,6 +14,7 @@
 #include "surfrec/config/config.hpp"
 #include "surfrec/core/context.hpp"
 #include "surfrec/recon/reconstruct.hpp"
+#include "surfrec/recon/reconstructor.hpp"
 
 namespace surfrec::batch {
 
@@ -64,20 +66,33 @@ struct FrameResult {
 const char* status_name(FrameResult::Status status);
 
 /// \brief The process's peak resident memory so far, bytes: platform::peak_rss_bytes(), and the
-/// high-water marks it had before reconstruct_frame_to_file() reset it for PeakKind::rss frames.
+/// high-water marks it had before reconstruct_frame() reset it for PeakKind::rss frames.
 std::uint64_t process_peak_rss_bytes();
 
-/// \brief What a caller may keep of a frame besides its statistics (the viewer shows them).
-struct FrameData {
-  ParticleSet particles;         ///< the particles reconstructed (without those the particle filter removed)
-  TriangleMesh mesh;             ///< the mesh as written
-  std::vector<float> densities;  ///< per particle (empty if the level set computes none)
+/// \brief A frame read and reconstructed in memory, not yet written: what reconstruct_frame()
+/// returns and write_frame() writes. A caller may keep its particles and mesh afterwards (the
+/// viewer shows them).
+/// \ingroup batch
+struct Frame {
+  std::filesystem::path input;
+  ParticleSet particles;                 ///< as read (see reconstruct_frame() for the attributes)
+  recon::Reconstruction reconstruction;  ///< mesh, statistics, densities
+  double read_seconds = 0;               ///< reading the particle file
+  /// \brief The particles the mesh was made from: the particle filter's survivors if it removed
+  /// any, else `particles`. The densities belong to these.
+  const ParticleSet& reconstructed_particles() const {
+    return reconstruction.filtered_particles ? *reconstruction.filtered_particles : particles;
+  }
+
+  // How the frame's own peak memory is measured (set by reconstruct_frame(), read by write_frame()).
+  PeakKind peak = PeakKind::process;
+  bool high_water_reset = false;
+  std::chrono::steady_clock::time_point start;
 };
 
-/// \brief Reads a particle file, reconstructs it and writes the mesh and then its sidecar, both
-/// atomically (a crash never leaves a partial file; a mesh without sidecar counts as not done).
-/// Stages "read" and "write" are added to the statistics. If `keep` is given, the particles,
-/// the mesh and the densities are moved into it (no copy) once the sidecar is written.
+/// \brief Reads a particle file and reconstructs it with `reconstructor`. The particles' attributes
+/// are kept only if a post step reads them or `keep_attributes` is set (they would only add to the
+/// frame's memory otherwise).
 ///
 /// `peak` chooses how the frame's own peak memory (FrameResult::peak_bytes, also in the sidecar)
 /// is measured: PeakKind::rss resets the process's high-water mark before reading and reports it
@@ -85,10 +100,18 @@ struct FrameData {
 /// result is PeakKind::accounted instead), PeakKind::accounted sums the frame's reserved working
 /// set, particles and mesh, PeakKind::process (default) reports the process's high-water mark
 /// without resetting it.
-/// \throw whatever reading, reconstruction or writing throws (IoError, InvalidInput, Cancelled …)
-FrameResult reconstruct_frame_to_file(const std::filesystem::path& input, const std::filesystem::path& mesh,
-                                      const config::Settings& settings, Context& ctx, FrameData* keep = nullptr,
-                                      PeakKind peak = PeakKind::process);
+/// \throw whatever reading or reconstruction throws (IoError, InvalidInput, Cancelled …)
+Frame reconstruct_frame(const std::filesystem::path& input, recon::Reconstructor& reconstructor, Context& ctx,
+                        PeakKind peak = PeakKind::process, bool keep_attributes = false);
+
+/// \brief Writes a reconstructed frame's mesh to `mesh` and then its sidecar, both atomically (a
+/// crash never leaves a partial file; a mesh without sidecar counts as not done), in the format and
+/// mode of the reconstructor's output settings. Returns the frame's result (status done), with
+/// stages "read" and "write" added to the statistics and the peak memory measured as
+/// reconstruct_frame() was told.
+/// \throw IoError if a file cannot be written; Cancelled if `ctx` is cancelled before writing
+FrameResult write_frame(const Frame& frame, const std::filesystem::path& mesh,
+                        const recon::Reconstructor& reconstructor, Context& ctx);
 
 /// \brief The accounted peak of a frame (PeakKind::accounted): `working_peak_bytes` plus the bytes
 /// of the particles' positions and attributes plus those of the mesh's vertices, normals, triangles

@@ -18,7 +18,7 @@ namespace surfrec::post {
 
 /// \brief What a step may use besides the mesh: the frame's particles and SPH quantities.
 struct PostInput {
-  const ParticleSet* particles = nullptr;          ///< the reconstructed frame
+  const ParticleView* particles = nullptr;         ///< the reconstructed frame
   std::span<const float> densities;                ///< ρ_i per particle (eq. 14), may be empty
   const kernels::KernelTable* kernel = nullptr;    ///< the reconstruction's kernel table
   float particle_radius = 0;                       ///< r, world units

@@ -75,6 +75,6 @@ ParticleSelection select_particles(std::span<const Vec3f> positions, const Parti
                                    float support, Context& ctx = null_context());
 
 /// \brief The particles at `indices`: positions and every attribute, in the order of `indices`.
-ParticleSet gather_particles(const ParticleSet& particles, std::span<const std::uint32_t> indices);
+ParticleSet gather_particles(const ParticleView& particles, std::span<const std::uint32_t> indices);
 
 }  // namespace surfrec::recon

@@ -94,6 +94,6 @@ struct Reconstruction {
 /// \throw InvalidInput for impossible parameters or a grid over the memory budget;
 ///        Cancelled if ctx is cancelled.
 /// \ingroup recon
-Reconstruction reconstruct_surface(const ParticleSet& particles, const Pipeline& pipeline, Context& ctx = null_context());
+Reconstruction reconstruct_surface(const ParticleView& particles, const Pipeline& pipeline, Context& ctx = null_context());
 
 }  // namespace surfrec::recon
