@@ -16,6 +16,13 @@ option(SURFREC_BUILD_TESTS "Build the doctest unit tests" ON)
 option(SURFREC_BUILD_BENCHMARKS "Build the Google Benchmark stage benchmarks" ON)
 set(SURFREC_SANITIZE "" CACHE STRING "Sanitizers for every target, e.g. \"address,undefined\" or \"thread\" (see docs/reliability.md)")
 option(SURFREC_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only)" OFF)
+option(SURFREC_WITH_PYTHON "Build the surfrec Python module (pybind11; not in sanitizer, fuzz or MinGW builds)" ON)
+# The Python that runs the module and its tests: Debian's, which has numpy (another python3 earlier
+# on PATH, e.g. a version manager's, usually has not).
+if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python_EXECUTABLE /usr/bin/python3)
+endif()
+set(PYBIND11_FINDPYTHON ON)
 
 if(MSVC)
   add_compile_options(/W4 /permissive- /utf-8)
@@ -47,7 +54,21 @@ find_package(ZLIB REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 
 add_subdirectory(lib)
+# surfrec_vtk (tests/vtk_reference): VTK's readers and writer wrapped for surfrec, the reference its
+# own VTK formats are tested against; linked only by tests and benchmarks, so added before them, and
+# the only target that sees VTK.
+if(SURFREC_WITH_VTK AND (SURFREC_BUILD_TESTS OR SURFREC_BUILD_BENCHMARKS))
+  add_subdirectory(tests/vtk_reference)
+endif()
 add_subdirectory(cli)
+if(SURFREC_WITH_PYTHON AND NOT SURFREC_SANITIZE AND NOT SURFREC_FUZZ AND NOT MINGW)
+  # The static libraries end up in a shared module.
+  set_target_properties(surfrec_core surfrec_components PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  if(TARGET surfrec_post)
+    set_target_properties(surfrec_post PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  endif()
+  add_subdirectory(python)
+endif()
 if(SURFREC_WITH_VIEWER AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/viewer/CMakeLists.txt)
   add_subdirectory(viewer)
 endif()

@@ -16,6 +16,9 @@ add_library(surfrec_core
   src/io/vtp_writer.cpp
   src/io/vtk_legacy_format.cpp
   src/io/vtk_xml_format.cpp
+  src/io/xml_parser.cpp
+  src/io/base64.cpp
+  src/io/inflate.cpp
   src/io/register_builtin_formats.cpp
   src/io/frame_sequence.cpp
   src/config/param_reader.cpp
@@ -47,12 +50,6 @@ target_include_directories(surfrec_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
 target_link_libraries(surfrec_core PUBLIC OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json PRIVATE ZLIB::ZLIB)
 if(WIN32)
   target_link_libraries(surfrec_core PRIVATE psapi)
-endif()
-
-# surfrec_vtk: VTK's readers and writer wrapped for surfrec, the reference its own VTK formats are
-# tested against (tests and benchmarks link it); the only target that sees VTK.
-if(SURFREC_WITH_VTK)
-  add_subdirectory(vtk)
 endif()
 
 # surfrec_post: mesh post-processing (smoothing, decimation, cleanup, attribute transfer); the only

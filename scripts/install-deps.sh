@@ -10,6 +10,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build pkg-config git python3 python3-numpy
+  python3-dev pybind11-dev python3-pytest python3-meshio
   zlib1g-dev nlohmann-json3-dev libcli11-dev doctest-dev libbenchmark-dev
   libvtk9-dev libopenmesh-dev
   libglfw3-dev libimgui-dev libstb-dev libglm-dev libgl-dev python3-glad

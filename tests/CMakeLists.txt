@@ -58,3 +58,11 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.reliability.txt)
   include(${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.reliability.txt)
 endif()
+
+# The Python module's pytest suite, against this build's module and CLI.
+if(TARGET surfrec_python)
+  add_test(NAME python_test
+           COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python_test PROPERTIES ENVIRONMENT
+    "PYTHONPATH=${PROJECT_BINARY_DIR}/python;SURFREC_CLI=$<TARGET_FILE:surfrec>;OMP_NUM_THREADS=2")
+endif()

@@ -1,8 +1,8 @@
 // Inputs the VTK fuzz targets found (tests/fuzz/vtk_fuzz.cpp), each with the behaviour fixed beside
 // it; the inputs are committed under tests/reliability/fuzz_findings/vtk_*/. They were found when
 // surfrec read VTK files through VTK's readers; surfrec now reads them with its own readers (the
-// process-wide registries), and the VTK-backed readers of lib/vtk, kept as the reference the
-// built-in readers are tested against, still guard VTK from them.
+// process-wide registries), and the VTK-backed readers of tests/vtk_reference, kept as the
+// reference the built-in readers are tested against, still guard VTK from them.
 #include <doctest/doctest.h>
 
 #include <filesystem>

@@ -8,8 +8,9 @@
 /// 5.x OFFSETS / CONNECTIVITY arrays), POINT_DATA and CELL_DATA with SCALARS, COLOR_SCALARS,
 /// LOOKUP_TABLE, VECTORS, NORMALS, TEXTURE_COORDINATES, TENSORS, TENSORS6, GLOBAL_IDS,
 /// PEDIGREE_IDS, EDGE_FLAGS, FIELD and METADATA blocks. The result equals what VTK's readers plus
-/// surfrec's conversion give (lib/vtk/src/vtk_formats.cpp). Files are parsed from memory and every
-/// count in them is checked against the bytes that follow before anything is allocated from it.
+/// surfrec's conversion give (tests/vtk_reference/src/vtk_formats.cpp). Files are parsed from
+/// memory and every count in them is checked against the bytes that follow before anything is
+/// allocated from it.
 #include <memory>
 
 #include "surfrec/io/mesh_io.hpp"

@@ -10,11 +10,10 @@
 // Every binary block (inline base64 or appended) starts with a header of header_type words:
 // uncompressed [byte count]; zlib-compressed [blocks][block size][last block size][compressed
 // size of each block], then the zlib streams of the blocks one after the other. The XML part is
-// read by a small tokenizer of our own; it stops at <AppendedData> and treats everything from
-// "_" to the last "</AppendedData>" of the file as bytes.
+// read by a small tokenizer of our own (xml_parser.hpp); it stops at <AppendedData> and treats
+// everything from "_" to the last "</AppendedData>" of the file as bytes. The blocks are read
+// through BinaryStream (base64.hpp) and inflated by inflate_exact (inflate.hpp).
 #include "vtk_xml_format.hpp"
-
-#include <zlib.h>
 
 #include <algorithm>
 #include <array>
@@ -33,44 +32,24 @@
 #include <utility>
 #include <vector>
 
+#include "base64.hpp"
+#include "inflate.hpp"
 #include "surfrec/core/error.hpp"
 #include "surfrec/io/file_util.hpp"
+#include "xml_parser.hpp"
 
 namespace surfrec::io::detail {
 namespace {
 
 namespace fs = std::filesystem;
 
-constexpr std::size_t kMaxDepth = 64;             // XML nesting; VTK files use about 6
-constexpr std::uint64_t kMaxInflateRatio = 1032;  // deflate never expands data more than 1032:1
-constexpr std::uint64_t kInflateSlack = 1024;
-
 // ---------------------------------------------------------------------------------------------
 // Small helpers
-
-bool is_space(char c) {
-  return c == ' ' || c == '\t' || c == '\n' || c == '\r';
-}
-
-bool all_space(std::string_view s) {
-  return std::all_of(s.begin(), s.end(), is_space);
-}
 
 std::string_view trim(std::string_view s) {
   while (!s.empty() && is_space(s.front())) s.remove_prefix(1);
   while (!s.empty() && is_space(s.back())) s.remove_suffix(1);
   return s;
-}
-
-/// `s` in double quotes for a message: at most 60 characters, control bytes shown as '?'.
-std::string in_quotes(std::string_view s) {
-  std::string out = "\"";
-  for (std::size_t i = 0; i < s.size() && i < 60; ++i) {
-    const auto u = static_cast<unsigned char>(s[i]);
-    out.push_back(u < 0x20 || u == 0x7f ? '?' : s[i]);
-  }
-  if (s.size() > 60) out += "...";
-  return out + "\"";
 }
 
 std::optional<std::uint64_t> checked_mul(std::uint64_t a, std::uint64_t b) {
@@ -92,406 +71,6 @@ std::optional<std::uint64_t> parse_count(std::string_view text) {
   if (text.empty() || ec != std::errc{} || ptr != text.data() + text.size()) return std::nullopt;
   return v;
 }
-
-/// Builds IoErrors naming the file, with a line number (XML) or a byte offset (binary data).
-class Errors {
- public:
-  Errors(std::string_view text, const fs::path& path) : text_(text), path_(path) {}
-  [[noreturn]] void at_line(std::size_t offset, const std::string& problem) const {
-    throw IoError::at_line(path_, problem, line_of(offset));
-  }
-  [[noreturn]] void at_byte(std::size_t offset, const std::string& problem) const {
-    throw IoError(path_, problem, offset);
-  }
-  [[noreturn]] void plain(const std::string& problem) const { throw IoError(path_, problem); }
-  std::uint64_t line_of(std::size_t offset) const {
-    const std::size_t end = std::min(offset, text_.size());
-    return 1 + static_cast<std::uint64_t>(
-                   std::count(text_.begin(), text_.begin() + static_cast<std::ptrdiff_t>(end), '\n'));
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  std::string_view text_;
-  const fs::path& path_;
-};
-
-// ---------------------------------------------------------------------------------------------
-// XML
-
-struct XmlAttribute {
-  std::string_view name;
-  std::string value;  ///< entities replaced
-};
-
-struct XmlElement {
-  std::string_view name;
-  std::size_t offset = 0;  ///< byte offset of its '<'
-  std::vector<XmlAttribute> attributes;
-  std::vector<std::size_t> children;   ///< indices into XmlDocument::elements
-  std::vector<std::string_view> text;  ///< its own character data, in pieces between child elements
-
-  const std::string* attribute(std::string_view key) const {
-    for (const XmlAttribute& a : attributes)
-      if (a.name == key) return &a.value;
-    return nullptr;
-  }
-};
-
-/// The bytes between "_" and "</AppendedData>".
-struct AppendedSection {
-  bool present = false;
-  bool base64 = false;
-  std::size_t offset = 0;  ///< byte offset of the first byte after "_" in the file
-  std::string_view bytes;
-};
-
-struct XmlDocument {
-  std::vector<XmlElement> elements;  ///< elements[0] is the root
-  AppendedSection appended;
-
-  const XmlElement* first_child(const XmlElement& parent, std::string_view name) const {
-    for (const std::size_t k : parent.children)
-      if (elements[k].name == name) return &elements[k];
-    return nullptr;
-  }
-  std::vector<const XmlElement*> children(const XmlElement& parent, std::string_view name) const {
-    std::vector<const XmlElement*> out;
-    for (const std::size_t k : parent.children)
-      if (elements[k].name == name) out.push_back(&elements[k]);
-    return out;
-  }
-};
-
-bool is_name_char(char c) {
-  const auto u = static_cast<unsigned char>(c);
-  return (u >= 'a' && u <= 'z') || (u >= 'A' && u <= 'Z') || (u >= '0' && u <= '9') || c == '_' || c == ':' ||
-         c == '-' || c == '.' || u >= 0x80;
-}
-
-void append_utf8(std::string& out, std::uint32_t cp) {
-  if (cp < 0x80) {
-    out.push_back(static_cast<char>(cp));
-  } else if (cp < 0x800) {
-    out.push_back(static_cast<char>(0xC0 | (cp >> 6)));
-    out.push_back(static_cast<char>(0x80 | (cp & 0x3F)));
-  } else if (cp < 0x10000) {
-    out.push_back(static_cast<char>(0xE0 | (cp >> 12)));
-    out.push_back(static_cast<char>(0x80 | ((cp >> 6) & 0x3F)));
-    out.push_back(static_cast<char>(0x80 | (cp & 0x3F)));
-  } else {
-    out.push_back(static_cast<char>(0xF0 | (cp >> 18)));
-    out.push_back(static_cast<char>(0x80 | ((cp >> 12) & 0x3F)));
-    out.push_back(static_cast<char>(0x80 | ((cp >> 6) & 0x3F)));
-    out.push_back(static_cast<char>(0x80 | (cp & 0x3F)));
-  }
-}
-
-/// An attribute value with &amp; &lt; &gt; &quot; &apos; and &#N; / &#xH; replaced.
-std::string unescape(std::string_view raw, std::size_t offset, const Errors& err) {
-  if (raw.find('&') == std::string_view::npos) return std::string(raw);
-  std::string out;
-  out.reserve(raw.size());
-  for (std::size_t i = 0; i < raw.size(); ++i) {
-    if (raw[i] != '&') {
-      out.push_back(raw[i]);
-      continue;
-    }
-    const std::size_t semi = raw.find(';', i);
-    if (semi == std::string_view::npos || semi - i > 12)
-      err.at_line(offset + i, "'&' in an attribute value does not start an entity such as &amp;");
-    const std::string_view entity = raw.substr(i + 1, semi - i - 1);
-    if (entity == "amp")
-      out.push_back('&');
-    else if (entity == "lt")
-      out.push_back('<');
-    else if (entity == "gt")
-      out.push_back('>');
-    else if (entity == "quot")
-      out.push_back('"');
-    else if (entity == "apos")
-      out.push_back('\'');
-    else {
-      std::uint32_t cp = 0;
-      bool ok = entity.size() >= 2 && entity[0] == '#';
-      if (ok) {
-        const bool hex = entity[1] == 'x';
-        const std::string_view digits = entity.substr(hex ? 2 : 1);
-        const auto [ptr, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), cp, hex ? 16 : 10);
-        ok = !digits.empty() && ec == std::errc{} && ptr == digits.data() + digits.size() && cp != 0 &&
-             cp <= 0x10FFFF && (cp < 0xD800 || cp > 0xDFFF);
-      }
-      if (!ok)
-        err.at_line(offset + i, "unknown entity &" + std::string(entity.substr(0, 12)) + "; in an attribute value");
-      append_utf8(out, cp);
-    }
-    i = semi;
-  }
-  return out;
-}
-
-/// Parses the XML structure of a VTK file; the appended data section is kept as bytes.
-XmlDocument parse_xml(std::string_view text, const Errors& err) {
-  constexpr auto npos = std::string_view::npos;
-  XmlDocument doc;
-  std::vector<std::size_t> open;  // elements not yet closed, outermost first
-  bool root_closed = false;
-  const std::size_t n = text.size();
-  std::size_t pos = text.starts_with("\xEF\xBB\xBF") ? 3 : 0;
-  auto skip_space = [&](std::size_t& p) {
-    while (p < n && is_space(text[p])) ++p;
-  };
-  auto read_name = [&](std::size_t& p, const std::string& what) -> std::string_view {
-    const std::size_t start = p;
-    while (p < n && is_name_char(text[p])) ++p;
-    if (p == start)
-      err.at_line(start, "expected " + what + ", found " +
-                             (start < n ? in_quotes(text.substr(start, 1)) : std::string("the end of the file")));
-    return text.substr(start, p - start);
-  };
-  auto element_name = [&](std::size_t k) { return std::string(doc.elements[k].name); };
-
-  while (pos < n) {
-    if (text[pos] != '<') {
-      const std::size_t lt = text.find('<', pos);
-      const std::size_t end = lt == npos ? n : lt;
-      const std::string_view piece = text.substr(pos, end - pos);
-      if (!open.empty()) {
-        doc.elements[open.back()].text.push_back(piece);
-      } else if (!all_space(piece)) {
-        if (doc.elements.empty())
-          err.at_line(pos, "not a VTK XML file: it starts with text, not with \"<?xml\" or \"<VTKFile\"");
-        err.at_line(pos, "text after the end of the <" + element_name(0) + "> element");
-      }
-      pos = end;
-      continue;
-    }
-    const std::string_view rest = text.substr(pos);
-    if (rest.starts_with("<!--")) {
-      const std::size_t end = text.find("-->", pos + 4);
-      if (end == npos) err.at_line(pos, "a comment \"<!--\" is never closed with \"-->\" (is the file truncated?)");
-      pos = end + 3;
-      continue;
-    }
-    if (rest.starts_with("<?")) {
-      const std::size_t end = text.find("?>", pos + 2);
-      if (end == npos) err.at_line(pos, "\"<?\" is never closed with \"?>\" (is the file truncated?)");
-      pos = end + 2;
-      continue;
-    }
-    if (rest.starts_with("<![CDATA[")) {
-      const std::size_t end = text.find("]]>", pos + 9);
-      if (end == npos) err.at_line(pos, "a CDATA section is never closed with \"]]>\" (is the file truncated?)");
-      if (open.empty()) err.at_line(pos, "a CDATA section outside of any element");
-      doc.elements[open.back()].text.push_back(text.substr(pos + 9, end - pos - 9));
-      pos = end + 3;
-      continue;
-    }
-    if (rest.starts_with("<!")) {  // <!DOCTYPE ...>
-      const std::size_t end = text.find('>', pos);
-      if (end == npos) err.at_line(pos, "\"<!\" is never closed with '>' (is the file truncated?)");
-      pos = end + 1;
-      continue;
-    }
-    if (rest.starts_with("</")) {
-      std::size_t p = pos + 2;
-      const std::string_view name = read_name(p, "an element name after \"</\"");
-      skip_space(p);
-      if (p >= n || text[p] != '>') err.at_line(p, "the end tag </" + std::string(name) + " is not closed with '>'");
-      if (open.empty()) err.at_line(pos, "the end tag </" + std::string(name) + "> has no start tag");
-      const XmlElement& top = doc.elements[open.back()];
-      if (top.name != name)
-        err.at_line(pos, "the end tag </" + std::string(name) + "> does not match <" + std::string(top.name) +
-                             "> of line " + std::to_string(err.line_of(top.offset)));
-      open.pop_back();
-      if (open.empty()) root_closed = true;
-      pos = p + 1;
-      continue;
-    }
-
-    // A start tag.
-    if (root_closed) err.at_line(pos, "a second top-level element after the end of <" + element_name(0) + ">");
-    if (open.size() >= kMaxDepth)
-      err.at_line(pos, "elements are nested more than " + std::to_string(kMaxDepth) + " deep");
-    XmlElement element;
-    element.offset = pos;
-    std::size_t p = pos + 1;
-    element.name = read_name(p, "an element name after '<'");
-    const std::string tag = "<" + std::string(element.name) + ">";
-    bool self_closing = false;
-    while (true) {
-      const std::size_t before_space = p;
-      skip_space(p);
-      if (p >= n) err.at_line(pos, "the tag " + tag + " is never closed with '>' (is the file truncated?)");
-      if (text[p] == '>') {
-        ++p;
-        break;
-      }
-      if (text[p] == '/') {
-        if (p + 1 < n && text[p + 1] == '>') {
-          self_closing = true;
-          p += 2;
-          break;
-        }
-        err.at_line(p, "'/' in the tag " + tag + " is not followed by '>'");
-      }
-      if (p == before_space && !element.attributes.empty())
-        err.at_line(p, "the attributes of " + tag + " must be separated by spaces");
-      const std::size_t key_at = p;
-      const std::string_view key = read_name(p, "an attribute name or '>' in the tag " + tag);
-      skip_space(p);
-      if (p >= n || text[p] != '=')
-        err.at_line(p, "the attribute " + std::string(key) + " of " + tag + " has no '=' and value");
-      ++p;
-      skip_space(p);
-      if (p >= n || (text[p] != '"' && text[p] != '\''))
-        err.at_line(p, "the value of the attribute " + std::string(key) + " of " + tag + " is not in quotes");
-      const std::size_t close = text.find(text[p], p + 1);
-      if (close == npos)
-        err.at_line(p, "the value of the attribute " + std::string(key) + " of " + tag +
-                           " has no closing quote (is the file truncated?)");
-      const std::string_view raw = text.substr(p + 1, close - p - 1);
-      if (raw.find('<') != npos)
-        err.at_line(
-            p, "the value of the attribute " + std::string(key) + " of " + tag + " contains '<' (is a quote missing?)");
-      if (element.attribute(key) != nullptr)
-        err.at_line(key_at, "the tag " + tag + " has the attribute " + std::string(key) + " twice");
-      element.attributes.push_back({key, unescape(raw, p + 1, err)});
-      p = close + 1;
-    }
-    const std::size_t index = doc.elements.size();
-    if (!open.empty()) doc.elements[open.back()].children.push_back(index);
-    const bool appended = element.name == "AppendedData" && !self_closing;
-    std::string encoding;
-    if (appended) {
-      const std::string* e = element.attribute("encoding");
-      if (e == nullptr) err.at_line(pos, "the <AppendedData> element has no encoding attribute (raw or base64)");
-      encoding = *e;
-    }
-    doc.elements.push_back(std::move(element));
-    pos = p;
-    if (self_closing) {
-      if (open.empty()) root_closed = true;
-      continue;
-    }
-    open.push_back(index);
-    if (appended) {
-      if (doc.appended.present) err.at_line(doc.elements[index].offset, "the file has two <AppendedData> sections");
-      if (encoding != "raw" && encoding != "base64")
-        err.at_line(doc.elements[index].offset,
-                    "the <AppendedData> encoding " + in_quotes(encoding) + " is neither raw nor base64");
-      std::size_t q = p;
-      skip_space(q);
-      if (q >= n || text[q] != '_') err.at_line(q, "the data of <AppendedData> does not start with '_'");
-      constexpr std::string_view kClose = "</AppendedData>";
-      const std::size_t close = text.rfind(kClose);
-      if (close == npos || close <= q)
-        err.at_byte(q, "the <AppendedData> section is never closed with </AppendedData> (is the file truncated?)");
-      doc.appended.present = true;
-      doc.appended.base64 = encoding == "base64";
-      doc.appended.offset = q + 1;
-      doc.appended.bytes = text.substr(q + 1, close - q - 1);
-      pos = close;  // the end tag closes the element as usual
-    }
-  }
-  if (doc.elements.empty()) err.plain("not a VTK XML file: it holds no XML element");
-  if (!open.empty()) {
-    const XmlElement& e = doc.elements[open.back()];
-    err.at_line(n, "the file ends inside <" + std::string(e.name) + "> of line " +
-                       std::to_string(err.line_of(e.offset)) + " (is the file truncated?)");
-  }
-  return doc;
-}
-
-// ---------------------------------------------------------------------------------------------
-// Base64
-
-constexpr signed char kB64Space = -2;
-constexpr signed char kB64Pad = -3;
-constexpr signed char kB64Bad = -1;
-
-struct Base64Table {
-  signed char value[256];
-  constexpr Base64Table() : value{} {
-    for (int c = 0; c < 256; ++c) value[c] = kB64Bad;
-    for (int c = 0; c < 26; ++c) {
-      value['A' + c] = static_cast<signed char>(c);
-      value['a' + c] = static_cast<signed char>(26 + c);
-    }
-    for (int c = 0; c < 10; ++c) value['0' + c] = static_cast<signed char>(52 + c);
-    value[static_cast<unsigned char>('+')] = 62;
-    value[static_cast<unsigned char>('/')] = 63;
-    value[static_cast<unsigned char>('=')] = kB64Pad;
-    for (const char c : {' ', '\t', '\n', '\r'}) value[static_cast<unsigned char>(c)] = kB64Space;
-  }
-};
-constexpr Base64Table kBase64;
-
-/// Sequential reader of the bytes of one array: raw bytes, or base64 text decoded as it is read.
-/// '=' ends a group of four characters, so separately encoded header and data (VTK writes the
-/// compression header that way) decode the same as one stream.
-class BinaryStream {
- public:
-  enum class Status { ok, ended, bad_character };
-
-  static BinaryStream raw(std::string_view bytes) { return BinaryStream(bytes, false); }
-  static BinaryStream base64(std::string_view text) { return BinaryStream(text, true); }
-
-  bool is_raw() const { return !base64_; }
-  /// An upper bound of the bytes still to come.
-  std::uint64_t capacity() const {
-    const std::uint64_t left = data_.size() - pos_;
-    return base64_ ? left / 4 * 3 + 3 : left;
-  }
-  /// Characters (or bytes) consumed so far.
-  std::size_t position() const { return pos_; }
-
-  /// Copies the next `n` bytes into `out`.
-  Status read(std::uint8_t* out, std::size_t n) {
-    if (!base64_) {
-      if (data_.size() - pos_ < n) return Status::ended;
-      if (n > 0) std::memcpy(out, data_.data() + pos_, n);
-      pos_ += n;
-      return Status::ok;
-    }
-    std::size_t written = 0;
-    const std::size_t size = data_.size();
-    while (written < n) {
-      if (pos_ >= size) return Status::ended;
-      const signed char v = kBase64.value[static_cast<unsigned char>(data_[pos_])];
-      if (v >= 0) {
-        bits_ = (bits_ << 6) | static_cast<std::uint32_t>(v);
-        held_ += 6;
-        if (held_ >= 8) {
-          held_ -= 8;
-          out[written++] = static_cast<std::uint8_t>((bits_ >> held_) & 0xFFu);
-        }
-      } else if (v == kB64Pad) {
-        bits_ = 0;
-        held_ = 0;
-      } else if (v == kB64Bad) {
-        return Status::bad_character;
-      }
-      ++pos_;
-    }
-    return Status::ok;
-  }
-  /// Raw streams only: the next `n` bytes without copying, or empty if fewer remain.
-  std::span<const std::uint8_t> view(std::size_t n) {
-    if (data_.size() - pos_ < n) return {};
-    const auto* p = reinterpret_cast<const std::uint8_t*>(data_.data()) + pos_;
-    pos_ += n;
-    return {p, n};
-  }
-
- private:
-  BinaryStream(std::string_view data, bool base64) : data_(data), base64_(base64) {}
-  std::string_view data_;
-  bool base64_;
-  std::size_t pos_ = 0;
-  std::uint32_t bits_ = 0;
-  int held_ = 0;
-};
 
 // ---------------------------------------------------------------------------------------------
 // Data arrays
@@ -696,35 +275,6 @@ struct FileSettings {
   bool zlib = false;
 };
 
-/// Inflates one zlib stream into exactly `size` bytes at `out`; returns the problem, or empty.
-std::string inflate_exact(std::span<const std::uint8_t> in, std::uint8_t* out, std::size_t size) {
-  if (in.size() > std::numeric_limits<uInt>::max() || size > std::numeric_limits<uInt>::max())
-    return "is larger than 4 GiB, which surfrec does not read";
-  z_stream zs{};
-  if (inflateInit(&zs) != Z_OK) return "cannot be inflated (zlib failed to start)";
-  struct End {
-    z_stream* s;
-    ~End() { inflateEnd(s); }
-  } end{&zs};
-  std::uint8_t dummy = 0;
-  zs.next_in = const_cast<Bytef*>(in.data());
-  zs.avail_in = static_cast<uInt>(in.size());
-  zs.next_out = size > 0 ? out : &dummy;
-  zs.avail_out = static_cast<uInt>(size);
-  const int rc = inflate(&zs, Z_FINISH);
-  if (rc == Z_STREAM_END) {
-    if (zs.total_out != size)
-      return "inflates to " + std::to_string(zs.total_out) + " bytes, not the " + std::to_string(size) +
-             " its header declares";
-    return {};
-  }
-  if (rc == Z_DATA_ERROR || rc == Z_NEED_DICT || rc == Z_STREAM_ERROR)
-    return std::string("does not inflate (zlib: ") + (zs.msg != nullptr ? zs.msg : "corrupt data") + ")";
-  if (rc == Z_MEM_ERROR) return "cannot be inflated: not enough memory";
-  if (zs.avail_out == 0) return "inflates to more than the " + std::to_string(size) + " bytes its header declares";
-  return "is cut short (its zlib stream ends early)";
-}
-
 /// Decodes DataArrays; knows the file's settings and where the appended data is.
 class ArrayDecoder {
  public:
@@ -912,77 +462,116 @@ class ArrayDecoder {
   /// [header][data] or [compression header][zlib blocks]; keeps the first `target.size` bytes.
   void read_binary(BinaryStream& stream, const Described& what, std::size_t start, bool inline_text,
                    Target& target) const {
-    DecodedArray& out = target.out;
-    const std::size_t needed = target.size;
     const std::string_view holder = inline_text ? "its text" : "the appended data";
     if (!settings_.zlib) {
-      const std::uint64_t declared = read_word(stream, what, start, inline_text);
-      if (declared > stream.capacity())
-        err_.plain(what + " claims " + std::to_string(declared) + " bytes but " + std::string(holder) + " holds " +
-                   std::to_string(stream.capacity()));
-      if (declared < needed)
-        err_.plain(what + " holds " + std::to_string(declared) + " bytes, but " + std::to_string(out.count) + " " +
-                   std::string(type_name(out.type)) + " values need " + std::to_string(needed));
-      if (stream.is_raw() && !target.destination) {
-        out.bytes = stream.view(needed).data();  // read in place
-        return;
-      }
-      read_into(stream, target.get(), needed, what, "data", start, inline_text);
+      read_uncompressed(stream, what, start, inline_text, holder, target);
       return;
     }
+    const BlockHeader header = read_block_header(stream, what, start, inline_text, holder, target);
+    inflate_blocks(stream, header, what, start, inline_text, target);
+  }
 
-    const std::uint64_t blocks = read_word(stream, what, start, inline_text);
-    const std::uint64_t block_size = read_word(stream, what, start, inline_text);
-    const std::uint64_t last_size = read_word(stream, what, start, inline_text);
-    if (blocks > stream.capacity() / settings_.word)
-      err_.plain(what + " claims " + std::to_string(blocks) + " compressed blocks but " + std::string(holder) +
+  /// The compression header of a zlib-compressed array.
+  struct BlockHeader {
+    std::uint64_t blocks = 0;               ///< number of blocks
+    std::uint64_t block_size = 0;           ///< uncompressed size of every block but the last
+    std::uint64_t last_size = 0;            ///< uncompressed size of the last block, 0 if it is a full one
+    std::vector<std::uint64_t> compressed;  ///< compressed size of each block
+
+    /// The uncompressed size of block `k`.
+    std::uint64_t uncompressed(std::size_t k) const {
+      return (k + 1 == compressed.size() && last_size != 0) ? last_size : block_size;
+    }
+  };
+
+  /// One of the blocks that hold the first bytes of an array: compressed input, uncompressed
+  /// size, bytes kept and where in the output they go.
+  struct InflateJob {
+    std::span<const std::uint8_t> input;
+    std::size_t size = 0;
+    std::size_t take = 0;
+    std::size_t output = 0;
+  };
+
+  /// [byte count][data]: the count must fit in `holder` and cover `target.size` bytes.
+  void read_uncompressed(BinaryStream& stream, const Described& what, std::size_t start, bool inline_text,
+                         std::string_view holder, Target& target) const {
+    DecodedArray& out = target.out;
+    const std::size_t needed = target.size;
+    const std::uint64_t declared = read_word(stream, what, start, inline_text);
+    if (declared > stream.capacity())
+      err_.plain(what + " claims " + std::to_string(declared) + " bytes but " + std::string(holder) + " holds " +
+                 std::to_string(stream.capacity()));
+    if (declared < needed)
+      err_.plain(what + " holds " + std::to_string(declared) + " bytes, but " + std::to_string(out.count) + " " +
+                 std::string(type_name(out.type)) + " values need " + std::to_string(needed));
+    if (stream.is_raw() && !target.destination) {
+      out.bytes = stream.view(needed).data();  // read in place
+      return;
+    }
+    read_into(stream, target.get(), needed, what, "data", start, inline_text);
+  }
+
+  /// Reads and checks the compression header: the block sizes must fit in `holder`, cover
+  /// `target.size` bytes once inflated and be within what zlib can inflate.
+  BlockHeader read_block_header(BinaryStream& stream, const Described& what, std::size_t start, bool inline_text,
+                                std::string_view holder, const Target& target) const {
+    const DecodedArray& out = target.out;
+    const std::size_t needed = target.size;
+    BlockHeader h;
+    h.blocks = read_word(stream, what, start, inline_text);
+    h.block_size = read_word(stream, what, start, inline_text);
+    h.last_size = read_word(stream, what, start, inline_text);
+    if (h.blocks > stream.capacity() / settings_.word)
+      err_.plain(what + " claims " + std::to_string(h.blocks) + " compressed blocks but " + std::string(holder) +
                  " holds only " + std::to_string(stream.capacity()) + " more bytes");
-    if (blocks > 0 && last_size > block_size)
-      err_.plain(what + " declares a last block of " + std::to_string(last_size) +
-                 " bytes, larger than its block size " + std::to_string(block_size));
+    if (h.blocks > 0 && h.last_size > h.block_size)
+      err_.plain(what + " declares a last block of " + std::to_string(h.last_size) +
+                 " bytes, larger than its block size " + std::to_string(h.block_size));
     std::uint64_t total = 0;
-    if (blocks > 0) {
-      const auto full = checked_mul(blocks - 1, block_size);
-      const auto sum = full ? checked_add(*full, last_size == 0 ? block_size : last_size) : std::nullopt;
+    if (h.blocks > 0) {
+      const auto full = checked_mul(h.blocks - 1, h.block_size);
+      const auto sum = full ? checked_add(*full, h.last_size == 0 ? h.block_size : h.last_size) : std::nullopt;
       if (!sum) err_.plain(what + " declares an impossible uncompressed size");
       total = *sum;
     }
     if (total < needed)
       err_.plain(what + " holds " + std::to_string(total) + " bytes once inflated, but " + std::to_string(out.count) +
                  " " + std::string(type_name(out.type)) + " values need " + std::to_string(needed));
-    std::vector<std::uint64_t> compressed(static_cast<std::size_t>(blocks));
+    h.compressed.resize(static_cast<std::size_t>(h.blocks));
     std::uint64_t compressed_total = 0;
-    for (std::size_t k = 0; k < compressed.size(); ++k) {
-      const std::uint64_t c = compressed[k] = read_word(stream, what, start, inline_text);
+    for (std::size_t k = 0; k < h.compressed.size(); ++k) {
+      const std::uint64_t c = h.compressed[k] = read_word(stream, what, start, inline_text);
       const auto sum = checked_add(compressed_total, c);
       if (!sum || *sum > stream.capacity())
         err_.plain(what + " claims compressed blocks of more bytes than " + std::string(holder) + " holds (" +
                    std::to_string(stream.capacity()) + ")");
       compressed_total = *sum;
-      const std::uint64_t size = (k + 1 == compressed.size() && last_size != 0) ? last_size : block_size;
+      const std::uint64_t size = h.uncompressed(k);
       if (size > c * kMaxInflateRatio + kInflateSlack)
-        err_.plain("the compressed block " + std::to_string(k + 1) + " of " + std::to_string(blocks) + " of " + what +
+        err_.plain("the compressed block " + std::to_string(k + 1) + " of " + std::to_string(h.blocks) + " of " + what +
                    " claims to inflate " + std::to_string(c) + " bytes to " + std::to_string(size) +
                    ", more than zlib can");
     }
+    return h;
+  }
+
+  /// Inflates the blocks that hold the first `target.size` bytes: raw blocks in parallel, base64
+  /// ones one after the other as they are decoded.
+  void inflate_blocks(BinaryStream& stream, const BlockHeader& h, const Described& what, std::size_t start,
+                      bool inline_text, Target& target) const {
+    const std::size_t needed = target.size;
     std::uint8_t* const into = target.get();
     auto block_name = [&](std::size_t k) {
-      return "the compressed block " + std::to_string(k + 1) + " of " + std::to_string(blocks) + " of " + what;
+      return "the compressed block " + std::to_string(k + 1) + " of " + std::to_string(h.blocks) + " of " + what;
     };
-    // The blocks that hold the first `needed` bytes: compressed input, uncompressed size, bytes kept.
-    struct Job {
-      std::span<const std::uint8_t> input;
-      std::size_t size = 0;
-      std::size_t take = 0;
-      std::size_t output = 0;
-    };
-    std::vector<Job> jobs;
-    for (std::size_t k = 0, done = 0; k < compressed.size() && done < needed; ++k) {
-      Job job;
-      job.size = static_cast<std::size_t>((k + 1 == compressed.size() && last_size != 0) ? last_size : block_size);
+    std::vector<InflateJob> jobs;
+    for (std::size_t k = 0, done = 0; k < h.compressed.size() && done < needed; ++k) {
+      InflateJob job;
+      job.size = static_cast<std::size_t>(h.uncompressed(k));
       job.take = std::min(job.size, needed - done);
       job.output = done;
-      if (stream.is_raw()) job.input = stream.view(static_cast<std::size_t>(compressed[k]));
+      if (stream.is_raw()) job.input = stream.view(static_cast<std::size_t>(h.compressed[k]));
       jobs.push_back(job);
       done += job.take;
     }
@@ -1004,7 +593,7 @@ class ArrayDecoder {
     }
     std::vector<std::uint8_t> packed;  // one block's compressed bytes, decoded from base64
     for (std::size_t k = 0; k < jobs.size(); ++k) {
-      packed.resize(static_cast<std::size_t>(compressed[k]));
+      packed.resize(static_cast<std::size_t>(h.compressed[k]));
       read_into(stream, packed.data(), packed.size(), what, "compressed data", start, inline_text);
       jobs[k].input = packed;
       const std::string problem = inflate_job(jobs[k], into);
@@ -1013,8 +602,7 @@ class ArrayDecoder {
   }
 
   /// Inflates one block into `into + job.output`, keeping `job.take` of its `job.size` bytes.
-  template <class Job>
-  static std::string inflate_job(const Job& job, std::uint8_t* into) {
+  static std::string inflate_job(const InflateJob& job, std::uint8_t* into) {
     if (job.take == job.size) return inflate_exact(job.input, into + job.output, job.size);
     std::vector<std::uint8_t> whole(job.size);
     std::string problem = inflate_exact(job.input, whole.data(), whole.size());

@@ -11,10 +11,11 @@
 /// `appended` (`<AppendedData encoding="raw">` or `"base64"`). String arrays, `<CellData>` and
 /// `<FieldData>` are skipped.
 ///
-/// The result is what the VTK-backed readers of `lib/vtk` return for the same file: positions as
-/// `float`; every numeric point array with 1–4 components an Attribute (floating types as
-/// Float32, integer types as Int32, an IoError if a value does not fit), unnamed arrays called
-/// `unnamed_<index>`, in file order; every piece must carry the same point arrays as the first.
+/// The result is what the VTK-backed readers of `tests/vtk_reference` return for the same file:
+/// positions as `float`; every numeric point array with 1–4 components an Attribute (floating
+/// types as Float32, integer types as Int32, an IoError if a value does not fit), unnamed arrays
+/// called `unnamed_<index>`, in file order; every piece must carry the same point arrays as the
+/// first.
 /// Meshes: polygons of 4 points (and `.vtu` quad cells) read as quads, other polygons fanned (0, j, j+1), strips split with alternating orientation, polygons of
 /// all pieces before their strips (`.vtp`), cells in file order (`.vtu`, volume cells refused);
 /// normals are the PointData's active `Normals` or else an array named "Normals" with 3 floating

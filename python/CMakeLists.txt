@@ -1,0 +1,21 @@
+# The `surfrec` Python module: build/python/surfrec/ is an importable package
+# (PYTHONPATH=build/python python3 -c "import surfrec"); scripts/install-python.sh installs it.
+find_package(pybind11 2.6 CONFIG REQUIRED)
+
+pybind11_add_module(surfrec_python MODULE
+  src/module.cpp
+  src/objects.cpp
+  src/context_bridge.cpp
+  src/bind_data.cpp
+  src/bind_config.cpp
+  src/bind_reconstruct.cpp)
+target_link_libraries(surfrec_python PRIVATE surfrec::core surfrec::components OpenMP::OpenMP_CXX)
+set(SURFREC_PYTHON_PACKAGE ${PROJECT_BINARY_DIR}/python/surfrec)
+set_target_properties(surfrec_python PROPERTIES
+  OUTPUT_NAME _surfrec
+  LIBRARY_OUTPUT_DIRECTORY ${SURFREC_PYTHON_PACKAGE})
+
+# The pure-Python part of the package (the stubs and the marker that it has them) beside the module.
+foreach(file __init__.py __init__.pyi py.typed)
+  configure_file(surfrec/${file} ${SURFREC_PYTHON_PACKAGE}/${file} COPYONLY)
+endforeach()
