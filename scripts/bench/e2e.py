@@ -31,10 +31,9 @@ Results: OUT/results.json (every run: all repeats, the tools' own JSON, meshchec
 output; also kept as OUT/results-DATE-TIME.json); OUT/results.md with --markdown (also printed). Meshes: OUT/CASE/*.ply.
 Exit status: 0 if every run worked (skipped runs, e.g. unreadable input, are not
 failures), 1 if a run failed, 2 on usage errors or missing binaries.
-Stdlib + numpy only.
+Stdlib, numpy and the surfrec module (build/python, or installed) for reading particle and mesh files.
 """
 import argparse
-import gzip
 import hashlib
 import json
 import os
@@ -58,7 +57,13 @@ except ImportError:  # e.g. a pyenv/venv python3 first on PATH: use the system o
     sys.exit("e2e.py needs numpy: apt-get install python3-numpy (scripts/install-deps.sh) or pip install numpy")
 
 REPO = Path(__file__).resolve().parents[2]
-REPO = Path(__file__).resolve().parents[2]
+# Particle and mesh files are read through the surfrec module of the build (or an installed one).
+sys.path.insert(0, str(Path(os.environ.get("SURFREC_BUILD", REPO / "build")) / "python"))
+try:
+    import surfrec
+except ImportError:
+    sys.exit("e2e.py reads files through the surfrec Python module: build it (scripts/test.sh) or install it "
+             "(scripts/install-python.sh)")
 DATA = Path(os.environ.get("SURFREC_SHARED_DATA", REPO.parent / "shared" / "data"))
 PEERS_SRC = DATA.parent / "peers"
 PEERS_BUILD_DEFAULT = REPO.parent / "peers-build"
@@ -133,54 +138,10 @@ def make_cases():
 
 # ---------------------------------------------------------------------------------------------- input conversion
 
-def read_bgeo_positions(path):
-    """Positions of a Houdini classic BGEO v5 file (optionally gzip-compressed), as float32 (n, 3)."""
-    b = Path(path).read_bytes()
-    if b[:2] == b"\x1f\x8b":
-        b = gzip.decompress(b)
-    if b[:4] != b"Bgeo" or b[4:5] != b"V":
-        raise ValueError(f"{path}: not a classic BGEO file")
-    version, n_points, n_prims, _, _, n_point_attr = np.frombuffer(b, ">i4", 6, 5)
-    if version != 5:
-        raise ValueError(f"{path}: BGEO version {version}, expected 5")
-    pos = 5 + 4 * 9
-    words = 4  # P is implicit: x y z w
-    for _ in range(n_point_attr):
-        name_len = int.from_bytes(b[pos:pos + 2], "big")
-        pos += 2 + name_len
-        size = int.from_bytes(b[pos:pos + 2], "big")
-        htype = int.from_bytes(b[pos + 2:pos + 6], "big", signed=True)
-        pos += 6
-        if htype in (0, 1, 5):
-            pos += 4 * size
-        elif htype == 4:  # index: a string table
-            n_str = int.from_bytes(b[pos:pos + 4], "big", signed=True)
-            pos += 4
-            for _ in range(n_str):
-                pos += 2 + int.from_bytes(b[pos:pos + 2], "big")
-        else:
-            raise ValueError(f"{path}: unsupported BGEO attribute type {htype}")
-        words += size
-    rec = np.frombuffer(b, ">f4", int(n_points) * words, pos).reshape(int(n_points), words)
-    return np.ascontiguousarray(rec[:, :3], dtype="<f4")
-
-
-def read_legacy_vtk_positions(path):
-    """POINTS of a legacy .vtk file (binary big-endian or ASCII), as float32 (n, 3)."""
-    b = Path(path).read_bytes()
-    binary = b"\nBINARY" in b[:512]
-    m = re.search(rb"\nPOINTS\s+(\d+)\s+(\w+)\s*\n", b)
-    if not m:
-        raise ValueError(f"{path}: no POINTS section")
-    n, kind = int(m.group(1)), m.group(2).decode().lower()
-    if binary:
-        dt = {"float": ">f4", "double": ">f8"}.get(kind)
-        if dt is None:
-            raise ValueError(f"{path}: POINTS type {kind} not supported")
-        pts = np.frombuffer(b, dt, 3 * n, m.end())
-    else:
-        pts = np.array(b[m.end():].split()[:3 * n], dtype=np.float64)
-    return np.ascontiguousarray(pts.reshape(n, 3), dtype="<f4")
+def read_positions(path):
+    """Positions of any particle file surfrec reads (.bgeo, .vtk …), as float32 (n, 3), through the
+    surfrec module."""
+    return surfrec.read_particles(path).positions
 
 
 def write_raw_bin(pts, path):
@@ -271,54 +232,16 @@ def sha256(path):
 
 # ---------------------------------------------------------------------------------------------- mesh comparison
 
-PLY_TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2", "int16": "i2",
-             "ushort": "u2", "uint16": "u2", "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4",
-             "float": "f4", "float32": "f4", "double": "f8", "float64": "f8"}
-
-
-def read_ply_triangles(path):
-    """(vertices float64 (n,3), triangles int64 (m,3)) of a binary little-endian triangle PLY."""
-    with open(path, "rb") as f:
-        data = f.read()
-    end = data.index(b"end_header\n") + len(b"end_header\n")
-    elements, cur = [], None
-    for line in data[:end].decode("ascii").splitlines():
-        w = line.split()
-        if not w:
-            continue
-        if w[0] == "format" and w[1] != "binary_little_endian":
-            raise ValueError(f"{path}: PLY format {w[1]} not supported")
-        if w[0] == "element":
-            cur = {"name": w[1], "count": int(w[2]), "props": []}
-            elements.append(cur)
-        elif w[0] == "property":
-            cur["props"].append(w[1:])
-    pos, verts, tris = end, None, None
-    for el in elements:
-        if el["name"] == "vertex":
-            dt = np.dtype([(p[-1], "<" + PLY_TYPES[p[0]]) for p in el["props"]])
-            a = np.frombuffer(data, dt, el["count"], pos)
-            verts = np.stack([a["x"], a["y"], a["z"]], axis=1).astype(np.float64)
-            pos += dt.itemsize * el["count"]
-        elif el["name"] == "face":
-            if len(el["props"]) != 1 or el["props"][0][0] != "list":
-                raise ValueError(f"{path}: face element layout not supported")
-            _, ct, it, _ = el["props"][0]
-            dt = np.dtype([("n", "<" + PLY_TYPES[ct]), ("i", "<" + PLY_TYPES[it], 3)])
-            a = np.frombuffer(data, dt, el["count"], pos)
-            if el["count"] and not np.all(a["n"] == 3):
-                raise ValueError(f"{path}: not a pure triangle mesh")
-            tris = a["i"].astype(np.int64)
-            pos += dt.itemsize * el["count"]
-        else:
-            raise ValueError(f"{path}: unexpected element {el['name']}")
-    return verts, tris
+def read_mesh_arrays(path):
+    """(vertices float64 (n,3), triangles int64 (m,3)) of a mesh file, through the surfrec module."""
+    mesh = surfrec.read_mesh(path)
+    return mesh.vertices.astype(np.float64), mesh.triangles.astype(np.int64)
 
 
 def compare_meshes(path_a, path_b, tol):
     """Vertex-set and triangle-set agreement of two meshes (tolerance tol, absolute)."""
-    va, ta = read_ply_triangles(path_a)
-    vb, tb = read_ply_triangles(path_b)
+    va, ta = read_mesh_arrays(path_a)
+    vb, tb = read_mesh_arrays(path_b)
     lo = np.minimum(va.min(0), vb.min(0)) - 2 * tol
     ka, kb = np.floor((va - lo) / tol).astype(np.int64), np.floor((vb - lo) / tol).astype(np.int64)
     dims = np.maximum(ka.max(0), kb.max(0)) + 3
@@ -404,7 +327,7 @@ class Bench:
         conv.mkdir(parents=True, exist_ok=True)
         peers_in = src
         if src.suffix.lower() == ".bgeo":
-            peers_in = cached_conversion(src, conv / (src.stem + ".bin"), read_bgeo_positions, write_raw_bin)
+            peers_in = cached_conversion(src, conv / (src.stem + ".bin"), read_positions, write_raw_bin)
             self.note(case, f"peers read {peers_in.name} (raw positions converted from {src.name}; peers cannot read .bgeo)")
         return src, peers_in
 
@@ -426,7 +349,7 @@ class Bench:
             self.note(case, f"surfrec read {case.bgeo.name}: it could not read the .vtk ({why})")
             return case.bgeo, None
         if self.a.xyz_fallback:
-            xyz = cached_conversion(src, self.out / "inputs" / (src.stem + ".xyz"), read_legacy_vtk_positions, write_xyz)
+            xyz = cached_conversion(src, self.out / "inputs" / (src.stem + ".xyz"), read_positions, write_xyz)
             self.note(case, f"surfrec read {xyz.name} (positions converted from the .vtk by e2e.py): it could not "
                             f"read the .vtk ({why})")
             return xyz, None
