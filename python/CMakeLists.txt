@@ -2,7 +2,7 @@
 # (PYTHONPATH=build/python python3 -c "import surfrec"); scripts/install-python.sh installs it.
 find_package(pybind11 2.6 CONFIG REQUIRED)
 
-pybind11_add_module(surfrec_python MODULE
+pybind11_add_module(surfrec_python MODULE NO_EXTRAS  # no LTO: a long link and false -Warray-bounds in it
   src/module.cpp
   src/objects.cpp
   src/context_bridge.cpp

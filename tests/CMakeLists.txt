@@ -17,6 +17,11 @@ function(surfrec_add_test name)
   target_link_libraries(${name} PRIVATE surfrec_test_main ${T_LIBS})
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")
+  # doctest and nlohmann/json are parsed once per test executable rather than once per file.
+  list(LENGTH T_UNPARSED_ARGUMENTS sources)
+  if(sources GREATER 1)
+    target_precompile_headers(${name} PRIVATE <doctest/doctest.h> <nlohmann/json.hpp> <string> <vector>)
+  endif()
 endfunction()
 
 surfrec_add_test(core_test core/triangle_mesh_test.cpp core/context_test.cpp core/platform_test.cpp)

@@ -27,7 +27,8 @@ if [[ $which == all || $which == asan ]]; then
   dir=${BUILD_ASAN:-build-asan}
   # GCC here: the test suite uses C++20 features clang 14 lacks (lambdas capturing structured bindings).
   CC=gcc CXX=g++ cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    -DSURFREC_SANITIZE=address,undefined -DSURFREC_WITH_VIEWER=OFF -DSURFREC_BUILD_BENCHMARKS=OFF > /dev/null
+    -DSURFREC_SANITIZE=address,undefined -DSURFREC_WITH_VIEWER=OFF -DSURFREC_BUILD_BENCHMARKS=OFF \
+    -DSURFREC_WITH_VTK=OFF > /dev/null
   cmake --build "$dir" --parallel "$jobs"
   ctest --test-dir "$dir" --output-on-failure --timeout 3000
   echo "sanitizers: ASan+UBSan suite passed after $(( $(date +%s) - start )) s"

@@ -41,7 +41,7 @@ struct Scene {
 };
 
 Scene reconstruct(ParticleSet particles, float r, double cube) {
-  Scene s{std::move(particles), settings(r, cube), {}, {}};
+  Scene s{std::move(particles), settings(r, cube), {}, {}, {}};
   s.table = s.settings.pipeline.kernel->make_table(s.settings.pipeline.params.smoothing_length);
   s.rec = recon::reconstruct_surface(s.particles, s.settings.pipeline);
   return s;

@@ -42,7 +42,7 @@ struct Frame {
 };
 
 Frame reconstruct(ParticleSet particles, float r, double cube) {
-  Frame f{std::move(particles), test::post_settings(r, cube), {}, {}};
+  Frame f{std::move(particles), test::post_settings(r, cube), {}, {}, {}};
   f.table = f.settings.pipeline.kernel->make_table(f.settings.pipeline.params.smoothing_length);
   f.rec = recon::reconstruct_surface(f.particles, f.settings.pipeline);
   return f;
