@@ -34,6 +34,7 @@ add_library(surfrec_core
   src/levelset/field.cpp
   src/levelset/sph_level_set.cpp
   src/levelset/zhu_bridson_level_set.cpp
+  src/levelset/anisotropy.cpp
   src/recon/mc_table.cpp
   src/recon/marching_cubes.cpp
   src/recon/marching_tetrahedra.cpp

@@ -1,0 +1,170 @@
+// Yu & Turk 2013, §4: covariance, clamped eigenvalues, kernel shape, smoothed centres.
+#include "anisotropy.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <omp.h>
+
+namespace surfrec::levelset::detail {
+
+namespace {
+using Mat3 = std::array<std::array<double, 3>, 3>;
+
+// One Jacobi rotation zeroing a[p][q], applied to a and accumulated into v (columns: vectors).
+void rotate(Mat3& a, Mat3& v, int p, int q) {
+  if (a[p][q] == 0) return;
+  const double theta = (a[q][q] - a[p][p]) / (2 * a[p][q]);
+  const double t = (theta >= 0 ? 1.0 : -1.0) / (std::abs(theta) + std::sqrt(theta * theta + 1));
+  const double c = 1 / std::sqrt(t * t + 1), s = t * c;
+  for (int k = 0; k < 3; ++k) {  // a ← a·J
+    const double akp = a[k][p], akq = a[k][q];
+    a[k][p] = c * akp - s * akq;
+    a[k][q] = s * akp + c * akq;
+  }
+  for (int k = 0; k < 3; ++k) {  // a ← Jᵀ·a
+    const double apk = a[p][k], aqk = a[q][k];
+    a[p][k] = c * apk - s * aqk;
+    a[q][k] = s * apk + c * aqk;
+  }
+  for (int k = 0; k < 3; ++k) {
+    const double vkp = v[k][p], vkq = v[k][q];
+    v[k][p] = c * vkp - s * vkq;
+    v[k][q] = s * vkp + c * vkq;
+  }
+}
+}  // namespace
+
+SymmetricEigen symmetric_eigen(const std::array<double, 6>& m) {
+  Mat3 a{{{m[0], m[1], m[2]}, {m[1], m[3], m[4]}, {m[2], m[4], m[5]}}};
+  Mat3 v{{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}};
+  const double scale = std::abs(m[0]) + std::abs(m[3]) + std::abs(m[5]) + 2 * (std::abs(m[1]) + std::abs(m[2]) + std::abs(m[4]));
+  for (int sweep = 0; sweep < 32 && scale > 0; ++sweep) {
+    const double off = std::abs(a[0][1]) + std::abs(a[0][2]) + std::abs(a[1][2]);
+    if (off <= 1e-15 * scale) break;
+    rotate(a, v, 0, 1);
+    rotate(a, v, 0, 2);
+    rotate(a, v, 1, 2);
+  }
+  int order[3] = {0, 1, 2};
+  std::sort(order, order + 3, [&](int i, int j) { return a[i][i] > a[j][j]; });
+  SymmetricEigen out;
+  for (int k = 0; k < 3; ++k) {
+    out.values[k] = a[order[k]][order[k]];
+    for (int r = 0; r < 3; ++r) out.vectors[k][r] = v[r][order[k]];
+  }
+  // A right-handed frame: the third vector is the cross product of the first two.
+  const auto& e0 = out.vectors[0];
+  const auto& e1 = out.vectors[1];
+  out.vectors[2] = {e0[1] * e1[2] - e0[2] * e1[1], e0[2] * e1[0] - e0[0] * e1[2], e0[0] * e1[1] - e0[1] * e1[0]};
+  return out;
+}
+
+namespace {
+
+// A sphere whose radius is `scale` times the isotropic kernel's: A = I / scale.
+ParticleKernel sphere(Vec3f centre, double scale) {
+  ParticleKernel k;
+  k.centre = centre;
+  const auto inv = static_cast<float>(1 / scale);
+  k.A = {inv, 0, 0, inv, 0, inv};
+  k.det = inv * inv * inv;
+  k.reach = {static_cast<float>(scale), static_cast<float>(scale), static_cast<float>(scale)};
+  return k;
+}
+
+// The clamped, dimensionless semi-axis factors Σ̃ (descending) from the covariance's eigenvalues.
+std::array<double, 3> clamped_axes(const std::array<double, 3>& lambda, double reference, const AnisotropyParams& p) {
+  const double largest = std::max(lambda[0], 0.0);
+  std::array<double, 3> axes{};
+  for (int k = 0; k < 3; ++k) {
+    const double l = std::max(lambda[k], largest / p.k_r);
+    axes[static_cast<std::size_t>(k)] = std::clamp(p.k_s * l / reference, 1e-6, p.max_stretch);
+  }
+  return axes;
+}
+
+}  // namespace
+
+ParticleKernel kernel_of(Vec3f x, std::span<const Vec3f> neighbours, const AnisotropyParams& p) {
+  const double R = p.neighborhood_radius;
+  double weight = 0, mean[3] = {0, 0, 0};
+  int others = 0;
+  // Weighted mean (x̄ʷ of eq. 6) over the neighbours within R, w = 1 − (d/R)³.
+  const auto weight_of = [&](Vec3f y) {
+    const double d = std::sqrt(static_cast<double>(squared_norm(y - x)));
+    return d < R ? 1 - (d / R) * (d / R) * (d / R) : 0.0;
+  };
+  for (const Vec3f& y : neighbours) {
+    const double w = weight_of(y);
+    if (w <= 0) continue;
+    if (!(y == x)) ++others;
+    weight += w;
+    for (int a = 0; a < 3; ++a) mean[a] += w * y[a];
+  }
+  if (weight <= 0) return sphere(x, p.k_n);
+  for (double& m : mean) m /= weight;
+  // The smoothed centre (eq. 6): (1 − λ) x + λ x̄ʷ.
+  Vec3f centre;
+  for (int a = 0; a < 3; ++a) centre[a] = static_cast<float>((1 - p.lambda) * x[a] + p.lambda * mean[a]);
+  if (others < p.min_neighbors + 1) return sphere(centre, p.k_n);
+  // The weighted covariance (eq. 5) about the weighted mean.
+  std::array<double, 6> C{};
+  for (const Vec3f& y : neighbours) {
+    const double w = weight_of(y);
+    if (w <= 0) continue;
+    const double d[3] = {y.x - mean[0], y.y - mean[1], y.z - mean[2]};
+    C[0] += w * d[0] * d[0], C[1] += w * d[0] * d[1], C[2] += w * d[0] * d[2];
+    C[3] += w * d[1] * d[1], C[4] += w * d[1] * d[2], C[5] += w * d[2] * d[2];
+  }
+  for (double& c : C) c /= weight;
+  const SymmetricEigen e = symmetric_eigen(C);
+  if (!(e.values[0] > 1e-12 * R * R)) return sphere(centre, p.k_n);  // all neighbours on one spot
+  const std::array<double, 3> axes = clamped_axes(e.values, reference_variance(R), p);
+  // A = R Σ̃⁻¹ Rᵀ (eq. 9 times h), det A = 1 / Π Σ̃; the support box of the ellipsoid |A r| < H
+  // has half extents H · sqrt(Σ_k e_k[a]² Σ̃_k²) along axis a.
+  ParticleKernel k;
+  k.centre = centre;
+  k.spherical = false;
+  std::array<double, 6> A{};
+  double reach2[3] = {0, 0, 0};
+  for (int m = 0; m < 3; ++m) {
+    const auto& v = e.vectors[static_cast<std::size_t>(m)];
+    const double s = axes[static_cast<std::size_t>(m)], inv = 1 / s;
+    A[0] += inv * v[0] * v[0], A[1] += inv * v[0] * v[1], A[2] += inv * v[0] * v[2];
+    A[3] += inv * v[1] * v[1], A[4] += inv * v[1] * v[2], A[5] += inv * v[2] * v[2];
+    for (int a = 0; a < 3; ++a) reach2[a] += v[static_cast<std::size_t>(a)] * v[static_cast<std::size_t>(a)] * s * s;
+  }
+  for (int i = 0; i < 6; ++i) k.A[static_cast<std::size_t>(i)] = static_cast<float>(A[static_cast<std::size_t>(i)]);
+  k.det = static_cast<float>(1 / (axes[0] * axes[1] * axes[2]));
+  for (int a = 0; a < 3; ++a) k.reach[static_cast<std::size_t>(a)] = static_cast<float>(std::sqrt(reach2[a]));
+  return k;
+}
+
+std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, const neighbors::NeighborSearch& search,
+                                            const AnisotropyParams& params, Context& ctx) {
+  std::vector<ParticleKernel> out(positions.size());
+  constexpr std::size_t kBatch = 1 << 14;  // queries per neighbour list: bounded memory
+  ctx.begin_stage("anisotropy", positions.size());
+  neighbors::NeighborList list;
+  for (std::size_t first = 0; first < positions.size(); first += kBatch) {
+    ctx.throw_if_cancelled();
+    const std::size_t last = std::min(positions.size(), first + kBatch);
+    search.query(first, last, list);
+    const auto count = static_cast<std::int64_t>(last - first);
+#pragma omp parallel
+    {
+      std::vector<Vec3f> near;
+#pragma omp for schedule(dynamic, 256)
+      for (std::int64_t q = 0; q < count; ++q) {
+        near.clear();
+        for (std::uint64_t k = list.offsets[q]; k < list.offsets[q + 1]; ++k) near.push_back(positions[list.indices[k]]);
+        out[first + static_cast<std::size_t>(q)] = kernel_of(positions[first + static_cast<std::size_t>(q)], near, params);
+      }
+    }
+    ctx.advance(last - first);
+  }
+  return out;
+}
+
+}  // namespace surfrec::levelset::detail

@@ -1,0 +1,70 @@
+#pragma once
+/// \file
+/// \brief Per-particle anisotropic kernels after Yu & Turk, "Reconstructing Surfaces of
+/// Particle-Based Fluids Using Anisotropic Kernels" (ACM TOG 2013), §4: a weighted covariance of
+/// each particle's neighbours, its eigen decomposition with clamped eigenvalues, the kernel shape
+/// G, and the Laplacian-smoothed centre. Private to the library.
+///
+/// Units: G is kept as the dimensionless A = h·G, so that the kernel of particle j is
+/// W_j(x) = det(A_j) · W(|A_j (x − x̄_j)|), W the isotropic kernel (its table), and A = I gives
+/// W back exactly.
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "surfrec/core/context.hpp"
+#include "surfrec/core/types.hpp"
+#include "surfrec/neighbors/neighbor_search.hpp"
+
+namespace surfrec::levelset::detail {
+
+/// \brief The parameters of the paper, with our normalisation (see the level set's description).
+struct AnisotropyParams {
+  float neighborhood_radius = 0;  ///< r_i, world units: neighbours within it shape the kernel
+  double k_r = 4;                 ///< largest ratio of the largest to the smallest eigenvalue
+  double k_s = 1;                 ///< scale of the clamped eigenvalues (1: a full neighbourhood is isotropic)
+  double k_n = 0.5;               ///< the sphere of particles with few neighbours, relative to the isotropic kernel
+  int min_neighbors = 4;          ///< N_ε: particles with at most this many other neighbours stay spheres
+  double max_stretch = 2;         ///< largest semi-axis, relative to the isotropic support (bounds the reach)
+  double lambda = 0.9;            ///< centre smoothing: x̄ = (1 − λ) x + λ · weighted mean of the neighbours
+};
+
+/// \brief Eigenvalues (descending) and unit eigenvectors (`vectors[k]` belongs to `values[k]`) of
+/// a symmetric 3×3 matrix given as {xx, xy, xz, yy, yz, zz}, by cyclic Jacobi rotations (accurate
+/// for repeated and zero eigenvalues; always finite for finite input; a right-handed frame).
+struct SymmetricEigen {
+  std::array<double, 3> values{};
+  std::array<std::array<double, 3>, 3> vectors{};
+};
+SymmetricEigen symmetric_eigen(const std::array<double, 6>& m);
+
+/// \brief One particle's kernel: the smoothed centre x̄, A = h·G as {xx, xy, xz, yy, yz, zz},
+/// det(A), and the half extents of its support box around x̄ in units of the isotropic support
+/// (the support of W_j is the ellipsoid |A (x − x̄)| < H).
+struct ParticleKernel {
+  Vec3f centre;
+  std::array<float, 6> A{1, 0, 0, 1, 0, 1};
+  float det = 1;
+  std::array<float, 3> reach{1, 1, 1};
+  bool spherical = true;  ///< too few neighbours (or a degenerate neighbourhood): a sphere
+};
+
+/// \brief The kernel of a particle at `x` from its neighbours (other particles, `x` itself may be
+/// among them: it adds nothing to the covariance). Degenerate neighbourhoods (none, duplicates,
+/// collinear or coplanar ones) give finite kernels: clamped ellipsoids or, with at most
+/// `min_neighbors` others, spheres.
+ParticleKernel kernel_of(Vec3f x, std::span<const Vec3f> neighbours, const AnisotropyParams& params);
+
+/// \brief kernel_of() for every particle, neighbours from `search` (built over `positions` with a
+/// radius ≥ params.neighborhood_radius), in parallel.
+std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, const neighbors::NeighborSearch& search,
+                                            const AnisotropyParams& params, Context& ctx);
+
+/// \brief The per-axis variance of neighbours spread uniformly over a ball of radius R under the
+/// weights w = 1 − (d/R)³: 0.15 R². A full neighbourhood's covariance divided by it is about the
+/// identity, which is how the eigenvalues are made dimensionless.
+constexpr double reference_variance(double R) { return 0.15 * R * R; }
+
+}  // namespace surfrec::levelset::detail

@@ -1,0 +1,157 @@
+// Yu & Turk's anisotropic kernels: the eigen decomposition and the kernels of particles in known
+// neighbourhoods (a lattice's interior, a plane, a line, an isolated particle, degenerate ones)
+// against values derived by hand.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "levelset/anisotropy.hpp"
+
+using namespace surfrec;
+using namespace surfrec::levelset::detail;
+
+namespace {
+constexpr double d = 1.0;  // lattice spacing
+AnisotropyParams params() {
+  AnisotropyParams p;
+  p.neighborhood_radius = static_cast<float>(2 * d);
+  return p;
+}
+
+// The points of the lattice {(i, j, k)·d} within the neighbourhood radius of the origin, keeping
+// the axes listed (a plane: x, y; a line: x).
+std::vector<Vec3f> lattice(bool y, bool z) {
+  std::vector<Vec3f> out;
+  for (int i = -2; i <= 2; ++i)
+    for (int j = y ? -2 : 0; j <= (y ? 2 : 0); ++j)
+      for (int k = z ? -2 : 0; k <= (z ? 2 : 0); ++k) {
+        const Vec3f p{static_cast<float>(i * d), static_cast<float>(j * d), static_cast<float>(k * d)};
+        if (squared_norm(p) < 4 * d * d) out.push_back(p);
+      }
+  return out;
+}
+
+// Σ w·x² / Σ w over `points`, w = 1 − (|p|/R)³: the covariance's xx entry about the origin.
+double variance_x(const std::vector<Vec3f>& points, double R) {
+  double sw = 0, sx = 0;
+  for (const Vec3f& p : points) {
+    const double r = std::sqrt(static_cast<double>(squared_norm(p))) / R;
+    const double w = 1 - r * r * r;
+    sw += w, sx += w * p.x * p.x;
+  }
+  return sx / sw;
+}
+
+void check_diagonal(const ParticleKernel& k, double axx, double ayy, double azz) {
+  CHECK(k.A[0] == doctest::Approx(axx).epsilon(1e-5));
+  CHECK(k.A[3] == doctest::Approx(ayy).epsilon(1e-5));
+  CHECK(k.A[5] == doctest::Approx(azz).epsilon(1e-5));
+  for (int off : {1, 2, 4}) CHECK(std::abs(k.A[static_cast<std::size_t>(off)]) < 1e-5);
+  CHECK(k.det == doctest::Approx(axx * ayy * azz).epsilon(1e-5));
+}
+}  // namespace
+
+TEST_CASE("anisotropy: the symmetric eigen decomposition") {
+  // R·diag(3, 2, 1)·Rᵀ with R a rotation by 30° about z then 45° about x.
+  const double c = std::cos(M_PI / 6), s = std::sin(M_PI / 6), cx = std::cos(M_PI / 4), sx = std::sin(M_PI / 4);
+  const double R[3][3] = {{c, -s, 0}, {s * cx, c * cx, -sx}, {s * sx, c * sx, cx}};
+  const double lambda[3] = {3, 2, 1};
+  std::array<double, 6> m{};
+  const int idx[6][2] = {{0, 0}, {0, 1}, {0, 2}, {1, 1}, {1, 2}, {2, 2}};
+  for (int e = 0; e < 6; ++e)
+    for (int k = 0; k < 3; ++k) m[static_cast<std::size_t>(e)] += R[idx[e][0]][k] * lambda[k] * R[idx[e][1]][k];
+  const SymmetricEigen eig = symmetric_eigen(m);
+  for (int k = 0; k < 3; ++k) {
+    CHECK(eig.values[static_cast<std::size_t>(k)] == doctest::Approx(lambda[k]).epsilon(1e-12));
+    double dot_column = 0;  // the eigenvector is ± column k of R
+    for (int r = 0; r < 3; ++r) dot_column += eig.vectors[static_cast<std::size_t>(k)][static_cast<std::size_t>(r)] * R[r][k];
+    CHECK(std::abs(dot_column) == doctest::Approx(1).epsilon(1e-12));
+  }
+  const SymmetricEigen zero = symmetric_eigen({0, 0, 0, 0, 0, 0});
+  for (double v : zero.values) CHECK(v == 0);
+  const SymmetricEigen repeated = symmetric_eigen({2, 0, 0, 2, 0, 2});
+  for (double v : repeated.values) CHECK(v == 2);
+}
+
+TEST_CASE("anisotropy: a lattice's interior is isotropic, k_s scaled") {
+  const auto p = params();
+  const auto points = lattice(true, true);
+  const ParticleKernel k = kernel_of({0, 0, 0}, points, p);
+  CHECK_FALSE(k.spherical);
+  // Cubic symmetry: C = λ I with λ the weighted variance; Σ̃ = k_s λ / (0.15 R²) on every axis.
+  const double axis = p.k_s * variance_x(points, 2 * d) / reference_variance(2 * d);
+  check_diagonal(k, 1 / axis, 1 / axis, 1 / axis);
+  CHECK(axis == doctest::Approx(1).epsilon(0.25));  // the reference variance is the continuum's
+  CHECK(norm(k.centre) < 1e-6f);
+}
+
+TEST_CASE("anisotropy: a plane flattens the kernel along its normal by k_r") {
+  const auto p = params();
+  const auto points = lattice(true, false);
+  const ParticleKernel k = kernel_of({0, 0, 0}, points, p);
+  const double axis = p.k_s * variance_x(points, 2 * d) / reference_variance(2 * d);
+  // C = diag(λ, λ, 0): the third eigenvalue is clamped to λ / k_r.
+  check_diagonal(k, 1 / axis, 1 / axis, p.k_r / axis);
+  CHECK(k.reach[2] == doctest::Approx(axis / p.k_r).epsilon(1e-5));
+  CHECK(k.reach[0] == doctest::Approx(axis).epsilon(1e-5));
+}
+
+TEST_CASE("anisotropy: a line stretches along itself") {
+  const auto p = params();
+  const auto points = lattice(false, false);  // (−1, 0, 0), (0, 0, 0), (1, 0, 0)
+  AnisotropyParams few = p;
+  few.min_neighbors = 1;
+  const ParticleKernel k = kernel_of({0, 0, 0}, points, few);
+  const double axis = std::min(p.max_stretch, p.k_s * variance_x(points, 2 * d) / reference_variance(2 * d));
+  check_diagonal(k, 1 / axis, p.k_r / axis, p.k_r / axis);
+  CHECK_FALSE(k.spherical);
+}
+
+TEST_CASE("anisotropy: a plane at any orientation has its normal as the short axis") {
+  const Vec3f n = normalized(Vec3f{1, 1, 1});
+  const Vec3f u = normalized(cross(n, Vec3f{0, 0, 1})), v = cross(n, u);
+  std::vector<Vec3f> points;
+  for (const Vec3f& q : lattice(true, false)) points.push_back(q.x * u + q.y * v);
+  const ParticleKernel k = kernel_of({0, 0, 0}, points, params());
+  // A·n = (k_r / Σ̃) n: n is the eigenvector with A's largest eigenvalue.
+  const Vec3f An{k.A[0] * n.x + k.A[1] * n.y + k.A[2] * n.z, k.A[1] * n.x + k.A[3] * n.y + k.A[4] * n.z,
+                 k.A[2] * n.x + k.A[4] * n.y + k.A[5] * n.z};
+  const Vec3f An_u{k.A[0] * u.x + k.A[1] * u.y + k.A[2] * u.z, k.A[1] * u.x + k.A[3] * u.y + k.A[4] * u.z,
+                   k.A[2] * u.x + k.A[4] * u.y + k.A[5] * u.z};
+  CHECK(norm(cross(An, n)) < 1e-4f * norm(An));
+  CHECK(norm(An) == doctest::Approx(params().k_r * norm(An_u)).epsilon(1e-4));
+}
+
+TEST_CASE("anisotropy: isolated and degenerate neighbourhoods give finite spheres") {
+  const auto p = params();
+  const auto expect_sphere = [&](const ParticleKernel& k) {
+    CHECK(k.spherical);
+    check_diagonal(k, 1 / p.k_n, 1 / p.k_n, 1 / p.k_n);
+    for (float r : k.reach) CHECK(r == doctest::Approx(p.k_n));
+    CHECK(is_finite(k.centre));
+  };
+  expect_sphere(kernel_of({0, 0, 0}, {}, p));                                    // no neighbours at all
+  expect_sphere(kernel_of({0, 0, 0}, std::vector<Vec3f>{{0, 0, 0}}, p));         // only itself
+  expect_sphere(kernel_of({0, 0, 0}, std::vector<Vec3f>{{0, 0, 0}, {1, 0, 0}}, p));  // one neighbour
+  expect_sphere(kernel_of({0, 0, 0}, std::vector<Vec3f>(9, Vec3f{0.5f, 0, 0}), p));  // duplicates on one spot
+  expect_sphere(kernel_of({0, 0, 0}, std::vector<Vec3f>(9, Vec3f{0, 0, 0}), p));     // duplicates of itself
+  expect_sphere(kernel_of({0, 0, 0}, std::vector<Vec3f>{{5, 0, 0}, {0, 6, 0}}, p));  // all beyond the radius
+  // Collinear (a line of 9) and coplanar neighbourhoods: finite ellipsoids within the stretch bound.
+  std::vector<Vec3f> line;
+  for (int i = -4; i <= 4; ++i) line.push_back({0.2f * static_cast<float>(i), 0, 0});
+  const ParticleKernel k = kernel_of({0, 0, 0}, line, p);
+  CHECK_FALSE(k.spherical);
+  for (float a : k.A) CHECK(std::isfinite(a));
+  for (float r : k.reach) CHECK(r <= p.max_stretch + 1e-6);
+}
+
+TEST_CASE("anisotropy: the centre moves by λ towards the weighted mean of the neighbours") {
+  auto p = params();
+  const std::vector<Vec3f> one_sided{{0, 0, 0}, {1, 0, 0}};  // the particle itself and one to the right
+  p.min_neighbors = 0;
+  const ParticleKernel k = kernel_of({0, 0, 0}, one_sided, p);
+  // Weights 1 (itself) and 1 − (1/2)³ = 7/8: the mean is (7/8)/(15/8) = 7/15 along x.
+  CHECK(k.centre.x == doctest::Approx(p.lambda * 7.0 / 15.0).epsilon(1e-6));
+  CHECK(k.centre.y == 0);
+}
