@@ -35,6 +35,7 @@ add_library(surfrec_core
   src/levelset/sph_level_set.cpp
   src/levelset/zhu_bridson_level_set.cpp
   src/levelset/anisotropy.cpp
+  src/levelset/anisotropic_level_set.cpp
   src/recon/mc_table.cpp
   src/recon/marching_cubes.cpp
   src/recon/marching_tetrahedra.cpp

@@ -19,3 +19,6 @@ set_target_properties(surfrec_python PROPERTIES
 foreach(file __init__.py __init__.pyi py.typed)
   configure_file(surfrec/${file} ${SURFREC_PYTHON_PACKAGE}/${file} COPYONLY)
 endforeach()
+# pybind11 and nlohmann/json are most of each file's compile time: parse them once.
+target_precompile_headers(surfrec_python PRIVATE <pybind11/pybind11.h> <pybind11/numpy.h> <pybind11/stl.h>
+                          <nlohmann/json.hpp>)

@@ -28,6 +28,7 @@ std::unique_ptr<neighbors::NeighborSearch> make_brute_force_search(config::Param
 // levelset/*.cpp
 std::unique_ptr<levelset::LevelSet> make_sph_level_set(config::ParamReader& params);
 std::unique_ptr<levelset::LevelSet> make_zhu_bridson_level_set(config::ParamReader& params);
+std::unique_ptr<levelset::LevelSet> make_anisotropic_level_set(config::ParamReader& params);
 
 // recon/*.cpp
 std::unique_ptr<recon::SurfaceExtractor> make_marching_cubes(config::ParamReader& params);

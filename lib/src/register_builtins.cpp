@@ -39,6 +39,9 @@ Registry<LevelSet>& level_set_registry() {
     Registry<LevelSet> r;
     r.add("sph", "SPH density level set, Phi = sum_j W/rho_j - c (spec eq. 12)", detail::make_sph_level_set);
     r.add("zhu_bridson", "Zhu & Bridson 2005 averaged-position distance field", detail::make_zhu_bridson_level_set);
+    r.add("anisotropic",
+          "Yu & Turk 2013 anisotropic kernels: each particle's kernel an ellipsoid shaped by its neighbours",
+          detail::make_anisotropic_level_set);
     return r;
   }();
   return registry;

@@ -16,6 +16,8 @@ constexpr double d = 1.0;  // lattice spacing
 AnisotropyParams params() {
   AnisotropyParams p;
   p.neighborhood_radius = static_cast<float>(2 * d);
+  p.k_s = 1;  // the hand-derived values below are for unscaled axes (the level set's default is 1.6)
+  p.min_neighbors = 4;
   return p;
 }
 
@@ -82,7 +84,7 @@ TEST_CASE("anisotropy: a lattice's interior is isotropic, k_s scaled") {
   // Cubic symmetry: C = λ I with λ the weighted variance; Σ̃ = k_s λ / (0.15 R²) on every axis.
   const double axis = p.k_s * variance_x(points, 2 * d) / reference_variance(2 * d);
   check_diagonal(k, 1 / axis, 1 / axis, 1 / axis);
-  CHECK(axis == doctest::Approx(1).epsilon(0.25));  // the reference variance is the continuum's
+  CHECK(axis / p.k_s == doctest::Approx(1).epsilon(0.05));  // the continuum's reference variance fits the lattice
   CHECK(norm(k.centre) < 1e-6f);
 }
 

@@ -1,6 +1,7 @@
 """The surfrec Python module: zero-copy arrays, the CLI's meshes, errors, progress, threads, batches."""
 import json
 import os
+import signal
 import subprocess
 import threading
 
@@ -170,6 +171,16 @@ def test_progress_reports_stages_and_false_cancels():
 
     with pytest.raises(ValueError, match="from the callback"):
         surfrec.reconstruct(x, particle_radius=0.025, cube_size=0.5, progress=fail)
+
+
+def test_ctrl_c_cancels_and_raises_keyboard_interrupt():
+    x = block(70)
+    timer = threading.Timer(0.05, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        surfrec.reconstruct(x, particle_radius=0.025, cube_size=0.4)
+    timer.join()
+    assert len(surfrec.reconstruct(block(6), particle_radius=0.025).triangles) > 0  # usable afterwards
 
 
 def test_the_gil_is_released_while_computing():

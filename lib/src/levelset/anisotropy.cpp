@@ -76,11 +76,12 @@ ParticleKernel sphere(Vec3f centre, double scale) {
 // The clamped, dimensionless semi-axis factors Σ̃ (descending) from the covariance's eigenvalues.
 std::array<double, 3> clamped_axes(const std::array<double, 3>& lambda, double reference, const AnisotropyParams& p) {
   const double largest = std::max(lambda[0], 0.0);
+  std::array<double, 3> clamped{};
+  for (int k = 0; k < 3; ++k) clamped[static_cast<std::size_t>(k)] = std::max(lambda[k], largest / p.k_r);
+  const double scale = p.volume_preserving ? std::cbrt(clamped[0] * clamped[1] * clamped[2]) : reference;
   std::array<double, 3> axes{};
-  for (int k = 0; k < 3; ++k) {
-    const double l = std::max(lambda[k], largest / p.k_r);
-    axes[static_cast<std::size_t>(k)] = std::clamp(p.k_s * l / reference, 1e-6, p.max_stretch);
-  }
+  for (int k = 0; k < 3; ++k)
+    axes[static_cast<std::size_t>(k)] = std::clamp(p.k_s * clamped[static_cast<std::size_t>(k)] / scale, 1e-6, p.max_stretch);
   return axes;
 }
 

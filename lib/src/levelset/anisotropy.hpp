@@ -24,11 +24,14 @@ namespace surfrec::levelset::detail {
 struct AnisotropyParams {
   float neighborhood_radius = 0;  ///< r_i, world units: neighbours within it shape the kernel
   double k_r = 4;                 ///< largest ratio of the largest to the smallest eigenvalue
-  double k_s = 1;                 ///< scale of the clamped eigenvalues (1: a full neighbourhood is isotropic)
+  double k_s = 1.6;               ///< scale of the clamped eigenvalues (1: a full neighbourhood is about isotropic)
   double k_n = 0.5;               ///< the sphere of particles with few neighbours, relative to the isotropic kernel
-  int min_neighbors = 4;          ///< N_ε: particles with at most this many other neighbours stay spheres
+  int min_neighbors = 2;          ///< N_ε: particles with at most this many other neighbours stay spheres
   double max_stretch = 2;         ///< largest semi-axis, relative to the isotropic support (bounds the reach)
   double lambda = 0.9;            ///< centre smoothing: x̄ = (1 − λ) x + λ · weighted mean of the neighbours
+  /// Eigenvalues divided by their geometric mean (every kernel keeps the isotropic volume) rather
+  /// than by reference_variance() (kernels grow with the spread of their neighbours).
+  bool volume_preserving = false;
 };
 
 /// \brief Eigenvalues (descending) and unit eigenvectors (`vectors[k]` belongs to `values[k]`) of
