@@ -15,9 +15,11 @@ jobs=${JOBS:-$(nproc 2>/dev/null || echo 2)}
 scripts/install-deps.sh --reliability
 
 # Reports abort the process (exit code != 0), so any report fails its test.
-# Full malloc stacks (fast_unwind_on_malloc=0): the fast unwinder stops inside VTK (built without
-# frame pointers), and the leak suppressions for VTK match frames further up.
-export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1:fast_unwind_on_malloc=0${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
+# The ASan suite is built without the VTK reference, so the fast unwinder is enough. A build with
+# VTK needs full malloc stacks (add fast_unwind_on_malloc=0 to ASAN_OPTIONS; about eight times
+# slower): the fast unwinder stops inside VTK (built without frame pointers), and the leak
+# suppressions for VTK match frames further up.
+export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1${UBSAN_OPTIONS:+:$UBSAN_OPTIONS}"
 # Leak reports inside VTK only, each justified in the file.
 export LSAN_OPTIONS="suppressions=$PWD/scripts/reliability/lsan.supp:print_suppressions=0"
@@ -30,7 +32,7 @@ if [[ $which == all || $which == asan ]]; then
     -DSURFREC_SANITIZE=address,undefined -DSURFREC_WITH_VIEWER=OFF -DSURFREC_BUILD_BENCHMARKS=OFF \
     -DSURFREC_WITH_VTK=OFF > /dev/null
   cmake --build "$dir" --parallel "$jobs"
-  ctest --test-dir "$dir" --output-on-failure --timeout 3000
+  ctest --test-dir "$dir" --output-on-failure --timeout 3000 --parallel "$jobs"
   echo "sanitizers: ASan+UBSan suite passed after $(( $(date +%s) - start )) s"
 fi
 
