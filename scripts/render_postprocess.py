@@ -1,6 +1,9 @@
 #!/usr/bin/env python3
 """Renders raw, smoothed and decimated surfaces of one frame side by side (the spec's Figure 7).
 
+With --figure anisotropic: the isotropic (sph) surface raw and smoothed beside the anisotropic
+level set's raw surface (docs/images/anisotropic.png).
+
 Reconstructs the frame three times with the surfrec CLI (raw Marching Cubes; Marching Cubes cleanup
 and feature-weighted smoothing as in configs/splashsurf_post.json; the same followed by decimation), then renders the three meshes with VTK's Python
 modules, lit, in one row, each labelled with its triangle count. Runs under python3 with
@@ -35,6 +38,7 @@ def parse_args():
     p.add_argument("--workdir", default=os.path.join(ROOT, "build", "render_postprocess"))
     p.add_argument("--output", default=os.path.join(ROOT, "docs", "images", "postprocess.png"))
     p.add_argument("--size", default="2400x900")
+    p.add_argument("--figure", choices=["postprocess", "anisotropic"], default="postprocess")
     p.add_argument("--focus", type=float, nargs=3, default=[-0.85, 1.1, 0.0], help="camera focal point")
     p.add_argument("--eye", type=float, nargs=3, default=[1.6, 2.0, 6.8], help="camera position - focal point")
     # pvpython passes its own flags through; ignore what is not ours.
@@ -42,11 +46,12 @@ def parse_args():
     return args
 
 
-def reconstruct(args, name, steps):
+def reconstruct(args, name, steps, level_set="sph"):
     """Runs `surfrec frame` with the given postprocess list; returns (mesh path, triangles)."""
     out = os.path.join(args.workdir, name + ".vtk")
     cmd = [args.surfrec, "frame", args.config, "--input", args.input, "--output", out, "--json",
-           "--set", "cube_size=%g" % args.cube_size, "--set", "postprocess=" + json.dumps(steps)]
+           "--set", "cube_size=%g" % args.cube_size, "--set", "postprocess=" + json.dumps(steps),
+           "--set", "level_set=" + json.dumps(level_set)]
     print("render_postprocess:", " ".join("'%s'" % c if " " in c or "{" in c else c for c in cmd))
     result = subprocess.run(cmd, check=True, stdout=subprocess.PIPE, universal_newlines=True)
     metrics = json.loads(result.stdout)
@@ -63,14 +68,23 @@ def main():
     with open(os.path.join(ROOT, "configs", "splashsurf_post.json")) as f:
         smooth = [s for s in json.load(f)["postprocess"] if s["type"] != "normals"]
     decimate = {"type": "decimate", "params": {"ratio": args.ratio}}
-    panels = [
-        ("raw Marching Cubes", "raw", []),
-        ("mc_cleanup + weighted smoothing x25", "smoothed", smooth),
-        ("cleaned + smoothed, decimated to %g %%" % (100 * args.ratio), "decimated", smooth + [decimate]),
-    ]
+    if args.figure == "anisotropic":
+        if args.output.endswith("postprocess.png"):
+            args.output = os.path.join(ROOT, "docs", "images", "anisotropic.png")
+        panels = [
+            ("isotropic (sph), raw", "iso", [], "sph"),
+            ("isotropic, mc_cleanup + weighted smoothing x25", "iso_smoothed", smooth, "sph"),
+            ("anisotropic (Yu & Turk), raw", "aniso", [], "anisotropic"),
+        ]
+    else:
+        panels = [
+            ("raw Marching Cubes", "raw", [], "sph"),
+            ("mc_cleanup + weighted smoothing x25", "smoothed", smooth, "sph"),
+            ("cleaned + smoothed, decimated to %g %%" % (100 * args.ratio), "decimated", smooth + [decimate], "sph"),
+        ]
     meshes = []
-    for title, name, steps in panels:
-        path, triangles = reconstruct(args, name, steps)
+    for title, name, steps, level_set in panels:
+        path, triangles = reconstruct(args, name, steps, level_set)
         meshes.append((title, path, triangles))
 
     # VTK's own Python modules: python3-vtk9 (which libvtk9-dev brings) or ParaView's pvpython.
@@ -101,7 +115,7 @@ def main():
         prop.SetSpecular(0.4)
         prop.SetSpecularPower(40)
         prop.SetInterpolationToGouraud()
-        if k == 2:  # show the triangles of the decimated mesh
+        if k == 2 and args.figure == "postprocess":  # show the triangles of the decimated mesh
             prop.EdgeVisibilityOn()
             prop.SetEdgeColor(0.15, 0.2, 0.35)
         renderer = vtkRenderer()
