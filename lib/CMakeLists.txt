@@ -14,6 +14,7 @@ add_library(surfrec_core
   src/io/xyz_format.cpp
   src/io/vtk_legacy_writer.cpp
   src/io/vtp_writer.cpp
+  src/io/obj_format.cpp
   src/io/vtk_legacy_format.cpp
   src/io/vtk_xml_format.cpp
   src/io/xml_parser.cpp

@@ -31,7 +31,7 @@ target_compile_definitions(core_test PRIVATE SURFREC_ALLOCATOR_PROBE="$<TARGET_F
 add_dependencies(core_test allocator_restart_probe)
 surfrec_add_test(config_test config/param_reader_test.cpp config/config_test.cpp)
 surfrec_add_test(io_test io/bgeo_format_test.cpp io/ply_format_test.cpp io/xyz_format_test.cpp
-                 io/mesh_io_test.cpp io/shared_data_test.cpp)
+                 io/mesh_io_test.cpp io/shared_data_test.cpp io/obj_format_test.cpp)
 # The built-in VTK readers (no VTK needed); their tests compare with VTK's own readers when VTK is there.
 # surfrec::vtk is tests/vtk_reference/, added by the top-level CMakeLists.txt before this folder.
 foreach(t vtk_legacy vtk_xml)

@@ -127,7 +127,7 @@ Every array views the mesh's own memory, which the arrays keep alive.
             io::write_mesh(m.mesh, file, {as_binary});
           },
           py::arg("path"), py::arg("binary") = py::none(), R"doc(
-Writes the mesh, its format chosen by the extension (.vtk, .ply, .vtp), atomically.
+Writes the mesh, its format chosen by the extension (.vtk, .ply, .vtp, .obj), atomically.
 ``binary`` defaults to the configuration's ``output.binary``.
 )doc")
       .def("__repr__", [](const Mesh& m) {
@@ -144,7 +144,7 @@ Writes the mesh, its format chosen by the extension (.vtk, .ply, .vtp), atomical
         mesh->mesh = io::read_mesh(file);
         return mesh;
       },
-      py::arg("path"), "Reads a triangle mesh (.vtk, .ply, .vtp).");
+      py::arg("path"), "Reads a triangle mesh (.vtk, .ply, .vtp, .obj).");
 }
 
 }  // namespace

@@ -59,7 +59,7 @@ class Mesh:
     @property
     def config_hash(self) -> str: ...
     def write(self, path: PathLike, binary: Optional[bool] = None) -> None:
-        """Writes .vtk, .ply or .vtp (by extension), atomically."""
+        """Writes .vtk, .ply, .vtp or .obj (by extension), atomically."""
 
 class Config:
     """The CLI's JSON configuration, validated."""
@@ -92,7 +92,7 @@ class Reconstructor:
 def read_particles(path: PathLike) -> Particles:
     """Reads a particle file (.bgeo, .vtk, .vtu, .vtp, .ply, .xyz …)."""
 def read_mesh(path: PathLike) -> Mesh:
-    """Reads a triangle mesh (.vtk, .ply, .vtp)."""
+    """Reads a triangle mesh (.vtk, .ply, .vtp, .obj)."""
 def reconstruct(positions: Union[npt.ArrayLike, Particles], *, particle_radius: Optional[float] = None,
                 smoothing_length: Optional[float] = None, cube_size: Optional[float] = None,
                 iso_value: Optional[float] = None, config: ConfigLike = None,

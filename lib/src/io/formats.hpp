@@ -14,6 +14,7 @@ std::unique_ptr<ParticleFormat> make_xyz_particle_format();
 std::unique_ptr<MeshFormat> make_ply_mesh_format();
 std::unique_ptr<MeshFormat> make_vtk_legacy_mesh_writer();
 std::unique_ptr<MeshFormat> make_vtp_mesh_writer();
+std::unique_ptr<MeshFormat> make_obj_mesh_format();
 
 /// Largest decompressed size a gzip stream of `compressed_size` bytes can legitimately have
 /// (deflate's maximum ratio is about 1032:1), plus slack.

@@ -34,6 +34,7 @@ MeshFormatRegistry& mesh_formats() {
     r.add(detail::make_ply_mesh_format());
     r.add(detail::make_vtp_mesh_writer());
     r.add(detail::make_vtp_mesh_reader());
+    r.add(detail::make_obj_mesh_format());
     return r;
   }();
   return registry;
