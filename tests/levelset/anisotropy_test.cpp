@@ -4,6 +4,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <numbers>
 #include <vector>
 
 #include "levelset/anisotropy.hpp"
@@ -56,7 +57,8 @@ void check_diagonal(const ParticleKernel& k, double axx, double ayy, double azz)
 
 TEST_CASE("anisotropy: the symmetric eigen decomposition") {
   // R·diag(3, 2, 1)·Rᵀ with R a rotation by 30° about z then 45° about x.
-  const double c = std::cos(M_PI / 6), s = std::sin(M_PI / 6), cx = std::cos(M_PI / 4), sx = std::sin(M_PI / 4);
+  const double pi = std::numbers::pi;
+  const double c = std::cos(pi / 6), s = std::sin(pi / 6), cx = std::cos(pi / 4), sx = std::sin(pi / 4);
   const double R[3][3] = {{c, -s, 0}, {s * cx, c * cx, -sx}, {s * sx, c * sx, cx}};
   const double lambda[3] = {3, 2, 1};
   std::array<double, 6> m{};
