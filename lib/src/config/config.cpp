@@ -283,7 +283,7 @@ Settings build_settings(const json& config) {
   json& e = s.effective;
   ParamReader top_reader(top_level_of(e), "");
   const TopLevelSettings top = read_top_level(top_reader);
-  for (const ParamInfo& info : top_level_params()) e[info.key] = top_reader.effective()[info.key];
+  e.update(top_reader.effective());  // the five keys with their defaults filled in
   const double r = top.particle_radius, l = top.smoothing_length, cube = top.cube_size, iso = top.iso_value;
   const double budget = top.memory_budget_mb;
 
