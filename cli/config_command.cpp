@@ -138,7 +138,7 @@ void print_reference(std::ostream& out) {
       << "\"}` | the surface extractor (see below) |\n";
   out << "| `postprocess` | `[]` | list of post-processing steps `{\"type\", \"params\"}`, run in order (see below) |\n";
   out << "| `output` | `" << cell(d["output"].dump())
-      << "` | `format`: mesh file extension (`vtk`, `ply`, `vtp`, `obj`); `binary`: binary or ASCII (`obj` is always text) |\n";
+      << "` | `format`: mesh file extension (`vtk`, `ply`, `vtp`, `obj`), or `vdb` for the level set as OpenVDB grids instead of the mesh; `binary`: binary or ASCII (`obj` is always text) |\n";
   out << "| `particle_filter` | `" << cell(d["particle_filter"].dump())
       << "` | particles dropped before the reconstruction: a box and a droplet filter (see below) |\n";
   out << "| `cluster` | see below | settings of `surfrec slurm` jobs |\n";

@@ -14,6 +14,7 @@
 #include "surfrec/io/file_util.hpp"
 #include "surfrec/io/frame_sequence.hpp"
 #include "surfrec/io/mesh_io.hpp"
+#include "surfrec/io/volume_io.hpp"
 
 namespace surfrec::cli {
 
@@ -32,7 +33,11 @@ struct FrameOptions {
 
 int run_frame(const FrameOptions& o) {
   if (o.threads > 0) omp_set_num_threads(o.threads);
-  recon::Reconstructor reconstructor(load_settings(o.config_path, o.overrides));
+  std::vector<std::string> overrides = o.overrides;
+  // A volume --output (.vdb) needs the level set kept: its extension becomes the output format.
+  if (!o.output.empty() && io::is_volume_path(o.output))
+    overrides.push_back("output.format=" + io::lower_extension(o.output).substr(1));
+  recon::Reconstructor reconstructor(load_settings(o.config_path, overrides));
   const fs::path input = !o.input.empty() ? fs::path(o.input) : io::find_frame(o.folder, o.frame, o.pattern);
   fs::path output;
   if (!o.output.empty()) {
@@ -41,7 +46,7 @@ int run_frame(const FrameOptions& o) {
   } else {
     output = batch::mesh_path_for(input, "", reconstructor.config_hash(), reconstructor.settings().output.format);
   }
-  io::mesh_formats().for_path(output, true);  // fail early on an unwritable extension
+  if (!io::is_volume_path(output)) io::mesh_formats().for_path(output, true);  // fail early on an unwritable extension
 
   ConsoleProgress progress(!o.quiet && !o.json_output && platform::stderr_is_terminal());
   cancel_on_interrupt(progress);
@@ -102,7 +107,7 @@ Run add_frame_command(CLI::App& app) {
   frame->needs(folder);
   cmd->add_option("--set,-s", o->overrides, "override a config value, e.g. --set kernel.type=wendland_c2")
       ->allow_extra_args(false);
-  cmd->add_option("--output,-o", o->output, "mesh file to write (format by extension: .vtk, .ply, .vtp)");
+  cmd->add_option("--output,-o", o->output, "mesh file to write (format by extension: .vtk, .ply, .vtp, .obj; .vdb writes the level set)");
   cmd->add_flag("--json", o->json_output, "print the metrics as one JSON object");
   cmd->add_flag("--quiet,-q", o->quiet, "print nothing on success");
   cmd->add_option("--threads,-t", o->threads, "OpenMP threads (default: all hardware threads)")->check(CLI::Range(1, 4096));

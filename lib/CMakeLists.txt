@@ -9,6 +9,7 @@ add_library(surfrec_core
   src/io/file_util.cpp
   src/io/particle_io.cpp
   src/io/mesh_io.cpp
+  src/io/volume_io.cpp
   src/io/bgeo_format.cpp
   src/io/ply_format.cpp
   src/io/xyz_format.cpp
@@ -59,6 +60,11 @@ endif()
 # target that sees OpenMesh.
 if(SURFREC_WITH_OPENMESH)
   add_subdirectory(post)
+endif()
+
+# surfrec_vdb: the OpenVDB volume format; the only target that sees OpenVDB.
+if(SURFREC_WITH_OPENVDB)
+  add_subdirectory(vdb)
 endif()
 
 # surfrec_components: registers whichever optional modules this build has (the OpenMesh steps), so

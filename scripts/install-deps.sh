@@ -12,14 +12,14 @@ packages=(
   build-essential cmake ninja-build pkg-config git python3 python3-numpy
   python3-dev pybind11-dev python3-pytest python3-meshio
   zlib1g-dev nlohmann-json3-dev libcli11-dev doctest-dev libbenchmark-dev
-  libvtk9-dev libopenmesh-dev
+  libvtk9-dev libopenmesh-dev libopenvdb-dev python3-openvdb
   libglfw3-dev libimgui-dev libstb-dev libglm-dev libgl-dev python3-glad
   xvfb xauth libgl1-mesa-dri xdotool
   doxygen
 )
 for arg in "$@"; do
   case "$arg" in
-    --bench)   packages+=(libopenvdb-dev libtbb-dev time) ;;
+    --bench)   packages+=(libtbb-dev time) ;;
     --windows) packages+=(g++-mingw-w64-x86-64-posix libz-mingw-w64-dev wine wine64) ;;
     --reliability) packages+=(clang llvm libclang-rt-14-dev libomp-14-dev) ;;
     *) echo "install-deps: unknown option $arg" >&2; exit 2 ;;

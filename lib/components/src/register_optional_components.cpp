@@ -6,6 +6,10 @@
 #include "surfrec/post/openmesh_steps.hpp"
 #include "surfrec/post/post_step.hpp"
 #endif
+#if SURFREC_HAVE_OPENVDB
+#include "surfrec/io/volume_io.hpp"
+#include "surfrec/vdb/vdb_format.hpp"
+#endif
 
 namespace surfrec {
 
@@ -14,6 +18,9 @@ void register_optional_components() {
   std::call_once(once, [] {
 #if SURFREC_HAVE_OPENMESH
     post::register_post_steps(post::post_step_registry());
+#endif
+#if SURFREC_HAVE_OPENVDB
+    vdb::register_vdb_format(io::volume_formats());
 #endif
   });
 }

@@ -10,6 +10,7 @@
 #include "surfrec/io/file_util.hpp"
 #include "surfrec/io/mesh_io.hpp"
 #include "surfrec/io/particle_io.hpp"
+#include "surfrec/io/volume_io.hpp"
 
 namespace surfrec::batch {
 
@@ -222,7 +223,11 @@ FrameResult write_frame(const Frame& frame, const fs::path& mesh, const recon::R
   ctx.begin_stage("write", 0);
   ctx.throw_if_cancelled();
   const auto write_start = std::chrono::steady_clock::now();
-  io::write_mesh(frame.reconstruction.mesh, mesh, {reconstructor.settings().output.binary});
+  const recon::Reconstruction& r = frame.reconstruction;
+  if (io::is_volume_path(mesh))
+    io::write_volume({r.level_set.get(), reconstructor.settings().pipeline.params.iso_value, &r.mesh}, mesh);
+  else
+    io::write_mesh(r.mesh, mesh, {reconstructor.settings().output.binary});
   result.stats.stages.push_back({"write", seconds_since(write_start)});
   result.seconds = seconds_since(frame.start);
   measure_peak(frame, result);

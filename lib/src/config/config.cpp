@@ -12,6 +12,7 @@
 #include "surfrec/core/registry.hpp"
 #include "surfrec/io/file_util.hpp"
 #include "surfrec/io/mesh_io.hpp"
+#include "surfrec/io/volume_io.hpp"
 #include "surfrec/levelset/level_set.hpp"
 #include "surfrec/post/post_step.hpp"
 
@@ -322,7 +323,8 @@ Settings build_settings(const json& config) {
     if (!out["format"].is_string()) throw ConfigError("/output/format", "must be a string such as \"vtk\" or \"ply\"");
     s.output.format = out["format"].get<std::string>();
     if (!s.output.format.empty() && s.output.format[0] == '.') s.output.format.erase(0, 1);
-    const auto writable = io::mesh_formats().writable_extensions();
+    auto writable = io::mesh_formats().writable_extensions();
+    for (const auto& volume : io::volume_formats().extensions()) writable.push_back(volume);
     bool known = false;
     for (const auto& w : writable) known = known || w == "." + s.output.format;
     if (!known) throw ConfigError("/output/format", "cannot write \"" + s.output.format + "\"; valid: " + join_names(writable));
@@ -332,6 +334,7 @@ Settings build_settings(const json& config) {
     s.output.binary = out["binary"].get<bool>();
   }
   out = {{"format", s.output.format}, {"binary", s.output.binary}};
+  p.keep_level_set = io::is_volume_path("volume." + s.output.format);
   return s;
 }
 

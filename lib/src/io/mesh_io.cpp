@@ -6,6 +6,7 @@
 
 #include "surfrec/core/registry.hpp"
 #include "surfrec/io/file_util.hpp"
+#include "surfrec/io/volume_io.hpp"
 
 namespace surfrec::io {
 
@@ -80,6 +81,9 @@ void check_mesh_for_writing(const TriangleMesh& mesh, const std::filesystem::pat
 }
 
 void write_mesh(const TriangleMesh& mesh, const std::filesystem::path& path, const MeshWriteOptions& options) {
+  if (is_volume_path(path))
+    throw IoError(path, "a " + lower_extension(path) + " file holds the level set, not a mesh: reconstruct with "
+                        "output.format \"" + lower_extension(path).substr(1) + "\" (surfrec frame --output, surfrec batch)");
   const MeshFormat& format = mesh_formats().for_path(path, true);
   write_atomically(path, [&](const std::filesystem::path& temp) { format.write(mesh, temp, options); });
 }

@@ -101,8 +101,6 @@ Reconstruction reconstruct_surface(const ParticleView& input_particles, const Pi
   for (const auto& [name, seconds] : level.timings) stats.stages.push_back({name, seconds});
   ExtractionStats extraction;
   out.mesh = pipeline.extractor->extract(*level.field, ctx, &budget, &extraction);
-  if (level.densities.empty()) level.densities = level.field->particle_densities();
-  level.field.reset();  // free the particle copies before post-processing
   stats.stages.push_back({"splat", extraction.evaluation_seconds});
   stats.stages.push_back({"extraction", extraction.polygonization_seconds});
   stats.grid_blocks = extraction.evaluated_blocks;
@@ -118,6 +116,13 @@ Reconstruction reconstruct_surface(const ParticleView& input_particles, const Pi
     s.peak_rss_bytes = platform::peak_rss_bytes();
   };
   note_mesh();
+  if (pipeline.keep_level_set)
+    out.level_set = clock.run("level_set_samples", [&] {
+      ctx.begin_stage("level-set samples", 0);
+      return std::make_shared<const levelset::SparseGrid>(levelset::materialize(*level.field, ctx));
+    });
+  if (level.densities.empty()) level.densities = level.field->particle_densities();
+  level.field.reset();  // free the particle copies before post-processing
   out.densities = std::move(level.densities);
   post::PostInput post_input{&particles, out.densities, &table, p.particle_radius, p.cube_size};
   for (const auto& step : pipeline.post_steps) {

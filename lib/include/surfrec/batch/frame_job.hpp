@@ -105,8 +105,10 @@ Frame reconstruct_frame(const std::filesystem::path& input, recon::Reconstructor
                         PeakKind peak = PeakKind::process, bool keep_attributes = false);
 
 /// \brief Writes a reconstructed frame's mesh to `mesh` and then its sidecar, both atomically (a
-/// crash never leaves a partial file; a mesh without sidecar counts as not done), in the format and
-/// mode of the reconstructor's output settings. Returns the frame's result (status done), with
+/// crash never leaves a partial file; a mesh without sidecar counts as not done), in the format of
+/// its extension and the mode of the reconstructor's output settings. A volume extension (`.vdb`)
+/// writes the level set kept by the reconstruction (recon::Pipeline::keep_level_set) and a signed
+/// distance field of the mesh instead of the mesh. Returns the frame's result (status done), with
 /// stages "read" and "write" added to the statistics and the peak memory measured as
 /// reconstruct_frame() was told.
 /// \throw IoError if a file cannot be written; Cancelled if `ctx` is cancelled before writing

@@ -25,7 +25,7 @@ namespace surfrec::config {
 
 /// \brief How and where meshes are written.
 struct OutputSettings {
-  std::string format = "vtk";  ///< file extension without the dot: "vtk" or "ply" (or any registered mesh format)
+  std::string format = "vtk";  ///< file extension without the dot: a registered mesh format ("vtk", "ply", "vtp", "obj") or volume format ("vdb": the level set instead of the mesh)
   bool binary = true;          ///< binary (true) or ASCII files
 };
 

@@ -43,6 +43,9 @@ struct Pipeline {
   std::unique_ptr<levelset::LevelSet> level_set;
   std::unique_ptr<SurfaceExtractor> extractor;
   std::vector<std::unique_ptr<post::PostStep>> post_steps;  ///< run in order after extraction
+  /// Also return the level set's samples (Reconstruction::level_set), every reached block evaluated,
+  /// for volume output (.vdb). Off by default: the streamed extraction never holds the whole grid.
+  bool keep_level_set = false;
 };
 
 /// \brief Wall time of one stage, and the mesh size after it (0 before extraction).
@@ -79,6 +82,8 @@ struct Reconstruction {
   /// The particles reconstructed (with all attributes) when the particle filter removed some;
   /// empty otherwise: then they are the input particles. `densities` belong to these.
   std::optional<ParticleSet> filtered_particles;
+  /// The level set's samples at every block the particles reach, if Pipeline::keep_level_set.
+  std::shared_ptr<const levelset::SparseGrid> level_set;
 };
 
 /// \brief Reconstructs the surface of one frame.

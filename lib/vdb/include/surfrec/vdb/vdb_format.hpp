@@ -1,0 +1,31 @@
+#pragma once
+/// \file
+/// \brief The OpenVDB volume format: a reconstruction's level set as `.vdb` grids that Blender's
+/// Volume objects and Houdini read.
+///
+/// A `.vdb` file written by surfrec holds three float grids on one world-space transform whose voxel
+/// (i, j, k) is the lattice point (i, j, k)·cube_size (voxel size = cube size):
+/// - `surface`: a narrow-band signed distance field (grid class level set, negative inside,
+///   background = half width × voxel size), rebuilt from the final surface mesh;
+/// - `phi`: the level set Φ itself (Φ > 0 inside, surface at Φ = 0), background −c, at every lattice
+///   point of the blocks the particles reach whose value differs from the background;
+/// - `density`: Φ + c where it is positive, the normalised SPH density (grid class fog volume,
+///   background 0): what Blender renders by default.
+/// Grid metadata `surfrec_iso_value` holds c; file metadata `creator` is "surfrec".
+
+#include <memory>
+
+#include "surfrec/io/volume_io.hpp"
+
+namespace surfrec::vdb {
+
+/// \brief Half width of the `surface` grid's narrow band, in voxels.
+inline constexpr float surface_half_width = 3.0f;
+
+/// \brief The `.vdb` writer.
+std::unique_ptr<io::VolumeFormat> make_vdb_format();
+
+/// \brief Adds the `.vdb` writer to `registry`.
+void register_vdb_format(io::VolumeFormatRegistry& registry);
+
+}  // namespace surfrec::vdb
