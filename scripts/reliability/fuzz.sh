@@ -37,7 +37,7 @@ scripts/install-deps.sh --reliability > /dev/null
 if [[ ! -f $BUILD/build.ninja ]]; then
   CC=clang CXX=clang++ cmake -S . -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DSURFREC_SANITIZE=address,undefined -DSURFREC_FUZZ=ON -DSURFREC_BUILD_TESTS=OFF \
-    -DSURFREC_WITH_VIEWER=OFF -DSURFREC_BUILD_BENCHMARKS=OFF > /dev/null
+    -DSURFREC_WITH_VIEWER=OFF -DSURFREC_BUILD_BENCHMARKS=OFF -DSURFREC_WITH_OPENVDB=OFF > /dev/null
 fi
 cmake --build "$BUILD" --parallel "${JOBS:-$(nproc 2>/dev/null || echo 2)}" --target fuzz_targets > /dev/null
 

@@ -30,7 +30,7 @@ if [[ $which == all || $which == asan ]]; then
   # GCC here: the test suite uses C++20 features clang 14 lacks (lambdas capturing structured bindings).
   CC=gcc CXX=g++ cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DSURFREC_SANITIZE=address,undefined -DSURFREC_WITH_VIEWER=OFF -DSURFREC_BUILD_BENCHMARKS=OFF \
-    -DSURFREC_WITH_VTK=OFF > /dev/null
+    -DSURFREC_WITH_VTK=OFF -DSURFREC_WITH_OPENVDB=OFF > /dev/null
   cmake --build "$dir" --parallel "$jobs"
   ctest --test-dir "$dir" --output-on-failure --timeout 3000 --parallel "$jobs"
   echo "sanitizers: ASan+UBSan suite passed after $(( $(date +%s) - start )) s"
@@ -44,7 +44,7 @@ if [[ $which == all || $which == tsan ]]; then
   # VTK and OpenMesh stay out: they are not instrumented and not parallel in surfrec.
   CC=clang CXX=clang++ cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DSURFREC_SANITIZE=thread -DSURFREC_WITH_VTK=OFF -DSURFREC_WITH_OPENMESH=OFF \
-    -DSURFREC_WITH_VIEWER=OFF -DSURFREC_BUILD_BENCHMARKS=OFF > /dev/null
+    -DSURFREC_WITH_VIEWER=OFF -DSURFREC_BUILD_BENCHMARKS=OFF -DSURFREC_WITH_OPENVDB=OFF > /dev/null
   # recon_test and neighbors_test use a C++20 feature clang 14 lacks (lambdas capturing structured
   # bindings); reliability_parallel_test runs every search, level set and extractor on 2 threads instead.
   parallel_tests="levelset_test batch_test reliability_parallel_test reliability_batch_interrupt_test cli_batch_kill_test"

@@ -57,7 +57,8 @@ if [[ ! -f $BUILD_DIR/CMakeCache.txt ]] && command -v ninja >/dev/null; then gen
 cmake -S . -B "$BUILD_DIR" "${generator[@]}" \
   -DCMAKE_TOOLCHAIN_FILE="$ROOT/scripts/windows/mingw-w64-x86_64.cmake" -DSURFREC_MINGW_OVERLAY="$OVERLAY" \
   -DCMAKE_BUILD_TYPE=Release \
-  -DSURFREC_WITH_VTK=OFF -DSURFREC_WITH_OPENMESH=OFF -DSURFREC_WITH_VIEWER=OFF -DSURFREC_BUILD_BENCHMARKS=OFF
+  -DSURFREC_WITH_VTK=OFF -DSURFREC_WITH_OPENMESH=OFF -DSURFREC_WITH_VIEWER=OFF -DSURFREC_BUILD_BENCHMARKS=OFF \
+  -DSURFREC_WITH_OPENVDB=OFF
 step "build"
 cmake --build "$BUILD_DIR" --parallel "$(nproc 2>/dev/null || echo 2)"
 if objdump -p "$BUILD_DIR/cli/surfrec.exe" | grep -i 'DLL Name' | grep -viE 'KERNEL32|msvcrt|ADVAPI32|USER32|SHELL32|WS2_32|api-ms-win' ; then
