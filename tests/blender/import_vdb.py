@@ -19,9 +19,11 @@ def import_volume(path):
     volume = obj.data
     assert volume.grids.load(), f"Blender could not load the grids of {path}: {volume.grids.error_message}"
     grids = {grid.name: grid for grid in volume.grids}
-    assert set(grids) == {"surface", "phi", "density"}, f"grids {sorted(grids)}"
+    assert {"surface", "phi", "density"} <= set(grids) <= {"surface", "phi", "density", "velocity"}, \
+        f"grids {sorted(grids)}"
     for name, grid in grids.items():
-        assert grid.data_type == "FLOAT", f"{name}: {grid.data_type}"
+        expected = "VECTOR_FLOAT" if name == "velocity" else "FLOAT"
+        assert grid.data_type == expected, f"{name}: {grid.data_type}"
         assert grid.load(), f"{name} did not load"
     assert min(obj.dimensions) > 0, f"empty bounds {tuple(obj.dimensions)}"
     return obj

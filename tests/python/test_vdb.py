@@ -54,15 +54,17 @@ def test_grids_classes_and_transform(vdb_frame):
     path, _, _ = vdb_frame
     grids, meta = pyopenvdb.readAll(str(path))
     by_name = {g.name: g for g in grids}
-    assert set(by_name) == {"surface", "phi", "density"}
+    assert set(by_name) == {"surface", "phi", "density", "velocity"}  # the splash has velocities
     assert meta["creator"] == "surfrec"
     assert by_name["surface"].gridClass == pyopenvdb.GridClass.LEVEL_SET
     assert by_name["density"].gridClass == pyopenvdb.GridClass.FOG_VOLUME
+    assert by_name["velocity"].activeVoxelCount() == by_name["density"].activeVoxelCount()
     for grid in grids:
         assert grid.transform.voxelSize() == pytest.approx((CUBE * RADIUS,) * 3)
         assert grid.transform.indexToWorld((4, -3, 2)) == pytest.approx((4 * CUBE * RADIUS, -3 * CUBE * RADIUS,
                                                                           2 * CUBE * RADIUS))
-        assert grid["surfrec_iso_value"] == pytest.approx(ISO)
+        if grid.name != "velocity":
+            assert grid["surfrec_iso_value"] == pytest.approx(ISO)
         assert grid.activeVoxelCount() > 1000
     assert by_name["phi"].background == pytest.approx(-ISO)
     assert by_name["density"].background == 0.0
@@ -122,3 +124,21 @@ def test_blender_imports_the_vdb_as_a_volume(vdb_frame):
                          capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
     assert "surfrec vdb import: ok" in run.stdout
+
+
+def test_velocity_is_the_shepard_interpolation_of_the_particles(vdb_frame):
+    """v(x) = Σ_j V_j v_j W / Σ_j V_j W at sample voxels, by brute force."""
+    path, config, particles_file = vdb_frame
+    particles = surfrec.read_particles(particles_file)
+    positions = particles.positions.astype(np.float64)
+    velocities = particles.attributes["velocity"].astype(np.float64)
+    densities = surfrec.reconstruct(positions, config=str(config)).densities.astype(np.float64)
+    grid = pyopenvdb.read(str(path), "velocity")
+    items = [(item.min, item.value) for item in grid.citerOnValues()]
+    rng = np.random.default_rng(4)
+    for index in rng.choice(len(items), 40, replace=False):
+        ijk, value = items[index]
+        x = np.array(grid.transform.indexToWorld(ijk))
+        w = cubic_spline(np.linalg.norm(positions - x, axis=1), 2.0 * RADIUS) / densities
+        expected = (w[:, None] * velocities).sum(axis=0) / w.sum()
+        assert np.allclose(value, expected, atol=2e-3 * (1 + np.abs(expected).max())), ijk

@@ -59,7 +59,7 @@ const WrittenSphere& written_sphere() {
     s.reconstruction = reconstructor.reconstruct(test::jittered_sphere(0.2f, radius, {0.05f, 0, 0}));
     s.path = test::scratch_dir("vdb_format") / "sphere.vdb";
     const auto& r = s.reconstruction;
-    io::write_volume({r.level_set.get(), 0.6f, &r.mesh}, s.path);
+    io::write_volume({.phi = r.level_set.get(), .iso_value = 0.6f, .surface = &r.mesh}, s.path);
     return s;
   }();
   return sphere;
@@ -75,8 +75,6 @@ TEST_CASE("vdb: output.format vdb keeps the level set; other formats do not") {
   CHECK(r.level_set->stored_blocks().size() <= r.stats.field_blocks);
   // The interior is held too (where the extraction may have proven blocks inside without evaluating them).
   CHECK(r.level_set->value(static_cast<int>(std::lround(0.05f / cube)), 0, 0) > 0.2f);
-  MESSAGE("blocks: " << r.stats.field_blocks << " reached, " << r.stats.proven_inside_blocks << " proven inside, "
-                     << r.stats.grid_blocks << " evaluated by the extraction");
   CHECK(r.level_set->stored_blocks().size() > 100);
   json plain = vdb_config();
   plain["output"]["format"] = "ply";
@@ -177,12 +175,13 @@ TEST_CASE("vdb: the surface grid is the signed distance to the mesh, negative in
 
 TEST_CASE("vdb: errors name the file, leave nothing behind") {
   const auto& r = written_sphere().reconstruction;
-  const fs::path missing_dir = test::scratch_dir("vdb_format") / "no" / "such" / "dir" / "x.vdb";
-  CHECK_THROWS_AS(io::write_volume({r.level_set.get(), 0.6f, &r.mesh}, missing_dir), IoError);
+  const fs::path scratch = test::scratch_dir("vdb_errors");
+  const fs::path missing_dir = scratch / "no" / "such" / "dir" / "x.vdb";
+  CHECK_THROWS_AS(io::write_volume({.phi = r.level_set.get(), .iso_value = 0.6f, .surface = &r.mesh}, missing_dir), IoError);
   CHECK_FALSE(fs::exists(missing_dir));
-  const fs::path target = test::scratch_dir("vdb_format") / "no_level_set.vdb";
+  const fs::path target = scratch / "no_level_set.vdb";
   try {
-    io::write_volume({nullptr, 0.6f, &r.mesh}, target);
+    io::write_volume({.phi = nullptr, .iso_value = 0.6f, .surface = &r.mesh}, target);
     FAIL("expected an IoError");
   } catch (const IoError& e) {
     CHECK(std::string(e.what()).find("no_level_set.vdb") != std::string::npos);
@@ -190,7 +189,7 @@ TEST_CASE("vdb: errors name the file, leave nothing behind") {
   }
   CHECK_FALSE(fs::exists(target));
   try {
-    io::write_mesh(r.mesh, test::scratch_dir("vdb_format") / "mesh.vdb");
+    io::write_mesh(r.mesh, scratch / "mesh.vdb");
     FAIL("expected an IoError");
   } catch (const IoError& e) {
     CHECK(std::string(e.what()).find("holds the level set, not a mesh") != std::string::npos);
@@ -203,9 +202,62 @@ TEST_CASE("vdb: errors name the file, leave nothing behind") {
 TEST_CASE("vdb: an empty surface gives an empty level-set grid") {
   const auto& r = written_sphere().reconstruction;
   const TriangleMesh empty;
-  const fs::path path = test::scratch_dir("vdb_format") / "empty_surface.vdb";
-  io::write_volume({r.level_set.get(), 0.6f, &empty}, path);
+  const fs::path path = test::scratch_dir("vdb_empty") / "empty_surface.vdb";
+  io::write_volume({.phi = r.level_set.get(), .iso_value = 0.6f, .surface = &empty}, path);
   const auto surface = read_grid(path, "surface");
   CHECK(surface->activeVoxelCount() == 0);
   CHECK(read_grid(path, "phi")->activeVoxelCount() > 1000);
+}
+
+TEST_CASE("vdb: the particles' velocity, interpolated where the density is positive") {
+  recon::Reconstructor reconstructor(vdb_config());
+  ParticleSet particles = test::jittered_sphere(0.2f, radius, {}, 0.1f, 7);
+  Attribute velocity;
+  velocity.name = "velocity";
+  velocity.components = 3;
+  for (const Vec3f& p : particles.positions) {  // a rigid rotation about z plus a constant lift
+    velocity.floats.push_back(-p.y);
+    velocity.floats.push_back(p.x);
+    velocity.floats.push_back(0.5f);
+  }
+  particles.attributes.push_back(velocity);
+  const auto r = reconstructor.reconstruct(particles);
+  const ParticleView view(particles);
+  const auto& pipeline = reconstructor.settings().pipeline;
+  const kernels::KernelTable table = pipeline.kernel->make_table(pipeline.params.smoothing_length);
+  const fs::path path = test::scratch_dir("vdb_velocity") / "velocity.vdb";
+  io::LevelSetVolume volume{.phi = r.level_set.get(), .iso_value = 0.6f, .surface = &r.mesh};
+  volume.particles = &view;
+  volume.densities = r.densities;
+  volume.kernel = &table;
+  io::write_volume(volume, path);
+
+  openvdb::io::File file(path.string());
+  file.open();
+  const auto grid = openvdb::gridPtrCast<openvdb::Vec3SGrid>(file.readGrid("velocity"));
+  file.close();
+  REQUIRE(grid);
+  CHECK(grid->voxelSize()[0] == doctest::Approx(cube));
+  const auto density = read_grid(path, "density");
+  CHECK(grid->activeVoxelCount() == density->activeVoxelCount());  // the same voxels as the density
+  auto access = grid->getConstAccessor();
+  std::size_t checked = 0;
+  double worst_constant = 0, worst_rotation = 0;
+  for (auto it = density->cbeginValueOn(); it; ++it) {
+    const openvdb::Vec3d x = grid->indexToWorld(it.getCoord());
+    const openvdb::Vec3s v = access.getValue(it.getCoord());
+    worst_constant = std::max(worst_constant, std::abs(v[2] - 0.5));  // Shepard: constants exactly
+    if (it.getValue() >= 0.9f)  // inside, where the neighbourhood is nearly symmetric
+      worst_rotation = std::max({worst_rotation, std::abs(v[0] + x[1]), std::abs(v[1] - x[0])});
+    ++checked;
+  }
+  CHECK(checked > 1000);
+  CHECK(worst_constant < 1e-5);
+  CHECK(worst_rotation < radius);  // |ω| = 1: the weighted centre is within a radius of x
+  // Without a velocity attribute there is no velocity grid.
+  openvdb::io::File plain(written_sphere().path.string());
+  plain.open();
+  CHECK(plain.hasGrid("phi"));
+  CHECK_FALSE(plain.hasGrid("velocity"));
+  plain.close();
 }

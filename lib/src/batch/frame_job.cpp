@@ -210,6 +210,19 @@ void write_sidecar(const fs::path& mesh, const FrameResult& result, const recon:
   });
 }
 
+// The level set, the surface and (where the particles have one) the velocity field as volume grids.
+void write_volume_of(const Frame& frame, const fs::path& path, const recon::Pipeline& pipeline) {
+  const recon::Reconstruction& r = frame.reconstruction;
+  const ParticleView particles(frame.reconstructed_particles());
+  const kernels::KernelTable table = pipeline.kernel->make_table(pipeline.params.smoothing_length);
+  io::LevelSetVolume volume{.phi = r.level_set.get(), .iso_value = pipeline.params.iso_value, .surface = &r.mesh};
+  if (r.densities.size() == particles.size()) {
+    volume.particles = &particles;
+    volume.densities = r.densities;
+    volume.kernel = &table;
+  }
+  io::write_volume(volume, path);
+}
 }  // namespace
 
 FrameResult write_frame(const Frame& frame, const fs::path& mesh, const recon::Reconstructor& reconstructor,
@@ -225,7 +238,7 @@ FrameResult write_frame(const Frame& frame, const fs::path& mesh, const recon::R
   const auto write_start = std::chrono::steady_clock::now();
   const recon::Reconstruction& r = frame.reconstruction;
   if (io::is_volume_path(mesh))
-    io::write_volume({r.level_set.get(), reconstructor.settings().pipeline.params.iso_value, &r.mesh}, mesh);
+    write_volume_of(frame, mesh, reconstructor.settings().pipeline);
   else
     io::write_mesh(r.mesh, mesh, {reconstructor.settings().output.binary});
   result.stats.stages.push_back({"write", seconds_since(write_start)});

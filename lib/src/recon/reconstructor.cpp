@@ -15,7 +15,9 @@ Reconstruction Reconstructor::reconstruct(const ParticleView& particles, Context
 
 bool Reconstructor::uses_particle_attributes() const {
   const auto& steps = settings_.pipeline.post_steps;
-  return std::any_of(steps.begin(), steps.end(), [](const auto& step) { return step->uses_particle_attributes(); });
+  // A volume output interpolates the particles' velocity onto the lattice.
+  return settings_.pipeline.keep_level_set ||
+         std::any_of(steps.begin(), steps.end(), [](const auto& step) { return step->uses_particle_attributes(); });
 }
 
 }  // namespace surfrec::recon

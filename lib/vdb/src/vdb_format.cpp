@@ -1,6 +1,10 @@
 #include "surfrec/vdb/vdb_format.hpp"
 
+#include <array>
+#include <cmath>
+#include <cstdint>
 #include <mutex>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -74,6 +78,73 @@ openvdb::FloatGrid::Ptr signed_distance(const TriangleMesh* surface, const openv
   return grid;
 }
 
+/// Per lattice point of the stored blocks: Σ_j V_j v_j W(x − x_j) (three components) and Σ_j V_j W(x − x_j).
+std::vector<std::array<float, 4>> splat_velocity(const levelset::SparseGrid& samples, std::span<const Vec3f> positions,
+                                                 const AttributeView& velocity, std::span<const float> densities,
+                                                 const kernels::KernelTable& kernel) {
+  const int b = samples.block_size();
+  const std::size_t per_block = static_cast<std::size_t>(b) * b * b;
+  const auto& blocks = samples.stored_blocks();
+  std::vector<std::array<float, 4>> sums(blocks.size() * per_block, {0, 0, 0, 0});
+  const float c = samples.cube_size(), support = kernel.support();
+  for (std::size_t j = 0; j < positions.size(); ++j) {
+    const Vec3f x = positions[j];
+    const float volume = 1.0f / densities[j];
+    const float v[3] = {velocity.floats[3 * j], velocity.floats[3 * j + 1], velocity.floats[3 * j + 2]};
+    const auto lo = [&](float a) { return static_cast<std::int64_t>(std::ceil((a - support) / c)); };
+    const auto hi = [&](float a) { return static_cast<std::int64_t>(std::floor((a + support) / c)); };
+    for (std::int64_t k = lo(x.z); k <= hi(x.z); ++k)
+      for (std::int64_t jj = lo(x.y); jj <= hi(x.y); ++jj)
+        for (std::int64_t i = lo(x.x); i <= hi(x.x); ++i) {
+          const float w = volume * kernel.value(squared_norm(samples.position(i, jj, k) - x));
+          if (w == 0) continue;
+          const levelset::BlockCoord coord{static_cast<std::int32_t>(levelset::floor_div(i, b)),
+                                           static_cast<std::int32_t>(levelset::floor_div(jj, b)),
+                                           static_cast<std::int32_t>(levelset::floor_div(k, b))};
+          const auto* block = samples.find_block(coord);
+          if (!block) continue;  // a block holding only the background: no density, no velocity
+          const std::size_t local = static_cast<std::size_t>(((k - std::int64_t{coord[2]} * b) * b +
+                                                              (jj - std::int64_t{coord[1]} * b)) * b +
+                                                             (i - std::int64_t{coord[0]} * b));
+          auto& sum = sums[static_cast<std::size_t>(block - blocks.data()) * per_block + local];
+          for (int d = 0; d < 3; ++d) sum[d] += w * v[d];
+          sum[3] += w;
+        }
+  }
+  return sums;
+}
+
+/// The particles' velocity, SPH-interpolated with Shepard normalisation, v(x) = Σ V_j v_j W / Σ V_j W,
+/// at the lattice points where the density is positive; nullptr if there is no velocity to interpolate.
+openvdb::Vec3SGrid::Ptr velocity_grid(const io::LevelSetVolume& volume, const openvdb::math::Transform::Ptr& transform) {
+  if (!volume.particles || !volume.kernel || volume.densities.size() != volume.particles->size()) return nullptr;
+  const AttributeView* velocity = volume.particles->attribute("velocity");
+  if (!velocity || velocity->type != ScalarType::Float32 || velocity->components != 3) return nullptr;
+  const levelset::SparseGrid& samples = *volume.phi;
+  const auto sums = splat_velocity(samples, volume.particles->positions, *velocity, volume.densities, *volume.kernel);
+  openvdb::Vec3SGrid::Ptr grid = openvdb::Vec3SGrid::create(openvdb::Vec3s(0, 0, 0));
+  grid->setName("velocity");
+  grid->setGridClass(openvdb::GRID_UNKNOWN);
+  grid->setVectorType(openvdb::VEC_CONTRAVARIANT_RELATIVE);
+  grid->setTransform(transform);
+  auto access = grid->getAccessor();
+  const int b = samples.block_size();
+  const auto& blocks = samples.stored_blocks();
+  for (std::size_t bi = 0; bi < blocks.size(); ++bi) {
+    const levelset::SparseGrid::Block& block = blocks[bi];
+    std::size_t local = 0;
+    for (int z = 0; z < b; ++z)
+      for (int y = 0; y < b; ++y)
+        for (int x = 0; x < b; ++x, ++local) {
+          const auto& sum = sums[bi * block.values.size() + local];
+          if (sum[3] <= 0 || block.values[local] + volume.iso_value <= 0) continue;
+          access.setValue(openvdb::Coord(block.coord[0] * b + x, block.coord[1] * b + y, block.coord[2] * b + z),
+                          openvdb::Vec3s(sum[0] / sum[3], sum[1] / sum[3], sum[2] / sum[3]));
+        }
+  }
+  return grid;
+}
+
 class VdbFormat final : public io::VolumeFormat {
  public:
   std::string name() const override { return "vdb"; }
@@ -89,6 +160,7 @@ class VdbFormat final : public io::VolumeFormat {
       auto density = make_grid("density", 0.0f, openvdb::GRID_FOG_VOLUME, transform, c);
       fill_phi_and_density(*volume.phi, c, *phi, *density);
       openvdb::GridPtrVec grids{signed_distance(volume.surface, transform, c), phi, density};
+      if (auto velocity = velocity_grid(volume, transform)) grids.push_back(velocity);
       openvdb::MetaMap file_meta;
       file_meta.insertMeta("creator", openvdb::StringMetadata("surfrec"));
       openvdb::io::File file(path.string());

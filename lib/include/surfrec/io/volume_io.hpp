@@ -5,10 +5,13 @@
 
 #include <filesystem>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
+#include "surfrec/core/particle_set.hpp"
 #include "surfrec/core/triangle_mesh.hpp"
+#include "surfrec/kernels/kernel.hpp"
 #include "surfrec/levelset/sparse_grid.hpp"
 
 namespace surfrec::io {
@@ -20,6 +23,11 @@ struct LevelSetVolume {
   float iso_value = 0.6f;  ///< c of Φ = −c + Σ_j V_j W: Φ + c is the normalised density
   /// The final surface (after post-processing), for a signed distance field; may be empty.
   const TriangleMesh* surface = nullptr;
+  /// Optional, for a velocity grid: the reconstructed particles (their float attribute "velocity",
+  /// 3 components), their normalised densities ρ_j and the reconstruction's kernel.
+  const ParticleView* particles = nullptr;
+  std::span<const float> densities{};
+  const kernels::KernelTable* kernel = nullptr;
 };
 
 /// \brief A volume file format. Implementations are stateless.

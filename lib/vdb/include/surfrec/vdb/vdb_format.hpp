@@ -3,7 +3,7 @@
 /// \brief The OpenVDB volume format: a reconstruction's level set as `.vdb` grids that Blender's
 /// Volume objects and Houdini read.
 ///
-/// A `.vdb` file written by surfrec holds three float grids on one world-space transform whose voxel
+/// A `.vdb` file written by surfrec holds three float grids (and a vector grid) on one world-space transform whose voxel
 /// (i, j, k) is the lattice point (i, j, k)·cube_size (voxel size = cube size):
 /// - `surface`: a narrow-band signed distance field (grid class level set, negative inside,
 ///   background = half width × voxel size), rebuilt from the final surface mesh;
@@ -11,6 +11,9 @@
 ///   point of the blocks the particles reach whose value differs from the background;
 /// - `density`: Φ + c where it is positive, the normalised SPH density (grid class fog volume,
 ///   background 0): what Blender renders by default.
+/// - `velocity` (when the particles have a 3-component float attribute `velocity`): their velocity
+///   SPH-interpolated with Shepard normalisation, Σ_j V_j v_j W / Σ_j V_j W, where the density is
+///   positive (a vec3s grid, background 0), for motion blur.
 /// Grid metadata `surfrec_iso_value` holds c; file metadata `creator` is "surfrec".
 
 #include <memory>
