@@ -2,7 +2,8 @@
 # application's screenshot and xdotool tests under Xvfb.
 surfrec_add_test(viewer_core_test
   core/folder_model_test.cpp core/config_model_test.cpp core/reconstruction_job_test.cpp
-  core/batch_job_test.cpp core/application_test.cpp
+  core/batch_job_test.cpp core/application_test.cpp core/sequence_cache_test.cpp core/playback_test.cpp
+  core/application_playback_test.cpp
   LIBS surfrec_viewer_core)
 target_compile_definitions(viewer_core_test PRIVATE SURFREC_CLI="$<TARGET_FILE:surfrec>")
 add_dependencies(viewer_core_test surfrec)

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <optional>
 
 #include "backends/imgui_impl_glfw.h"
@@ -91,7 +92,10 @@ void handle_key(GLFWwindow* window, int key, int action) {
     case GLFW_KEY_M: d.show_mesh = !d.show_mesh; break;
     case GLFW_KEY_R: ui.camera.reset(); break;
     case GLFW_KEY_P: d.particles = static_cast<sv::ParticleMode>((static_cast<int>(d.particles) + 1) % 3); break;
-    case GLFW_KEY_SPACE: ui.app.rerun(); break;
+    case GLFW_KEY_SPACE:  // plays or pauses the meshes, or reconstructs
+      if (ui.app.view_source() == sv::ViewSource::meshes) ui.app.player().playback().toggle();
+      else ui.app.rerun();
+      break;
     case GLFW_KEY_ESCAPE: ui.app.cancel(); break;
     case GLFW_KEY_H: ui.show_ui = !ui.show_ui; break;
     default: break;
@@ -118,8 +122,39 @@ void on_drop(GLFWwindow* window, int count, const char** paths) {
 
 void on_glfw_error(int code, const char* text) { std::fprintf(stderr, "surfrec-viewer: GLFW error %d: %s\n", code, text); }
 
+// Hands the sequence mesh at the play head to the renderer: a frame without a mesh clears the view;
+// while the next one loads, the previous one stays.
+void sync_sequence(sv::ViewerUi& ui, sv::SceneRenderer& renderer) {
+  if (!ui.showing_sequence) {
+    renderer.set_mesh(nullptr);
+    renderer.set_particles(nullptr, {});
+    ui.shown_color_key.clear();
+    ui.color_attributes.clear();
+    ui.particle_values.clear();
+    ui.showing_sequence = true;
+  }
+  const auto mesh = ui.app.player().mesh();
+  const auto status = ui.app.player().state().status;
+  const bool nothing_to_show = status == sv::FrameStatus::not_computed || status == sv::FrameStatus::failed;
+  if (mesh ? mesh == ui.shown_sequence_mesh : !nothing_to_show || !ui.shown_sequence_mesh) return;
+  renderer.set_mesh(mesh);
+  ui.shown_sequence_mesh = mesh;
+  if (mesh && !ui.camera_fitted) ui.fit_camera();
+}
+
 // Hands a new result and the colour attribute to the renderer.
 void sync_renderer(sv::ViewerUi& ui, sv::SceneRenderer& renderer) {
+  if (ui.app.view_source() == sv::ViewSource::meshes) {
+    sync_sequence(ui, renderer);
+    return;
+  }
+  if (ui.showing_sequence) {  // back from the meshes view: show the reconstruction again
+    ui.showing_sequence = false;
+    ui.shown_sequence_mesh.reset();
+    ui.shown_result_id = 0;
+    ui.shown_color_key.clear();
+    renderer.set_mesh(nullptr);
+  }
   const auto r = ui.app.current();
   if (!r) return;
   sv::DisplayOptions& d = ui.app.display();
@@ -186,6 +221,71 @@ class CameraLog {
   std::string last_;
 };
 
+// How the screenshot mode's --play went.
+struct PlayStats {
+  bool started = false;
+  std::chrono::steady_clock::time_point start;
+  int frames_drawn = 0;  // UI frames while playing
+};
+
+// One UI frame of the screenshot mode in the meshes view: waits until the frame at the play head is
+// drawn (then plays to the end with --play) and writes the PNG. Returns the exit code once done, else -1.
+int sequence_screenshot_step(const sv::ViewerOptions& o, sv::Application& app, sv::ViewerUi& ui, int fb_width,
+                             int fb_height, int& ready_frames, PlayStats& play,
+                             std::chrono::steady_clock::time_point start) {
+  sv::SequencePlayer& player = app.player();
+  const sv::FrameState state = player.state();
+  const sv::MeshFrame* frame = player.frame();
+  const std::string name = frame ? "frame " + std::to_string(frame->number) : "the frame";
+  if (state.status == sv::FrameStatus::not_computed) {
+    std::fprintf(stderr, "surfrec-viewer: error: %s has no mesh %s; compute it with surfrec batch or in the viewer\n",
+                 name.c_str(), frame ? surfrec::io::display(frame->mesh).c_str() : "");
+    return 2;
+  }
+  if (state.status == sv::FrameStatus::failed) {
+    std::fprintf(stderr, "surfrec-viewer: error: %s: %s\n", name.c_str(), state.error.c_str());
+    return 2;
+  }
+  const auto now = std::chrono::steady_clock::now();
+  if (now - start > std::chrono::duration<double>(o.timeout_seconds)) {
+    std::fprintf(stderr, "surfrec-viewer: error: timed out after %.0f s waiting for the mesh of %s\n", o.timeout_seconds,
+                 name.c_str());
+    return 3;
+  }
+  const bool shown = state.status == sv::FrameStatus::ready && ui.shown_sequence_mesh == player.mesh() && !ui.uploading;
+  sv::Playback& playback = player.playback();
+  if (o.play && shown && !play.started) {
+    play.started = true;
+    play.start = now;
+    playback.play();
+  }
+  if (play.started && playback.playing()) {
+    ++play.frames_drawn;
+    return -1;
+  }
+  ready_frames = shown ? ready_frames + 1 : 0;
+  if (ready_frames < 3) return -1;  // a couple of complete frames, then this one is written
+  try {
+    sv::write_framebuffer_png(o.screenshot, fb_width, fb_height);
+    std::printf("screenshot  %s (%dx%d), %s, %zu triangles\n", o.screenshot.c_str(), fb_width, fb_height, name.c_str(),
+                player.mesh()->triangle_count());
+    if (play.started) {
+      const double seconds = std::chrono::duration<double>(now - play.start).count();
+      const auto counters = player.cache().counters();
+      std::printf("playback    %llu frames in %.2f s (%d UI frames): %.1f frames/s (asked %.1f), %llu waits for a "
+                  "mesh, %zu read, %zu evicted, %.0f MB cached\n",
+                  static_cast<unsigned long long>(playback.frames_played()), seconds, play.frames_drawn,
+                  seconds > 0 ? static_cast<double>(playback.frames_played()) / seconds : 0.0, playback.fps(),
+                  static_cast<unsigned long long>(playback.stalls()), counters.loads, counters.evictions,
+                  static_cast<double>(player.cache().bytes_cached()) / (1024.0 * 1024.0));
+    }
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "surfrec-viewer: error: %s\n", e.what());
+    return 2;
+  }
+}
+
 fs::path default_surfrec_binary() {
   const fs::path self = surfrec::platform::executable_path();
   std::error_code ec;
@@ -199,11 +299,42 @@ fs::path default_surfrec_binary() {
   return "surfrec";
 }
 
+// The newest error message, printed for the screenshot mode's exit.
+int fail_with_last_error(const sv::Application& app) {
+  std::string text = "cannot open the input";
+  for (const auto& m : app.messages())
+    if (m.level == sv::Message::Level::error) text = m.text;
+  std::fprintf(stderr, "surfrec-viewer: error: %s\n", text.c_str());
+  return 2;
+}
+
+// --frame: the frame number in the simulation folder, or in the meshes opened without one.
+bool select_start_frame(sv::Application& app, long long number) {
+  if (!app.meshes_only()) return app.select_frame(number);
+  const auto& frames = app.player().sequence().frames;
+  for (std::size_t i = 0; i < frames.size(); ++i)
+    if (frames[i].number == number) {
+      app.player().seek(i);
+      return true;
+    }
+  std::vector<surfrec::io::FrameFile> listed;
+  for (const auto& f : frames) listed.push_back({f.number, f.mesh});
+  app.post(sv::Message::Level::error, "frame " + std::to_string(number) + " is not among the " +
+                                          app.player().sequence().description + " (frames " +
+                                          surfrec::io::describe_frame_numbers(listed) + ")");
+  return false;
+}
+
 int run(const sv::ViewerOptions& o) {
   const bool screenshot_mode = !o.screenshot.empty();
   sv::Application app;
+  app.player().cache().set_byte_limit(static_cast<std::uint64_t>(o.cache_mb * 1024 * 1024));
+  app.player().cache().set_prefetch(static_cast<std::size_t>(o.prefetch));
   sv::ViewerUi ui(app);
   ui.show_ui = !o.no_ui;
+  ui.cache_mb = static_cast<float>(o.cache_mb);
+  app.player().playback().set_fps(o.fps);
+  app.player().playback().set_loop(o.loop && !o.play);
   app.surfrec_executable = default_surfrec_binary();
   sv::DisplayOptions& d = app.display();
   d.wireframe = o.wireframe;
@@ -226,20 +357,20 @@ int run(const sv::ViewerOptions& o) {
   }
   if (!o.folder.empty()) {
     ui.folder_field = o.folder;
-    if (!app.open_folder(o.folder) && screenshot_mode) {
-      std::fprintf(stderr, "surfrec-viewer: error: %s\n", app.folder().error().c_str());
-      return 2;
-    }
-    ui.browser.folder = o.folder;
+    if (!app.open_path(o.folder) && screenshot_mode) return fail_with_last_error(app);
+    ui.browser.folder = app.folder().is_open() ? app.folder().folder() : fs::path(o.folder);
+    if (o.meshes) app.show_computed_meshes(true);
   } else if (screenshot_mode) {
-    std::fprintf(stderr, "surfrec-viewer: error: --screenshot needs a simulation folder\n");
+    std::fprintf(stderr, "surfrec-viewer: error: --screenshot needs a simulation folder or a mesh\n");
     return 2;
   }
-  if (o.frame && !app.select_frame(*o.frame) && screenshot_mode) {
-    std::fprintf(stderr, "surfrec-viewer: error: %s\n", app.folder().error().c_str());
+  if (o.frame && !select_start_frame(app, *o.frame) && screenshot_mode) return fail_with_last_error(app);
+  const bool playing_meshes = app.view_source() == sv::ViewSource::meshes;
+  if (screenshot_mode && !playing_meshes) app.rerun();  // no debounce: start at once
+  if (o.play && !playing_meshes) {
+    std::fprintf(stderr, "surfrec-viewer: error: --play plays meshes: add --meshes, or open a folder of meshes\n");
     return 2;
   }
-  if (screenshot_mode) app.rerun();  // no debounce: start at once
   ui.screenshot_field = screenshot_mode ? o.screenshot : "surfrec_viewer_screenshot.png";
   std::optional<sv::CameraState> initial_camera;
   if (!o.camera.empty()) {
@@ -299,6 +430,7 @@ int run(const sv::ViewerOptions& o) {
     if (!o.camera_log.empty() && !camera_log.ok()) app.post(sv::Message::Level::error, "cannot write the camera log " + o.camera_log);
     const auto start = std::chrono::steady_clock::now();
     int ready_frames = 0;
+    PlayStats play;
     bool camera_applied = false;
     // Screenshot mode reports how the UI frames went while the mesh was uploaded.
     int upload_frames = 0;
@@ -327,7 +459,9 @@ int run(const sv::ViewerOptions& o) {
         ui.camera.set_state(*initial_camera);
         camera_applied = true;
       }
-      ui.uploading = !renderer->upload_step();
+      // A sequence mesh goes up whole, so that every frame of the playback is complete.
+      ui.uploading = !(app.view_source() == sv::ViewSource::meshes ? renderer->upload_step(std::numeric_limits<std::size_t>::max())
+                                      : renderer->upload_step());
       ui.upload_fraction = renderer->upload_fraction();
 
       int fb_width = 0, fb_height = 0;
@@ -383,7 +517,13 @@ int run(const sv::ViewerOptions& o) {
         }
       }
 
-      if (screenshot_mode) {
+      if (screenshot_mode && playing_meshes) {
+        const int code = sequence_screenshot_step(o, app, ui, fb_width, fb_height, ready_frames, play, start);
+        if (code >= 0) {
+          exit_code = code;
+          break;
+        }
+      } else if (screenshot_mode) {
         const auto last = app.last_finished();
         const bool idle = app.job().state() == sv::ReconstructionJob::State::idle;
         if (idle && last && last->status != sv::ReconstructionResult::Status::done) {

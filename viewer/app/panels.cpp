@@ -178,7 +178,7 @@ void draw_simulation(ViewerUi& ui) {
   ImGui::TextWrapped("%s", folder.summary().c_str());
   ImGui::InputText("##folder", &ui.folder_field);
   ImGui::SameLine();
-  if (ImGui::Button("Open")) app.open_folder(ui.folder_field);
+  if (ImGui::Button("Open")) app.open_path(ui.folder_field);
   ImGui::SameLine();
   if (ImGui::Button("Browse...")) ui.browser.show(ui.folder_field.empty() ? fs::current_path() : fs::path(ui.folder_field));
 
@@ -363,6 +363,172 @@ void draw_sequence(ViewerUi& ui) {
   if (app.last_slurm()) ImGui::TextWrapped("script: %s", io::display(app.last_slurm()->array_script).c_str());
 }
 
+ImU32 status_color(FrameStatus status) {
+  switch (status) {
+    case FrameStatus::not_computed: return IM_COL32(70, 70, 74, 255);
+    case FrameStatus::on_disk: return IM_COL32(60, 90, 140, 255);
+    case FrameStatus::queued: return IM_COL32(150, 130, 60, 255);
+    case FrameStatus::loading: return IM_COL32(230, 160, 40, 255);
+    case FrameStatus::ready: return IM_COL32(70, 170, 90, 255);
+    case FrameStatus::failed: return IM_COL32(210, 70, 60, 255);
+  }
+  return IM_COL32(0, 0, 0, 255);
+}
+
+// One cell per frame coloured by its status, the play head marked; clicking or dragging scrubs.
+void timeline(SequencePlayer& player) {
+  const std::vector<FrameStatus> statuses = player.cache().statuses();
+  if (statuses.empty()) return;
+  const ImVec2 origin = ImGui::GetCursorScreenPos();
+  const float width = std::max(50.f, ImGui::GetContentRegionAvail().x), height = 18.f;
+  ImGui::InvisibleButton("##timeline", ImVec2(width, height));
+  const float cell = width / static_cast<float>(statuses.size());
+  if (ImGui::IsItemActive()) {
+    const float x = std::clamp(ImGui::GetIO().MousePos.x - origin.x, 0.f, width - 1.f);
+    const auto index = static_cast<std::size_t>(x / cell);
+    if (index != player.position()) player.seek(std::min(index, statuses.size() - 1));
+  }
+  ImDrawList* draw = ImGui::GetWindowDrawList();
+  for (std::size_t i = 0; i < statuses.size(); ++i) {
+    const float x0 = origin.x + cell * static_cast<float>(i);
+    const float gap = cell > 4.f ? 1.f : 0.f;
+    draw->AddRectFilled(ImVec2(x0, origin.y), ImVec2(x0 + cell - gap, origin.y + height), status_color(statuses[i]));
+  }
+  const float head = origin.x + cell * (static_cast<float>(player.position()) + 0.5f);
+  draw->AddTriangleFilled(ImVec2(head - 5, origin.y - 2), ImVec2(head + 5, origin.y - 2), ImVec2(head, origin.y + 6),
+                          IM_COL32(255, 255, 255, 255));
+  draw->AddLine(ImVec2(head, origin.y), ImVec2(head, origin.y + height), IM_COL32(255, 255, 255, 255), 2.f);
+  if (ImGui::IsItemHovered()) {
+    const float x = std::clamp(ImGui::GetIO().MousePos.x - origin.x, 0.f, width - 1.f);
+    const auto index = std::min(static_cast<std::size_t>(x / cell), statuses.size() - 1);
+    ImGui::SetTooltip("frame %lld: %s", player.sequence().frames[index].number, status_name(statuses[index]));
+  }
+}
+
+void draw_playback_controls(ViewerUi& ui) {
+  Application& app = ui.app;
+  SequencePlayer& player = app.player();
+  Playback& playback = player.playback();
+  if (ImGui::Button("|<")) player.seek(0);
+  ImGui::SameLine();
+  if (ImGui::Button("<")) app.step_frame(-1);
+  ImGui::SameLine();
+  if (ImGui::Button(playback.playing() ? "Pause (space)" : "Play (space)", ImVec2(110, 0))) playback.toggle();
+  ImGui::SameLine();
+  if (ImGui::Button(">")) app.step_frame(1);
+  ImGui::SameLine();
+  if (ImGui::Button(">|")) player.seek(player.sequence().frames.size() - 1);
+  float fps = static_cast<float>(playback.fps());
+  ImGui::SetNextItemWidth(120);
+  if (ImGui::InputFloat("fps", &fps, 1.f, 10.f, "%.1f")) playback.set_fps(fps);
+  ImGui::SameLine();
+  bool loop = playback.loop();
+  if (ImGui::Checkbox("loop", &loop)) playback.set_loop(loop);
+  ImGui::SameLine();
+  bool backward = playback.direction() < 0;
+  if (ImGui::Checkbox("backward", &backward)) playback.set_direction(backward ? -1 : 1);
+
+  timeline(player);
+  int index = static_cast<int>(player.position());
+  const int last = static_cast<int>(player.sequence().frames.size()) - 1;
+  const MeshFrame* frame = player.frame();
+  const std::string label = frame ? "frame " + std::to_string(frame->number) : "-";
+  if (ImGui::SliderInt("##scrub", &index, 0, std::max(0, last), label.c_str()))
+    player.seek(static_cast<std::size_t>(std::clamp(index, 0, std::max(0, last))));
+  if (playback.playing())
+    ImGui::TextDisabled("%.1f frames/s%s", playback.measured_fps(), playback.waiting() ? ", waiting for the next mesh" : "");
+}
+
+void draw_frame_status(ViewerUi& ui) {
+  Application& app = ui.app;
+  SequencePlayer& player = app.player();
+  const MeshFrame* frame = player.frame();
+  if (!frame) return;
+  const FrameState state = player.state();
+  ImGui::Text("frame %lld: %s", frame->number, status_name(state.status));
+  if (state.status == FrameStatus::ready) {
+    ImGui::SameLine();
+    ImGui::TextDisabled("(%zu triangles, %s)", player.mesh() ? player.mesh()->triangle_count() : 0,
+                        megabytes(state.bytes).c_str());
+  }
+  if (state.status == FrameStatus::failed) ImGui::TextColored(error_color, "%s", state.error.c_str());
+  ImGui::TextDisabled("%s", io::display(frame->mesh.filename()).c_str());
+  if (app.meshes_only()) return;
+  const bool busy = app.job().state() != ReconstructionJob::State::idle;
+  if (state.status == FrameStatus::not_computed || state.status == FrameStatus::failed) {
+    if (busy) ImGui::BeginDisabled();
+    if (ImGui::Button("Compute this frame")) app.compute_shown_frame();
+    if (busy) ImGui::EndDisabled();
+    ImGui::SameLine();
+  }
+  const std::size_t missing = player.missing_frames().size();
+  const bool batch_running = app.batch().progress().running;
+  if (missing > 0 && !batch_running) {
+    if (ImGui::Button(("Compute missing frames (" + std::to_string(missing) + ")").c_str())) app.compute_missing_frames();
+  } else if (batch_running) {
+    const BatchProgress p = app.batch().progress();
+    ImGui::TextDisabled("computing: %zu / %zu frames", p.finished, p.total);
+  }
+}
+
+void draw_cache(ViewerUi& ui) {
+  SequenceCache& cache = ui.app.player().cache();
+  const auto counters = cache.counters();
+  const auto statuses = cache.statuses();
+  const auto ready = static_cast<std::size_t>(std::count(statuses.begin(), statuses.end(), FrameStatus::ready));
+  ImGui::Text("in memory   %zu frames, %s of %s", ready, megabytes(cache.bytes_cached()).c_str(),
+              megabytes(cache.byte_limit()).c_str());
+  ImGui::TextDisabled("%zu read, %zu evicted, %zu failed", counters.loads, counters.evictions, counters.failures);
+  ImGui::SetNextItemWidth(120);
+  if (ImGui::InputFloat("memory MB", &ui.cache_mb, 0.f, 0.f, "%.0f", ImGuiInputTextFlags_EnterReturnsTrue)) {
+    ui.cache_mb = std::max(1.f, ui.cache_mb);
+    cache.set_byte_limit(static_cast<std::uint64_t>(static_cast<double>(ui.cache_mb) * 1024 * 1024));
+  }
+  help_marker("meshes kept in memory; the ones farthest from the play head are dropped first (Enter to apply)");
+  int prefetch = static_cast<int>(cache.prefetch());
+  ImGui::SetNextItemWidth(120);
+  if (ImGui::InputInt("load ahead", &prefetch)) cache.set_prefetch(static_cast<std::size_t>(std::max(0, prefetch)));
+  help_marker("frames read ahead of the play head, in the play direction");
+}
+
+void draw_playback(ViewerUi& ui) {
+  Application& app = ui.app;
+  if (!app.meshes_only()) {
+    bool on = app.view_source() == ViewSource::meshes;
+    if (!app.folder().is_open()) ImGui::BeginDisabled();
+    if (ImGui::Checkbox("Play the computed meshes", &on)) app.show_computed_meshes(on);
+    if (!app.folder().is_open()) ImGui::EndDisabled();
+    help_marker("show the meshes written for the current configuration hash instead of reconstructing; frames not "
+                "computed yet are marked and can be computed from here");
+  }
+  if (app.view_source() != ViewSource::meshes) {
+    ImGui::TextDisabled("open a simulation folder, a folder of meshes or a mesh file");
+    return;
+  }
+  if (!app.player().is_open()) return;
+  ImGui::TextWrapped("%s", app.player().sequence().description.c_str());
+  draw_playback_controls(ui);
+  draw_frame_status(ui);
+  ImGui::Separator();
+  draw_cache(ui);
+}
+
+// In the meshes view, a frame without a mesh (or still loading) is said so in the middle of the view.
+void draw_view_notice(ViewerUi& ui) {
+  if (ui.app.view_source() != ViewSource::meshes || !ui.app.player().frame()) return;
+  const FrameState state = ui.app.player().state();
+  if (state.status == FrameStatus::ready) return;
+  const std::string text = "frame " + std::to_string(ui.app.player().frame()->number) + ": " + status_name(state.status);
+  const ImVec2 size = ImGui::CalcTextSize(text.c_str());
+  const ImVec2 centre((ui.view_left + ui.view_right) / 2, (ui.view_top + ui.view_bottom) / 2);
+  ImDrawList* draw = ImGui::GetForegroundDrawList();
+  draw->AddRectFilled(ImVec2(centre.x - size.x / 2 - 10, centre.y - size.y / 2 - 6),
+                      ImVec2(centre.x + size.x / 2 + 10, centre.y + size.y / 2 + 6), IM_COL32(20, 20, 24, 200), 4.f);
+  draw->AddText(ImVec2(centre.x - size.x / 2, centre.y - size.y / 2),
+                state.status == FrameStatus::failed ? IM_COL32(255, 115, 100, 255) : IM_COL32(230, 230, 230, 255),
+                text.c_str());
+}
+
 void legend(const DisplayOptions& d) {
   ImDrawList* draw = ImGui::GetWindowDrawList();
   const ImVec2 origin = ImGui::GetCursorScreenPos();
@@ -524,9 +690,12 @@ float ViewerUi::view_aspect() const {
 
 void ViewerUi::fit_camera() {
   const auto r = app.current();
-  if (!r) return;
+  const auto sequence_mesh = app.view_source() == ViewSource::meshes ? app.player().mesh() : nullptr;
+  if (!r && !sequence_mesh) return;
   Aabb box;
-  if (r->mesh && !r->mesh->vertices.empty()) {
+  if (sequence_mesh) {
+    for (const auto& v : sequence_mesh->vertices) box.extend(v);
+  } else if (r->mesh && !r->mesh->vertices.empty()) {
     for (const auto& v : r->mesh->vertices) box.extend(v);
   } else if (r->particles && r->particles->size() > 0) {
     box = r->particles->bounds();
@@ -541,24 +710,13 @@ void ViewerUi::fit_camera() {
 }
 
 void handle_drop(ViewerUi& ui, const fs::path& path) {
-  std::error_code ec;
-  if (fs::is_directory(path, ec)) {
-    if (ui.app.open_folder(path)) ui.folder_field = io::display(path);
-    return;
-  }
   if (io::lower_extension(path) == ".json") {
     if (ui.app.load_config(path)) ui.config_field = io::display(path);
     return;
   }
-  // A particle file: open its folder at that frame.
-  if (!ui.app.open_folder(path.parent_path())) return;
-  ui.folder_field = io::display(path.parent_path());
-  for (const auto& f : ui.app.folder().frames())
-    if (fs::equivalent(f.path, path, ec)) {
-      ui.app.select_frame(f.number);
-      return;
-    }
-  ui.app.post(Message::Level::warning, io::display(path.filename()) + " is not a frame of " + ui.app.folder().sequence().pattern);
+  // A simulation folder, a folder of meshes, a mesh file, or a particle file (its folder at that frame).
+  if (ui.app.open_path(path))
+    ui.folder_field = io::display(ui.app.folder().is_open() ? ui.app.folder().folder() : path);
 }
 
 void draw_panels(ViewerUi& ui) {
@@ -575,6 +733,7 @@ void draw_panels(ViewerUi& ui) {
   if (left_open) {
     ImGui::PushItemWidth(-150.f);  // room for the labels
     if (ImGui::CollapsingHeader("Simulation", ImGuiTreeNodeFlags_DefaultOpen)) draw_simulation(ui);
+    if (ImGui::CollapsingHeader("Playback", ImGuiTreeNodeFlags_DefaultOpen)) draw_playback(ui);
     if (ImGui::CollapsingHeader("Parameters", ImGuiTreeNodeFlags_DefaultOpen)) draw_parameters(ui);
     if (ImGui::CollapsingHeader("Whole sequence", ImGuiTreeNodeFlags_DefaultOpen)) draw_sequence(ui);
     ImGui::PopItemWidth();
@@ -600,6 +759,7 @@ void draw_panels(ViewerUi& ui) {
   ui.view_bottom = display.y - status_height;
 
   draw_messages(ui, display.y - status_height - messages_height, messages_height);
+  draw_view_notice(ui);
   draw_browser(ui);
   draw_status_bar(ui);
 }

@@ -7,7 +7,7 @@ namespace surfrec::viewer {
 std::optional<int> parse_viewer_options(int argc, char** argv, ViewerOptions& o) {
   CLI::App app{"surfrec-viewer: reconstruct and inspect SPH fluid surfaces interactively"};
   app.set_version_flag("--version", "surfrec-viewer 0.1.0");
-  app.add_option("folder", o.folder, "simulation folder to open");
+  app.add_option("folder", o.folder, "simulation folder, folder of meshes or mesh file to open");
   app.add_option("--config,-c", o.config, "JSON configuration to load (the same files as surfrec frame)");
   app.add_option("--frame,-n", o.frame, "frame number to show");
   app.add_option("--screenshot", o.screenshot,
@@ -27,6 +27,17 @@ std::optional<int> parse_viewer_options(int argc, char** argv, ViewerOptions& o)
   app.add_option("--camera-log", o.camera_log, "append the camera state as one JSON line per change to FILE");
   app.add_option("--timeout", o.timeout_seconds, "seconds the screenshot mode waits for the mesh (default 600)")
       ->check(CLI::PositiveNumber);
+  app.add_flag("--meshes", o.meshes,
+               "show the meshes computed for the configuration (the sequence player) instead of reconstructing");
+  app.add_flag("--play", o.play,
+               "with --screenshot: play the mesh sequence from --frame to the last frame once, print the playback "
+               "rate, and write the last frame");
+  app.add_option("--fps", o.fps, "playback frame rate (default 24)")->check(CLI::Range(0.1, 1000.0));
+  app.add_flag("!--no-loop", o.loop, "stop at the last frame instead of wrapping around");
+  app.add_option("--cache-mb", o.cache_mb, "memory for the meshes of a sequence in MB (default 2048)")
+      ->check(CLI::Range(1.0, 1048576.0));
+  app.add_option("--prefetch", o.prefetch, "frames loaded ahead of the play head (default 16)")
+      ->check(CLI::Range(0, 100000));
   try {
     app.parse(argc, argv);
     if (!size.empty()) {
@@ -41,6 +52,7 @@ std::optional<int> parse_viewer_options(int argc, char** argv, ViewerOptions& o)
       if (o.width < 64 || o.height < 64 || o.width > 8192 || o.height > 8192)
         throw CLI::ValidationError("--size", "width and height must be in [64, 8192], got " + size);
     }
+    if (o.play && o.screenshot.empty()) throw CLI::ValidationError("--play", "needs --screenshot");
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }

@@ -44,6 +44,10 @@ struct ViewerUi {
   std::vector<std::string> color_attributes;  // offered in the combo
   bool uploading = false;
   float upload_fraction = 1.f;
+  // The sequence mesh the renderer holds (meshes view), and whether the renderer shows the sequence.
+  std::shared_ptr<const TriangleMesh> shown_sequence_mesh;
+  bool showing_sequence = false;
+  float cache_mb = 2048.f;  // the playback panel's memory field
 
   // The 3D view's rectangle in window coordinates (origin top left): the space between the left and
   // right panels above the status bar, set by draw_panels(); the whole window without the UI.
@@ -56,6 +60,7 @@ struct ViewerUi {
   bool fit_requested = false;
 
   // Fits the camera to the shown mesh (or the particles when there is no mesh).
+  // (In the meshes view: the sequence mesh shown.)
   void fit_camera();
 };
 

@@ -26,7 +26,7 @@ std::string seconds_text(double s) {
 }  // namespace
 
 Application::Application(ApplicationOptions options)
-    : job_(options.clock, options.debounce), auto_rerun_(options.auto_rerun) {
+    : job_(options.clock, options.debounce), auto_rerun_(options.auto_rerun), player_(options.clock) {
   register_optional_components();
   config_.reset_to_defaults();  // again, now that the optional components are registered
 }
@@ -48,6 +48,134 @@ bool Application::open_folder(const fs::path& folder) {
     return false;
   }
   post(Message::Level::info, "opened " + folder_.summary());
+  if (meshes_only_) {  // back from meshes without their simulation
+    meshes_only_ = false;
+    source_ = ViewSource::reconstruction;
+    player_.close();
+  }
+  meshes_key_.clear();  // the meshes follow the new folder
+  return true;
+}
+
+namespace {
+
+// A mesh file that is not a numbered particle file (surfrec's own meshes never are): played as a mesh.
+bool opens_as_mesh(const fs::path& file) {
+  return is_mesh_file(file) && !io::parse_frame_name(io::display(file.filename()));
+}
+
+}  // namespace
+
+bool Application::open_path(const fs::path& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) return count_frames(path) > 0 ? open_folder(path) : open_meshes(path);
+  if (!fs::exists(path, ec)) {
+    post(Message::Level::error, io::display(path) + ": no such file or folder");
+    return false;
+  }
+  if (opens_as_mesh(path)) return open_meshes(path);
+  if (!open_folder(path.parent_path())) return false;
+  for (const auto& f : folder_.frames())
+    if (fs::equivalent(f.path, path, ec)) return select_frame(f.number);
+  post(Message::Level::warning, io::display(path.filename()) + " is not a frame of " + folder_.sequence().pattern);
+  return true;
+}
+
+bool Application::open_meshes(const fs::path& path) {
+  try {
+    std::error_code ec;
+    const std::string hash = config_.validation().ok ? config_.validation().hash : "";
+    MeshSequence seq = fs::is_directory(path, ec) ? find_mesh_sequence(path, hash) : single_mesh(path);
+    if (fs::is_directory(path, ec) && !hash.empty() && !seq.config_hash.empty() && seq.config_hash != hash)
+      post(Message::Level::warning, "no meshes of the current configuration (" + hash + ") in " + io::display(path) +
+                                        "; showing those of configuration " + seq.config_hash);
+    post(Message::Level::info, "playing " + seq.description);
+    folder_.close();
+    meshes_only_ = true;
+    source_ = ViewSource::meshes;
+    meshes_key_.clear();
+    player_.open(std::move(seq));
+    return true;
+  } catch (const std::exception& e) {
+    post(Message::Level::error, e.what());
+    return false;
+  }
+}
+
+void Application::show_computed_meshes(bool on) {
+  if (meshes_only_) return;  // nothing else to show
+  source_ = on ? ViewSource::meshes : ViewSource::reconstruction;
+  if (!on) player_.playback().pause();
+  meshes_key_.clear();
+}
+
+void Application::follow_configuration() {
+  if (!folder_.is_open()) return;
+  const Validation& v = config_.validation();
+  if (!v.ok) return;
+  const auto& frames = folder_.frames();
+  const std::string key = folder_.folder().string() + "|" + std::to_string(frames.size()) + "|" +
+                          std::to_string(frames.front().number) + "|" + std::to_string(frames.back().number) + "|" +
+                          v.hash + "|" + v.format;
+  if (key == meshes_key_) return;
+  meshes_key_ = key;
+  const auto selected = folder_.selected_index();
+  player_.open(meshes_of_frames(frames, v.hash, v.format));
+  if (selected) player_.seek(*selected);
+  synced_selection_ = player_.position();
+  std::size_t computed = 0;
+  for (const auto s : player_.cache().statuses()) computed += s != FrameStatus::not_computed;
+  post(Message::Level::info, "showing the meshes of configuration " + v.hash + ": " + std::to_string(computed) + " of " +
+                                 std::to_string(frames.size()) + " frames computed");
+}
+
+void Application::update_meshes() {
+  if (!meshes_only_) follow_configuration();
+  if (!player_.is_open()) return;
+  const BatchProgress progress = batch_.progress();
+  if (progress.finished != batch_finished_seen_) {  // the batch wrote meshes
+    batch_finished_seen_ = progress.finished;
+    player_.cache().rescan();
+  }
+  const bool linked = !meshes_only_ && folder_.is_open();
+  if (linked) {  // the frame picked in the simulation panel moves the play head
+    const auto selected = folder_.selected_index();
+    if (selected && *selected != synced_selection_ && *selected != player_.position()) player_.seek(*selected);
+  }
+  player_.update();
+  if (linked && folder_.selected_index() != player_.position()) folder_.select_index(player_.position());
+  synced_selection_ = player_.position();
+}
+
+bool Application::compute_shown_frame() {
+  const MeshFrame* frame = player_.frame();
+  if (!frame || frame->particles.empty() || meshes_only_) {
+    post(Message::Level::error, "this frame has no particle file here to reconstruct it from; open its simulation folder");
+    return false;
+  }
+  player_.playback().pause();
+  rerun();
+  return true;
+}
+
+bool Application::compute_missing_frames() {
+  const auto missing = player_.missing_frames();
+  if (missing.empty()) {
+    post(Message::Level::info, "every frame of the sequence has its mesh");
+    return false;
+  }
+  const Validation& v = config_.validation();
+  if (!v.ok) {
+    post(Message::Level::error, "invalid parameter: " + v.message);
+    return false;
+  }
+  std::string error;
+  if (!batch_.start({folder_.folder(), missing, config_.document(), batch_threads, false}, &error)) {
+    post(Message::Level::error, "batch: " + error);
+    return false;
+  }
+  post(Message::Level::info, "computing the " + std::to_string(missing.size()) + " missing frames on " +
+                                 std::to_string(batch_threads) + " threads");
   return true;
 }
 
@@ -59,7 +187,11 @@ bool Application::select_frame(long long number) {
   return true;
 }
 
-bool Application::step_frame(int delta) { return folder_.step(delta); }
+bool Application::step_frame(int delta) {
+  if (source_ != ViewSource::meshes) return folder_.step(delta);
+  player_.playback().step(delta);  // the simulation panel's selection follows in update()
+  return player_.is_open();
+}
 
 bool Application::load_config(const fs::path& path) {
   if (!config_.load(path)) {
@@ -111,7 +243,7 @@ void Application::rerun() {
 void Application::cancel() { job_.cancel(); }
 
 void Application::update() {
-  if (auto_rerun_) {
+  if (auto_rerun_ && source_ == ViewSource::reconstruction) {
     const auto frame = folder_.selected();
     if (frame && (frame->path != requested_input_ || config_.revision() != requested_revision_)) {
       const Validation& v = config_.validation();
@@ -129,7 +261,12 @@ void Application::update() {
     }
   }
   job_.update();
+  take_reconstruction_result();
+  take_batch_outcome();
+  if (source_ == ViewSource::meshes) update_meshes();
+}
 
+void Application::take_reconstruction_result() {
   if (auto result = job_.take_result()) {
     last_ = result;
     switch (result->status) {
@@ -142,6 +279,8 @@ void Application::update() {
                                        seconds_text(result->frame_result.seconds) + " -> " +
                                        io::display(result->mesh_path.filename()));
         for (const auto& w : result->warnings) post(Message::Level::warning, w);
+        if (player_.is_open() && result->config_hash == player_.sequence().config_hash)  // the sequence gains it
+          if (const auto index = player_.index_of_particles(result->input)) player_.cache().insert(*index, result->mesh);
         break;
       }
       case ReconstructionResult::Status::failed:
@@ -153,8 +292,11 @@ void Application::update() {
         break;
     }
   }
+}
 
+void Application::take_batch_outcome() {
   if (auto outcome = batch_.take_outcome()) {
+    if (player_.is_open()) player_.cache().rescan();
     if (!outcome->error.empty()) {
       post(Message::Level::error, outcome->error);
     } else {

@@ -16,8 +16,9 @@
 #include "core/batch_job.hpp"
 #include "core/config_model.hpp"
 #include "core/folder_model.hpp"
-#include "surfrec/components.hpp"
 #include "core/reconstruction_job.hpp"
+#include "core/sequence_player.hpp"
+#include "surfrec/components.hpp"
 
 namespace surfrec::viewer {
 
@@ -48,9 +49,15 @@ struct DisplayOptions {
   float range_min = 0.f, range_max = 1.f;
 };
 
+/// \brief What the 3D view shows.
+enum class ViewSource {
+  reconstruction,  ///< the frame reconstructed in the viewer (re-run on changes)
+  meshes,          ///< the meshes on disk, played as a sequence (see SequencePlayer)
+};
+
 /// \brief Construction options (tests inject a clock and a short debounce).
 struct ApplicationOptions {
-  Clock clock = std::chrono::steady_clock::now;
+  Clock clock = std::chrono::steady_clock::now;  ///< debounce and playback
   std::chrono::milliseconds debounce{300};
   bool auto_rerun = true;  ///< re-run when the frame or a parameter changes
 };
@@ -70,6 +77,27 @@ class Application {
 
   /// \brief Opens a simulation folder; errors become messages. Selects its first frame.
   bool open_folder(const std::filesystem::path& folder);
+  /// \brief Opens what `path` is: a simulation folder (open_folder), a folder of meshes or a mesh
+  /// file (open_meshes), or a particle file (its folder, at that frame). Errors become messages.
+  bool open_path(const std::filesystem::path& path);
+  /// \brief Plays the meshes of a folder (those of the configuration's hash where there are several,
+  /// see find_mesh_sequence) or one mesh file; no particle folder is open then.
+  bool open_meshes(const std::filesystem::path& path);
+  /// \brief What the 3D view shows.
+  ViewSource view_source() const { return source_; }
+  /// \brief With a simulation folder open, shows its computed meshes of the current configuration
+  /// (following the hash as parameters change) instead of reconstructing, or goes back.
+  void show_computed_meshes(bool on);
+  /// \brief True when the meshes were opened without their simulation folder (nothing to compute).
+  bool meshes_only() const { return meshes_only_; }
+  /// \brief The mesh sequence being played.
+  SequencePlayer& player() { return player_; }
+  /// \brief The mesh sequence being played.
+  const SequencePlayer& player() const { return player_; }
+  /// \brief Reconstructs the frame at the play head (a frame not computed yet); its mesh joins the sequence.
+  bool compute_shown_frame();
+  /// \brief Runs a batch over the frames of the sequence that have no mesh yet.
+  bool compute_missing_frames();
   /// \brief Selects a frame by number; errors become messages.
   bool select_frame(long long number);
   /// \brief Moves the frame selection by `delta`.
@@ -125,6 +153,10 @@ class Application {
 
  private:
   std::optional<ReconstructionRequest> make_request();
+  void update_meshes();
+  void follow_configuration();
+  void take_reconstruction_result();
+  void take_batch_outcome();
   FolderModel folder_;
   ConfigModel config_;
   ReconstructionJob job_;
@@ -141,6 +173,12 @@ class Application {
   std::optional<SlurmFiles> last_slurm_;
   std::deque<Message> messages_;
   std::uint64_t message_serial_ = 0;
+  SequencePlayer player_;
+  ViewSource source_ = ViewSource::reconstruction;
+  bool meshes_only_ = false;
+  std::string meshes_key_;            // folder, frames, hash and format the sequence was built for
+  std::size_t synced_selection_ = 0;  // the folder selection last matched to the play head
+  std::size_t batch_finished_seen_ = 0;
 };
 
 }  // namespace surfrec::viewer

@@ -78,6 +78,12 @@ bool FolderModel::open(const fs::path& folder, const std::string& pattern) {
   }
 }
 
+void FolderModel::close() {
+  sequence_ = {};
+  selected_.reset();
+  error_.clear();
+}
+
 bool FolderModel::refresh() {
   if (sequence_.folder.empty()) return false;
   const std::optional<io::FrameFile> before = selected();

@@ -44,6 +44,8 @@ class FolderModel {
   bool open(const std::filesystem::path& folder, const std::string& pattern = "");
   /// \brief Scans the opened folder again (new frames written by the simulator), keeping the selection if possible.
   bool refresh();
+  /// \brief Forgets the folder (nothing is open afterwards).
+  void close();
   /// \brief True once a folder with frames was opened.
   bool is_open() const { return !sequence_.frames.empty(); }
   /// \brief The opened folder (empty when none).

@@ -11,6 +11,10 @@ if(Python3_Interpreter_FOUND AND (XVFB_RUN OR DEFINED ENV{DISPLAY}))
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/screenshot_test.py $<TARGET_FILE:surfrec-viewer>
                    $<TARGET_FILE:surfrec> $<TARGET_FILE:viewer_png_check> ${CMAKE_CURRENT_BINARY_DIR}/tmp/screenshots)
   set_tests_properties(viewer_screenshot_test PROPERTIES TIMEOUT 900 ENVIRONMENT "XVFB_RUN=${XVFB_RUN};OMP_NUM_THREADS=2")
+  add_test(NAME viewer_playback_test
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/playback_test.py $<TARGET_FILE:surfrec-viewer>
+                   $<TARGET_FILE:surfrec> $<TARGET_FILE:viewer_png_check> ${CMAKE_CURRENT_BINARY_DIR}/tmp/playback)
+  set_tests_properties(viewer_playback_test PROPERTIES TIMEOUT 300 ENVIRONMENT "XVFB_RUN=${XVFB_RUN};OMP_NUM_THREADS=2")
   if(XDOTOOL)
     add_test(NAME viewer_xdotool_test
              COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/xdotool_test.py $<TARGET_FILE:surfrec-viewer>
