@@ -221,15 +221,52 @@ class CameraLog {
   std::string last_;
 };
 
-// How the screenshot mode's --play went.
+// How the screenshot mode's --play goes, pass by pass.
 struct PlayStats {
-  bool started = false;
-  std::chrono::steady_clock::time_point start;
-  int frames_drawn = 0;  // UI frames while playing
+  bool in_pass = false;
+  int passes_done = 0;
+  std::size_t first = 0;  // the frame every pass starts from
+  std::chrono::steady_clock::time_point pass_start;
+  std::chrono::steady_clock::time_point last_change;  // when the head last moved in the pass
+  std::size_t last_position = 0;
+  std::uint64_t played_before = 0, stalls_before = 0;
+  int ui_frames = 0;  // UI frames drawn in the pass
 };
 
+void start_pass(sv::SequencePlayer& player, PlayStats& play, std::chrono::steady_clock::time_point now) {
+  if (play.passes_done == 0) play.first = player.position();
+  else player.seek(play.first);
+  play.in_pass = true;
+  play.pass_start = play.last_change = now;
+  play.last_position = player.position();
+  play.played_before = player.playback().frames_played();
+  play.stalls_before = player.playback().stalls();
+  play.ui_frames = 0;
+  player.playback().play();
+}
+
+void report_pass(const sv::SequencePlayer& player, PlayStats& play) {
+  const sv::Playback& playback = player.playback();
+  // N frame changes at the rate r take N / r seconds: timed to the last change, not to the pause after it.
+  const double seconds = std::chrono::duration<double>(play.last_change - play.pass_start).count();
+  const auto frames = playback.frames_played() - play.played_before;
+  const auto counters = player.cache().counters();
+  ++play.passes_done;
+  play.in_pass = false;
+  std::printf("playback    %llu frames in %.2f s: %.1f frames/s (asked %.1f), %d UI frames, %llu waits for a mesh; "
+              "pass %d; cache %zu read (%.0f ms each), %zu evicted, %.0f MB held\n",
+              static_cast<unsigned long long>(frames), seconds, seconds > 0 ? static_cast<double>(frames) / seconds : 0.0,
+              playback.fps(), play.ui_frames, static_cast<unsigned long long>(playback.stalls() - play.stalls_before),
+              play.passes_done, counters.loads,
+              counters.loads + counters.failures ? 1000 * counters.read_seconds / double(counters.loads + counters.failures) : 0.0,
+              counters.evictions,
+              static_cast<double>(player.cache().bytes_cached()) / (1024.0 * 1024.0));
+  std::fflush(stdout);
+}
+
 // One UI frame of the screenshot mode in the meshes view: waits until the frame at the play head is
-// drawn (then plays to the end with --play) and writes the PNG. Returns the exit code once done, else -1.
+// drawn (then plays to the end with --play, --passes times) and writes the PNG. Returns the exit code
+// once done, else -1.
 int sequence_screenshot_step(const sv::ViewerOptions& o, sv::Application& app, sv::ViewerUi& ui, int fb_width,
                              int fb_height, int& ready_frames, PlayStats& play,
                              std::chrono::steady_clock::time_point start) {
@@ -252,15 +289,20 @@ int sequence_screenshot_step(const sv::ViewerOptions& o, sv::Application& app, s
                  name.c_str());
     return 3;
   }
-  const bool shown = state.status == sv::FrameStatus::ready && ui.shown_sequence_mesh == player.mesh() && !ui.uploading;
-  sv::Playback& playback = player.playback();
-  if (o.play && shown && !play.started) {
-    play.started = true;
-    play.start = now;
-    playback.play();
+  if (play.in_pass) {
+    if (player.position() != play.last_position) {
+      play.last_position = player.position();
+      play.last_change = now;
+    }
+    if (player.playback().playing()) {
+      ++play.ui_frames;
+      return -1;
+    }
+    report_pass(player, play);
   }
-  if (play.started && playback.playing()) {
-    ++play.frames_drawn;
+  const bool shown = state.status == sv::FrameStatus::ready && ui.shown_sequence_mesh == player.mesh() && !ui.uploading;
+  if (o.play && shown && play.passes_done < o.passes) {
+    start_pass(player, play, now);
     return -1;
   }
   ready_frames = shown ? ready_frames + 1 : 0;
@@ -269,16 +311,6 @@ int sequence_screenshot_step(const sv::ViewerOptions& o, sv::Application& app, s
     sv::write_framebuffer_png(o.screenshot, fb_width, fb_height);
     std::printf("screenshot  %s (%dx%d), %s, %zu triangles\n", o.screenshot.c_str(), fb_width, fb_height, name.c_str(),
                 player.mesh()->triangle_count());
-    if (play.started) {
-      const double seconds = std::chrono::duration<double>(now - play.start).count();
-      const auto counters = player.cache().counters();
-      std::printf("playback    %llu frames in %.2f s (%d UI frames): %.1f frames/s (asked %.1f), %llu waits for a "
-                  "mesh, %zu read, %zu evicted, %.0f MB cached\n",
-                  static_cast<unsigned long long>(playback.frames_played()), seconds, play.frames_drawn,
-                  seconds > 0 ? static_cast<double>(playback.frames_played()) / seconds : 0.0, playback.fps(),
-                  static_cast<unsigned long long>(playback.stalls()), counters.loads, counters.evictions,
-                  static_cast<double>(player.cache().bytes_cached()) / (1024.0 * 1024.0));
-    }
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "surfrec-viewer: error: %s\n", e.what());

@@ -478,7 +478,10 @@ void draw_cache(ViewerUi& ui) {
   const auto ready = static_cast<std::size_t>(std::count(statuses.begin(), statuses.end(), FrameStatus::ready));
   ImGui::Text("in memory   %zu frames, %s of %s", ready, megabytes(cache.bytes_cached()).c_str(),
               megabytes(cache.byte_limit()).c_str());
-  ImGui::TextDisabled("%zu read, %zu evicted, %zu failed", counters.loads, counters.evictions, counters.failures);
+  const std::size_t reads = counters.loads + counters.failures;
+  ImGui::TextDisabled("%zu read (%.0f ms each), %zu evicted, %zu failed", counters.loads,
+                      reads ? 1000 * counters.read_seconds / static_cast<double>(reads) : 0.0, counters.evictions,
+                      counters.failures);
   ImGui::SetNextItemWidth(120);
   if (ImGui::InputFloat("memory MB", &ui.cache_mb, 0.f, 0.f, "%.0f", ImGuiInputTextFlags_EnterReturnsTrue)) {
     ui.cache_mb = std::max(1.f, ui.cache_mb);

@@ -32,6 +32,8 @@ std::optional<int> parse_viewer_options(int argc, char** argv, ViewerOptions& o)
   app.add_flag("--play", o.play,
                "with --screenshot: play the mesh sequence from --frame to the last frame once, print the playback "
                "rate, and write the last frame");
+  app.add_option("--passes", o.passes, "with --play: play the sequence this many times, each from --frame (default 1)")
+      ->check(CLI::Range(1, 1000));
   app.add_option("--fps", o.fps, "playback frame rate (default 24)")->check(CLI::Range(0.1, 1000.0));
   app.add_flag("!--no-loop", o.loop, "stop at the last frame instead of wrapping around");
   app.add_option("--cache-mb", o.cache_mb, "memory for the meshes of a sequence in MB (default 2048)")

@@ -21,6 +21,7 @@ struct ViewerOptions {
   double timeout_seconds = 600;      // screenshot mode gives up after this
   bool meshes = false;               // show the folder's computed meshes instead of reconstructing
   bool play = false;                 // screenshot mode: play from the frame to the end, then write the last
+  int passes = 1;                    // times --play plays the sequence
   double fps = 24;                   // playback frame rate
   bool loop = true;                  // playback wraps around (interactive)
   double cache_mb = 2048;            // memory for the meshes of a sequence

@@ -324,6 +324,7 @@ void SequenceCache::worker() {
     lock.unlock();
 
     const FileStamp stamp = stamp_of(path);
+    const auto read_start = std::chrono::steady_clock::now();
     std::shared_ptr<const TriangleMesh> mesh;
     std::string error;
     try {
@@ -335,7 +336,9 @@ void SequenceCache::worker() {
       error = path.string() + ": unknown error while reading the mesh";
     }
 
+    const double read_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - read_start).count();
     lock.lock();
+    counters_.read_seconds += read_seconds;
     loading_.reset();
     loading_cancelled_.reset();
     if (generation != generation_ || stopping_ || slots_[index].status != FrameStatus::loading) {

@@ -122,6 +122,7 @@ class SequenceCache {
     std::size_t failures = 0;   ///< reads that failed
     std::size_t evictions = 0;  ///< meshes dropped for the byte limit
     std::size_t discarded = 0;  ///< loads finished after their sequence was replaced, thrown away
+    double read_seconds = 0;    ///< wall time spent in the loader, all reads
   };
   /// \brief The counters.
   Counters counters() const;
