@@ -318,6 +318,15 @@ int sequence_screenshot_step(const sv::ViewerOptions& o, sv::Application& app, s
   }
 }
 
+// The GL_RENDERER string of the current context (e.g. "llvmpipe (LLVM 15.0.6, 256 bits)" for software GL).
+std::string gl_renderer_name() {
+  using GetString = const unsigned char* (*)(unsigned int);
+  constexpr unsigned int gl_renderer = 0x1F01;
+  const auto get_string = reinterpret_cast<GetString>(glfwGetProcAddress("glGetString"));
+  const unsigned char* name = get_string ? get_string(gl_renderer) : nullptr;
+  return name ? reinterpret_cast<const char*>(name) : "unknown";
+}
+
 fs::path default_surfrec_binary() {
   const fs::path self = surfrec::platform::executable_path();
   std::error_code ec;
@@ -431,6 +440,7 @@ int run(const sv::ViewerOptions& o) {
   }
   glfwMakeContextCurrent(window);
   glfwSwapInterval(screenshot_mode ? 0 : 1);
+  if (o.play) std::printf("renderer    %s\n", gl_renderer_name().c_str());  // the rates depend on it
 
   Input input;
   input.ui = &ui;
