@@ -196,7 +196,10 @@ void draw_simulation(ViewerUi& ui) {
     const std::string slider_text = selected ? "frame " + std::to_string(selected->number) : "-";
     if (ImGui::SliderInt("##frameslider", &index, 0, std::max(0, last), slider_text.c_str()))
       folder.select_index(static_cast<std::size_t>(std::clamp(index, 0, std::max(0, last))));
-    if (ImGui::Button("Rescan folder")) folder.refresh();
+    if (ImGui::Button("Rescan folder")) {  // new frames, and meshes written by other programs
+      folder.refresh();
+      app.player().cache().rescan();
+    }
   }
 
   ImGui::Separator();
@@ -604,6 +607,19 @@ void draw_view(ViewerUi& ui) {
 }
 
 void draw_metrics(ViewerUi& ui) {
+  if (ui.app.view_source() == ViewSource::meshes) {  // the mesh on screen is the sequence's, read from disk
+    const auto mesh = ui.app.player().mesh();
+    const MeshFrame* frame = ui.app.player().frame();
+    if (!mesh || !frame) {
+      ImGui::TextDisabled("no mesh shown");
+      return;
+    }
+    ImGui::Text("frame       %lld", frame->number);
+    ImGui::Text("vertices    %zu", mesh->vertex_count());
+    ImGui::Text("triangles   %zu", mesh->triangle_count());
+    ImGui::TextWrapped("mesh %s", io::display(frame->mesh.filename()).c_str());
+    return;
+  }
   const auto r = ui.app.current();
   if (!r) {
     ImGui::TextDisabled("no reconstruction yet");
