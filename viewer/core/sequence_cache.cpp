@@ -5,6 +5,7 @@
 #include <system_error>
 
 #include "surfrec/core/error.hpp"
+#include "surfrec/io/file_util.hpp"
 #include "surfrec/io/mesh_io.hpp"
 
 namespace surfrec::viewer {
@@ -329,11 +330,11 @@ void SequenceCache::worker() {
     std::string error;
     try {
       mesh = options_.loader(path, *cancelled);
-      if (!mesh) error = path.string() + ": the mesh could not be read";
+      if (!mesh) error = io::display(path) + ": the mesh could not be read";
     } catch (const std::exception& e) {
       error = e.what();
     } catch (...) {
-      error = path.string() + ": unknown error while reading the mesh";
+      error = io::display(path) + ": unknown error while reading the mesh";
     }
 
     const double read_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - read_start).count();
