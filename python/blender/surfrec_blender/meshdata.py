@@ -1,0 +1,89 @@
+"""Putting a surfrec mesh into a Blender mesh: vertices, triangles and quads, smooth shading, and
+every per-vertex attribute (velocity as a FLOAT_VECTOR point attribute) through foreach_set."""
+import bpy
+import numpy as np
+
+DEFAULT_OBJECT_NAME = "surfrec surface"
+_KINDS = {3: ("FLOAT_VECTOR", "vector")}
+
+
+def surface_object(scene, settings):
+    """The scene's surface object (settings.object), created as an empty mesh when unset."""
+    obj = settings.object
+    if obj is not None and obj.type == "MESH":
+        return obj
+    mesh = bpy.data.meshes.new(DEFAULT_OBJECT_NAME)
+    obj = bpy.data.objects.new(DEFAULT_OBJECT_NAME, mesh)
+    scene.collection.objects.link(obj)
+    settings.object = obj
+    return obj
+
+
+def _faces(mesh):
+    triangles = np.asarray(mesh.triangles, dtype=np.int32).reshape(-1, 3)
+    quads = np.asarray(mesh.quads, dtype=np.int32).reshape(-1, 4)
+    loops = np.concatenate([triangles.ravel(), quads.ravel()])
+    totals = np.concatenate([np.full(len(triangles), 3, np.int32), np.full(len(quads), 4, np.int32)])
+    starts = np.zeros(len(totals), np.int32)
+    if len(totals) > 1:
+        np.cumsum(totals[:-1], out=starts[1:])
+    return loops, starts, totals
+
+
+def _attribute_kind(array):
+    """(Blender type, foreach field) of a per-vertex array, or None if Blender has no such type."""
+    if array.ndim == 2 and array.shape[1] == 3 and array.dtype.kind == "f":
+        return "FLOAT_VECTOR", "vector"
+    if array.ndim == 1 and array.dtype.kind == "f":
+        return "FLOAT", "value"
+    if array.ndim == 1 and array.dtype.kind in "iu":
+        return "INT", "value"
+    return None
+
+
+def _add_attributes(data, mesh):
+    """Adds mesh.attributes as POINT attributes; returns the names added."""
+    added = []
+    vertex_count = len(data.vertices)
+    for name, array in mesh.attributes.items():
+        array = np.asarray(array)
+        kind = _attribute_kind(array)
+        if kind is None or len(array) != vertex_count:
+            continue
+        old = data.attributes.get(name)
+        if old is not None:
+            try:
+                data.attributes.remove(old)
+            except RuntimeError:  # a built-in attribute of the same name: keep Blender's
+                continue
+        attribute = data.attributes.new(name, kind[0], "POINT")
+        dtype = np.int32 if kind[0] == "INT" else np.float32
+        attribute.data.foreach_set(kind[1], np.ascontiguousarray(array, dtype=dtype).ravel())
+        added.append(name)
+    return added
+
+
+def apply(obj, mesh, smooth=True, custom_normals=False):
+    """Replaces the geometry of obj's mesh data with `mesh` (a surfrec.Mesh); the mesh datablock,
+    its materials and the object's modifiers stay. Returns the attribute names added."""
+    data = obj.data
+    data.clear_geometry()
+    vertices = np.ascontiguousarray(mesh.vertices, dtype=np.float32)
+    loops, starts, totals = _faces(mesh)
+    data.vertices.add(len(vertices))
+    data.vertices.foreach_set("co", vertices.ravel())
+    data.loops.add(len(loops))
+    data.loops.foreach_set("vertex_index", loops)
+    data.polygons.add(len(totals))
+    data.polygons.foreach_set("loop_start", starts)
+    data.polygons.foreach_set("loop_total", totals)
+    if smooth and len(totals):
+        data.polygons.foreach_set("use_smooth", np.ones(len(totals), dtype=bool))
+    data.update(calc_edges=True)
+    added = _add_attributes(data, mesh)
+    normals = np.asarray(mesh.normals)
+    if custom_normals and len(normals) == len(vertices) and len(vertices):
+        data.use_auto_smooth = True
+        data.normals_split_custom_set_from_vertices(np.ascontiguousarray(normals, dtype=np.float32).reshape(-1, 3))
+    data.update()
+    return added
