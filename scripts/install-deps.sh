@@ -6,6 +6,7 @@
 #   scripts/install-deps.sh --bench    also what the peer benchmarks need (OpenVDB, TBB, ParaView), Xvfb for figures
 #   scripts/install-deps.sh --windows  also the MinGW-w64 cross compiler, MinGW zlib and Wine (scripts/windows/cross-test.sh)
 #   scripts/install-deps.sh --reliability  also clang with libFuzzer and the sanitizer runtimes
+#   scripts/install-deps.sh --blender  also Blender (the add-on's tests, docs/blender.md)
 set -euo pipefail
 
 packages=(
@@ -22,6 +23,7 @@ for arg in "$@"; do
     --bench)   packages+=(libopenvdb-dev libtbb-dev time) ;;
     --windows) packages+=(g++-mingw-w64-x86-64-posix libz-mingw-w64-dev wine wine64) ;;
     --reliability) packages+=(clang llvm libclang-rt-14-dev libomp-14-dev) ;;
+    --blender) packages+=(blender) ;;
     *) echo "install-deps: unknown option $arg" >&2; exit 2 ;;
   esac
 done

@@ -71,3 +71,16 @@ if(TARGET surfrec_python)
   set_tests_properties(python_test PROPERTIES ENVIRONMENT
     "PYTHONPATH=${PROJECT_BINARY_DIR}/python;SURFREC_CLI=$<TARGET_FILE:surfrec>;OMP_NUM_THREADS=2")
 endif()
+
+# The Blender add-on in real, headless Blender (Debian's blender runs the system Python the module is
+# built for): installs it into an empty profile, re-meshes on frame_set, bakes, reopens surfrec's .obj.
+find_program(BLENDER_EXECUTABLE blender)
+if(TARGET surfrec_python AND BLENDER_EXECUTABLE)
+  add_test(NAME blender_addon_test
+           COMMAND ${BLENDER_EXECUTABLE} -b --factory-startup --python-exit-code 1
+                   --python ${CMAKE_CURRENT_SOURCE_DIR}/blender/test_addon.py --
+                   --cli $<TARGET_FILE:surfrec> --addon ${PROJECT_SOURCE_DIR}/python/blender/surfrec_blender
+                   --workdir ${CMAKE_CURRENT_BINARY_DIR}/tmp/blender_addon)
+  set_tests_properties(blender_addon_test PROPERTIES TIMEOUT 300 ENVIRONMENT
+    "SURFREC_PYTHONPATH=${PROJECT_BINARY_DIR}/python;OMP_NUM_THREADS=2")
+endif()
