@@ -83,4 +83,15 @@ if(TARGET surfrec_python AND BLENDER_EXECUTABLE)
                    --workdir ${CMAKE_CURRENT_BINARY_DIR}/tmp/blender_addon)
   set_tests_properties(blender_addon_test PROPERTIES TIMEOUT 300 ENVIRONMENT
     "SURFREC_PYTHONPATH=${PROJECT_BINARY_DIR}/python;OMP_NUM_THREADS=2")
+  # The interactive path (worker thread, modal monitor, Esc) needs a window: under Xvfb.
+  find_program(XVFB_RUN xvfb-run)
+  if(XVFB_RUN)
+    add_test(NAME blender_addon_ui_test
+             COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x800x24" ${BLENDER_EXECUTABLE} --factory-startup
+                     --enable-event-simulate --python-exit-code 1
+                     --python ${CMAKE_CURRENT_SOURCE_DIR}/blender/test_addon_ui.py --
+                     --cli $<TARGET_FILE:surfrec> --workdir ${CMAKE_CURRENT_BINARY_DIR}/tmp/blender_addon_ui)
+    set_tests_properties(blender_addon_ui_test PROPERTIES TIMEOUT 300 ENVIRONMENT
+      "SURFREC_PYTHONPATH=${PROJECT_BINARY_DIR}/python;OMP_NUM_THREADS=2")
+  endif()
 endif()

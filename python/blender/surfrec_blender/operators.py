@@ -41,6 +41,15 @@ def _fail(op, settings, error):
     return {"CANCELLED"}
 
 
+def redraw_sidebars(context):
+    """Redraws the 3D views' sidebars (where the panel is), not the views themselves."""
+    for area in context.screen.areas if context.screen else []:
+        if area.type == "VIEW_3D":
+            for region in area.regions:
+                if region.type == "UI":
+                    region.tag_redraw()
+
+
 def _status(context, text):
     workspace = getattr(context, "workspace", None)
     if workspace is not None:
@@ -95,8 +104,7 @@ class SURFREC_OT_monitor(bpy.types.Operator):
         jobs.monitor_running = False
         context.window_manager.event_timer_remove(self._timer)
         _status(context, None)
-        for area in context.screen.areas if context.screen else []:
-            area.tag_redraw()
+        redraw_sidebars(context)
 
     def modal(self, context, event):
         job = jobs.current()
@@ -123,9 +131,7 @@ class SURFREC_OT_monitor(bpy.types.Operator):
         if scene is not None:
             scene.surfrec.status = text
             scene.surfrec.progress = max(job.fraction, 0.0)
-        for area in context.screen.areas if context.screen else []:
-            if area.type in ("VIEW_3D", "PROPERTIES"):
-                area.tag_redraw()
+        redraw_sidebars(context)
         return {"PASS_THROUGH"}
 
 
@@ -320,8 +326,7 @@ class SURFREC_OT_bake(bpy.types.Operator):
         settings.status, settings.progress = text, fraction
         context.window_manager.progress_update(fraction)
         _status(context, text)
-        for area in context.screen.areas if context.screen else []:
-            area.tag_redraw()
+        redraw_sidebars(context)
         return {"PASS_THROUGH"}
 
 

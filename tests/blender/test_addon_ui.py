@@ -1,0 +1,152 @@
+"""The add-on's interactive path in a Blender window (under Xvfb):
+
+    xvfb-run -a blender --factory-startup --enable-event-simulate --python-exit-code 1 \
+        --python tests/blender/test_addon_ui.py -- --cli build/cli/surfrec [--workdir DIR]
+
+with the surfrec module on $SURFREC_PYTHONPATH (ctest: blender_addon_ui_test). In the UI a frame
+change must not wait for the reconstruction: frame_set returns with the job running on the worker
+thread, the modal monitor shows the stage in the status bar and puts the mesh in place when the job
+is done; a newer frame change supersedes a running one; Esc (a simulated key press) and the
+cancel operator stop a reconstruction. Exits 1 on any failure.
+"""
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import addon_utils
+import bpy
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+failures = []
+TIMEOUT = 60.0
+
+
+def check(condition, what):
+    print(("ok    " if condition else "FAIL  ") + what, flush=True)
+    if not condition:
+        failures.append(what)
+    return condition
+
+
+def parse_args():
+    argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
+    parser = argparse.ArgumentParser(prog="test_addon_ui.py")
+    parser.add_argument("--cli", required=True)
+    parser.add_argument("--workdir", default="")
+    return parser.parse_args(argv)
+
+
+def finish():
+    if failures:
+        print("%d check(s) failed: %s" % (len(failures), "; ".join(failures)), flush=True)
+    else:
+        print("all Blender UI checks passed", flush=True)
+    os._exit(1 if failures else 0)
+
+
+def in_window(function):
+    window = bpy.context.window_manager.windows[0]
+    with bpy.context.temp_override(window=window, screen=window.screen):
+        return function()
+
+
+def steps(args):
+    """A generator of test steps; each yield hands control back to Blender's event loop."""
+    addon = sys.modules["surfrec_blender"]
+    jobs = addon.jobs
+    scene = bpy.context.scene
+    settings = scene.surfrec
+    window = bpy.context.window_manager.windows[0]
+
+    def idle():
+        return jobs.current() is None and not jobs.monitor_running
+
+    def wait_idle():
+        start = time.monotonic()
+        while not idle() and time.monotonic() - start < TIMEOUT:
+            yield
+        check(idle(), "the job ends within %.0f s" % TIMEOUT)
+
+    start = time.perf_counter()
+    in_window(lambda: scene.frame_set(2))
+    returned = time.perf_counter() - start
+    check(jobs.current() is not None and not settings.message.startswith("frame 2"),
+          "frame_set returns while frame 2 is still being made (%.3f s)" % returned)
+    yield from wait_idle()
+    check(settings.message.startswith("frame 2:") and "cached" not in settings.message and settings.object is not None
+          and len(settings.object.data.vertices) > 0, "the monitor puts frame 2 in place (%s)" % settings.message)
+
+    in_window(lambda: scene.frame_set(1))
+    in_window(lambda: scene.frame_set(3))
+    yield from wait_idle()
+    check(settings.message.startswith("frame 3:"), "a newer frame change supersedes the running one (%s)" % settings.message)
+
+    settings.params.p_cube_size = 0.08  # a slow frame (several seconds), to cancel while it runs
+    in_window(lambda: scene.frame_set(1))
+    begin = time.monotonic()
+    while jobs.current() is not None and not settings.status.startswith("surfrec frame 1") \
+            and time.monotonic() - begin < TIMEOUT:
+        yield
+    check(settings.status.startswith("surfrec frame 1:") and "Esc cancels" in settings.status,
+          "the status shows the running stage (%s)" % settings.status)
+    window.event_simulate(type="ESC", value="PRESS")
+    window.event_simulate(type="ESC", value="RELEASE")
+    yield from wait_idle()
+    check(settings.message == "frame 1: cancelled", "Esc cancels the running reconstruction (%s)" % settings.message)
+    check(settings.status == "", "the status is cleared")
+
+    in_window(lambda: scene.frame_set(2))
+    while jobs.current() is not None and not jobs.monitor_running:
+        yield
+    in_window(lambda: bpy.ops.surfrec.cancel())
+    yield from wait_idle()
+    check(settings.message == "frame 2: cancelled", "the cancel operator stops it too (%s)" % settings.message)
+
+    settings.params.p_cube_size = 1.0
+    in_window(lambda: scene.frame_set(1))
+    yield from wait_idle()
+    hits = addon.cache.hits
+    in_window(lambda: scene.frame_set(3))
+    check(addon.cache.hits == hits + 1 and "cached" in settings.message and jobs.current() is None,
+          "a cached frame is shown at once, without a job")
+
+
+def main():
+    args = parse_args()
+    workdir = args.workdir or tempfile.mkdtemp(prefix="surfrec_blender_ui_")
+    os.makedirs(workdir, exist_ok=True)
+    folder = os.path.join(workdir, "sim")
+    subprocess.run([args.cli, "generate", "--output-dir", folder, "--frames", "3"], check=True,
+                   stdout=subprocess.DEVNULL)
+    sys.path.insert(0, os.path.join(ROOT, "python", "blender"))
+    addon_utils.enable("surfrec_blender", default_set=True)
+    settings = bpy.context.scene.surfrec
+    if not check(sys.modules["surfrec_blender"].loader.module() is not None, "the surfrec module imports"):
+        finish()
+    settings.params.p_particle_radius = 0.025
+    settings.folder = folder
+    runner = steps(args)
+    deadline = time.monotonic() + 4 * TIMEOUT
+
+    def tick():
+        try:
+            next(runner)
+        except StopIteration:
+            finish()
+        except Exception:
+            import traceback
+            traceback.print_exc()
+            failures.append("exception")
+            finish()
+        if time.monotonic() > deadline:
+            failures.append("timeout")
+            finish()
+        return 0.05
+
+    bpy.app.timers.register(tick, first_interval=1.0)
+
+
+main()
