@@ -7,7 +7,8 @@ with the surfrec module on $SURFREC_PYTHONPATH (ctest: blender_addon_ui_test). I
 change must not wait for the reconstruction: frame_set returns with the job running on the worker
 thread, the modal monitor shows the stage in the status bar and puts the mesh in place when the job
 is done; a newer frame change supersedes a running one; Esc (a simulated key press) and the
-cancel operator stop a reconstruction. Exits 1 on any failure.
+cancel operator stop a reconstruction; the panels draw in Properties > Scene without errors.
+Exits 1 on any failure.
 """
 import argparse
 import os
@@ -112,6 +113,26 @@ def steps(args):
     in_window(lambda: scene.frame_set(3))
     check(addon.cache.hits == hits + 1 and "cached" in settings.message and jobs.current() is None,
           "a cached frame is shown at once, without a job")
+    yield from panels_draw(addon, settings)
+
+
+def panels_draw(addon, settings):
+    """Shows Properties > Scene, where the surfrec panels are; an exception in a draw() reaches
+    sys.excepthook, and a drawn panel sets its `is_open` state in the region."""
+    errors = []
+    previous_hook = sys.excepthook
+    sys.excepthook = lambda kind, value, trace: errors.append("%s: %s" % (kind.__name__, value))
+    settings.params.postprocess.add().type = "decimate"
+    settings.message = "a message long enough to be wrapped over more than one line of the panel, naming /a/path/file.json"
+    screen = bpy.context.window_manager.windows[0].screen
+    for area in screen.areas:
+        if area.type == "PROPERTIES":
+            area.spaces[0].context = "SCENE"
+            area.tag_redraw()
+    for _ in range(40):
+        yield
+    sys.excepthook = previous_hook
+    check(not errors, "the panels draw in Properties > Scene without errors (%s)" % "; ".join(errors))
 
 
 def main():

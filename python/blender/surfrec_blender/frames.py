@@ -6,6 +6,7 @@ particle files is taken (what `surfrec frames` detects for one sequence).
 """
 import os
 import re
+import time
 
 PARTICLE_EXTENSIONS = (".bgeo", ".vtk", ".vtu", ".vtp", ".ply", ".xyz")
 _NUMBERED = re.compile(r"^(.*?)(\d+)(\.[^.]+)$")
@@ -53,3 +54,21 @@ def path_of(folder, pattern, number):
     if number not in frames:
         raise FileNotFoundError("frame %d is not in %s (%s)" % (number, folder, describe(frames)))
     return frames[number]
+
+
+_summaries = {}
+
+
+def summary(folder, pattern, max_age=2.0):
+    """The panel's line about the folder ("20 frames, 1-20" or the error), listed again at most
+    every `max_age` seconds (the panel is drawn often; a running simulation adds frames)."""
+    now = time.monotonic()
+    cached = _summaries.get((folder, pattern))
+    if cached and now - cached[0] < max_age:
+        return cached[1]
+    try:
+        text = describe(detect(folder, pattern))
+    except Exception as error:
+        text = str(error)
+    _summaries[(folder, pattern)] = (now, text)
+    return text

@@ -1,5 +1,6 @@
-"""The surfrec panels in the 3D view's sidebar (N, tab "surfrec"), drawn from the registry: every
-parameter of the chosen kernel, neighbour search, level set, extractor and post steps."""
+"""The surfrec panels, drawn from the registry (every parameter of the chosen kernel, neighbour
+search, level set, extractor and post steps), in two places: the 3D view's sidebar (N, tab
+"surfrec") and Properties > Scene."""
 import bpy
 
 from . import cache, frames, loader, properties, schema
@@ -36,13 +37,7 @@ def draw_params(layout, group, params):
             layout.prop(group, name)
 
 
-class SURFREC_PT_base:
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "surfrec"
-
-
-class SURFREC_PT_main(SURFREC_PT_base, bpy.types.Panel):
+class MainPanel:
     bl_label = "surfrec"
 
     def draw(self, context):
@@ -56,12 +51,7 @@ class SURFREC_PT_main(SURFREC_PT_base, bpy.types.Panel):
         layout.prop(settings, "folder")
         layout.prop(settings, "pattern")
         if settings.folder:
-            if not settings.frames_info:
-                try:
-                    settings.frames_info = frames.describe(frames.detect(bpy.path.abspath(settings.folder), settings.pattern))
-                except Exception as error:
-                    settings.frames_info = str(error)
-            layout.label(text=settings.frames_info)
+            layout.label(text=frames.summary(bpy.path.abspath(settings.folder), settings.pattern))
         layout.prop(settings, "frame_offset")
         layout.prop(settings, "object")
         row = layout.row()
@@ -75,9 +65,8 @@ class SURFREC_PT_main(SURFREC_PT_base, bpy.types.Panel):
         _message(layout, settings)
 
 
-class SURFREC_PT_config(SURFREC_PT_base, bpy.types.Panel):
+class ConfigPanel:
     bl_label = "Configuration"
-    bl_parent_id = "SURFREC_PT_main"
 
     @classmethod
     def poll(cls, context):
@@ -108,9 +97,8 @@ class SURFREC_PT_config(SURFREC_PT_base, bpy.types.Panel):
         row.prop(params, "output_binary")
 
 
-class SURFREC_PT_post(SURFREC_PT_base, bpy.types.Panel):
+class PostPanel:
     bl_label = "Post-processing"
-    bl_parent_id = "SURFREC_PT_main"
 
     @classmethod
     def poll(cls, context):
@@ -141,9 +129,8 @@ class SURFREC_PT_post(SURFREC_PT_base, bpy.types.Panel):
         row.prop(settings, "custom_normals")
 
 
-class SURFREC_PT_sequence(SURFREC_PT_base, bpy.types.Panel):
+class SequencePanel:
     bl_label = "Sequence and cluster"
-    bl_parent_id = "SURFREC_PT_main"
     bl_options = {"DEFAULT_CLOSED"}
 
     @classmethod
@@ -173,4 +160,24 @@ class SURFREC_PT_sequence(SURFREC_PT_base, bpy.types.Panel):
         box.operator("surfrec.write_slurm", icon="NETWORK_DRIVE")
 
 
-classes = (SURFREC_PT_main, SURFREC_PT_config, SURFREC_PT_post, SURFREC_PT_sequence)
+# (prefix, space, region, extra class attributes) of each place the panels are shown.
+PLACES = (
+    ("SURFREC_PT_view3d", {"bl_space_type": "VIEW_3D", "bl_region_type": "UI", "bl_category": "surfrec"}),
+    ("SURFREC_PT_scene", {"bl_space_type": "PROPERTIES", "bl_region_type": "WINDOW", "bl_context": "scene"}),
+)
+
+
+def _panel_classes():
+    out = []
+    for prefix, where in PLACES:
+        main_id = prefix + "_main"
+        for suffix, body in (("main", MainPanel), ("config", ConfigPanel), ("post", PostPanel),
+                             ("sequence", SequencePanel)):
+            attributes = dict(where, bl_idname=prefix + "_" + suffix)
+            if suffix != "main":
+                attributes["bl_parent_id"] = main_id
+            out.append(type(prefix + "_" + suffix, (body, bpy.types.Panel), attributes))
+    return tuple(out)
+
+
+classes = _panel_classes()

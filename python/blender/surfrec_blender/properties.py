@@ -50,10 +50,6 @@ def _config_changed(settings, context):
     operators.load_config(settings)
 
 
-def _folder_changed(settings, context):
-    settings.frames_info = ""
-
-
 def _object_poll(settings, obj):
     return obj.type == "MESH"
 
@@ -65,9 +61,9 @@ SOURCES = [("LIVE", "Reconstruct", "re-mesh the particles of the current frame")
 def settings_class(params_class):
     """scene.surfrec's class, pointing to the registry-built params group."""
     annotations = {
-        "folder": bpy.props.StringProperty(name="Simulation folder", subtype="DIR_PATH", update=_folder_changed,
+        "folder": bpy.props.StringProperty(name="Simulation folder", subtype="DIR_PATH",
                                            description="folder of the particle frames (SPlisHSPlasH, Houdini, ...)"),
-        "pattern": bpy.props.StringProperty(name="Pattern", update=_folder_changed,
+        "pattern": bpy.props.StringProperty(name="Pattern",
                                             description="frame file pattern with {} for the number (empty: detected)"),
         "config": bpy.props.StringProperty(name="Configuration", subtype="FILE_PATH", update=_config_changed,
                                            description="surfrec JSON configuration, the same file the CLI and the viewer use; "
@@ -105,7 +101,6 @@ def settings_class(params_class):
         "message_is_error": bpy.props.BoolProperty(),
         "status": bpy.props.StringProperty(description="the running job's stage"),
         "progress": bpy.props.FloatProperty(min=0.0, max=1.0, subtype="FACTOR"),
-        "frames_info": bpy.props.StringProperty(),
         "last_hash": bpy.props.StringProperty(description="configuration hash of the mesh shown"),
     }
     return type("SURFREC_PG_settings", (bpy.types.PropertyGroup,), {"__annotations__": annotations})
