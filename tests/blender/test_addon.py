@@ -201,7 +201,7 @@ def test_bake(settings, scene, workdir):
     import surfrec
     bake_dir = os.path.join(workdir, "bake")
     settings.bake_dir = bake_dir
-    scene.frame_start, scene.frame_end = 1, 3
+    scene.frame_start, scene.frame_end = 1, 250  # clipped to the folder's frames 1-3
     check(bpy.ops.surfrec.bake() == {"FINISHED"}, "Bake sequence finishes (%s)" % settings.message)
     config = surfrec.Config(sys.modules["surfrec_blender"].properties.current_config(settings))
     meshes = [config.mesh_path(os.path.join(settings.folder, "splash_%d.bgeo" % n), bake_dir) for n in (1, 2, 3)]

@@ -45,10 +45,18 @@ def frozen_config(settings):
 
 
 def frame_range(scene):
+    """The scene's frame range in simulation frames, clipped to the frames the folder has
+    (None: every frame)."""
     settings = scene.surfrec
     if not settings.bake_scene_range:
         return None
-    return "%d:%d" % (scene.frame_start + settings.frame_offset, scene.frame_end + settings.frame_offset)
+    present = frames.detect(bpy.path.abspath(settings.folder), settings.pattern)
+    first = max(scene.frame_start + settings.frame_offset, min(present))
+    last = min(scene.frame_end + settings.frame_offset, max(present))
+    if first > last:
+        raise ValueError("the scene's frames %d-%d (offset %d) hold no simulation frame (%s)" % (
+            scene.frame_start, scene.frame_end, settings.frame_offset, frames.describe(present)))
+    return "%d:%d" % (first, last)
 
 
 def _frames_args(scene):
