@@ -7,7 +7,8 @@ same frame with the same configuration.
         [--threads 2] [--repeat 5]
 
 For each of two configurations (the file as it is, and the file with the `transfer_attributes`
-step the add-on adds for the `velocity` attribute) it times, median of --repeat runs:
+step the add-on adds for the `velocity` attribute) it times, alternating the two (so that other
+load on the machine hits both alike), median of --repeat runs:
 - `surfrec frame CONFIG --input FRAME --output OUT.vtk --threads T`, the whole process (start,
   read, reconstruct, write);
 - in one Blender session, with the add-on's cache cleared before each run,
@@ -15,6 +16,9 @@ step the add-on adds for the `velocity` attribute) it times, median of --repeat 
   read the particles, reconstruct, replace the surface object's mesh data), and inside it the
   part that fills the Blender mesh.
 The add-on's configuration is saved and given to `surfrec frame`, so both make the same mesh.
+Blender runs twice per configuration: as it starts, and with the glibc malloc tunables that
+`surfrec frame` restarts itself with on Linux (transparent huge pages, 64 MB top pad and mmap
+threshold; docs/user_guide.md), given in GLIBC_TUNABLES.
 """
 import argparse
 import json
@@ -68,40 +72,42 @@ def in_blender(args, transfer, result_path):
         return added
 
     addon.meshdata.apply = timed_apply
-    totals = []
-    for _ in range(args.repeat + 1):  # the first run builds the Reconstructor and is not counted
+    config_path = result_path + ".config.json"
+    addon.loader.module().Config(addon.properties.current_config(settings)).save(config_path)
+    frame_path = addon.frames.path_of(settings.folder, "", args.frame)
+    cli_command = [args.surfrec, "frame", config_path, "--input", frame_path,
+                   "--output", result_path + ".vtk", "--threads", str(args.threads)]
+    totals, cli = [], []
+    for _ in range(args.repeat + 1):  # the first runs (building the Reconstructor) are not counted
+        start = time.perf_counter()
+        subprocess.run(cli_command, check=True, stdout=subprocess.DEVNULL)
+        cli.append(time.perf_counter() - start)
         addon.cache.clear()
         start = time.perf_counter()
         if bpy.ops.surfrec.reconstruct_frame() != {"FINISHED"}:
             raise SystemExit("blender_remesh: " + settings.message)
         totals.append(time.perf_counter() - start)
-    config_path = result_path + ".config.json"
-    addon.loader.module().Config(addon.properties.current_config(settings)).save(config_path)
     obj = settings.object
     with open(result_path, "w") as f:
-        json.dump({"seconds": totals[1:], "fill_seconds": fill_times[1:], "vertices": len(obj.data.vertices),
+        json.dump({"seconds": totals[1:], "fill_seconds": fill_times[1:], "cli_seconds": cli[1:],
+                   "cli_command": cli_command, "vertices": len(obj.data.vertices),
                    "faces": len(obj.data.polygons), "config": config_path,
                    "attributes": sorted(a.name for a in obj.data.attributes if not a.name.startswith("."))}, f)
 
 
 # ---- outside ------------------------------------------------------------------------------------
 
-def cli_times(args, config, frame_path, workdir):
-    out = os.path.join(workdir, "cli.vtk")
-    command = [args.surfrec, "frame", config, "--input", frame_path, "--output", out, "--threads", str(args.threads)]
-    times = []
-    for _ in range(args.repeat + 1):
-        start = time.perf_counter()
-        subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
-        times.append(time.perf_counter() - start)
-    return command, times[1:]
+TUNED_MALLOC = "glibc.malloc.hugetlb=1:glibc.malloc.top_pad=67108864:glibc.malloc.mmap_threshold=67108864"
 
 
-def blender_run(args, transfer, workdir):
-    result = os.path.join(workdir, "blender_%s.json" % ("transfer" if transfer else "plain"))
+def blender_run(args, transfer, workdir, tuned):
+    result = os.path.join(workdir, "blender_%s%s.json" % ("transfer" if transfer else "plain", "_tuned" if tuned else ""))
     command = [args.blender, "-b", "--factory-startup", "--python-exit-code", "1", "--python", os.path.abspath(__file__),
                "--", "--inside-blender", result, "--transfer" if transfer else "--no-transfer"] + sys.argv[1:]
-    subprocess.run(command, check=True, stdout=subprocess.DEVNULL, env=dict(os.environ, OMP_NUM_THREADS=str(args.threads)))
+    env = dict(os.environ, OMP_NUM_THREADS=str(args.threads))
+    if tuned:
+        env["GLIBC_TUNABLES"] = TUNED_MALLOC
+    subprocess.run(command, check=True, stdout=subprocess.DEVNULL, env=env)
     with open(result) as f:
         return json.load(f)
 
@@ -110,20 +116,21 @@ def main_outside():
     args = parse_args(sys.argv[1:])
     workdir = args.workdir or tempfile.mkdtemp(prefix="surfrec_blender_bench_")
     os.makedirs(workdir, exist_ok=True)
-    frames = [n for n in os.listdir(args.folder) if n.endswith("_%d.bgeo" % args.frame)]
-    frame_path = os.path.join(args.folder, sorted(frames)[0])
-    print("frame %s, %d threads, median of %d" % (frame_path, args.threads, args.repeat))
-    print("| configuration | vertices | `surfrec frame` | Blender re-mesh | of which filling the mesh | ratio |")
-    print("|---|---|---|---|---|---|")
+    print("frame %d of %s, %d threads, median of %d" % (args.frame, args.folder, args.threads, args.repeat))
+    print("| configuration | vertices | `surfrec frame` | Blender | ratio | of which filling the mesh "
+          "| Blender, tuned malloc | ratio |")
+    print("|---|---|---|---|---|---|---|---|")
     for transfer in (False, True):
-        blender = blender_run(args, transfer, workdir)
-        command, cli = cli_times(args, blender["config"], frame_path, workdir)
-        b, c, fill = (statistics.median(blender["seconds"]), statistics.median(cli),
-                      statistics.median(blender["fill_seconds"]))
+        plain = blender_run(args, transfer, workdir, tuned=False)
+        tuned = blender_run(args, transfer, workdir, tuned=True)
+        c, ct = statistics.median(plain["cli_seconds"]), statistics.median(tuned["cli_seconds"])
+        b, fill, bt = (statistics.median(plain["seconds"]), statistics.median(plain["fill_seconds"]),
+                       statistics.median(tuned["seconds"]))
         name = os.path.basename(args.config) + (" + transfer_attributes" if transfer else "")
-        print("| %s | %d | %.3f s | %.3f s | %.3f s | %.2fx |" % (name, blender["vertices"], c, b, fill, b / c))
-        print("  cli: %s" % " ".join(command), file=sys.stderr)
-        print("  blender attributes: %s" % ", ".join(blender["attributes"]), file=sys.stderr)
+        print("| %s | %d | %.3f s | %.3f s | %.2fx | %.3f s | %.3f s | %.2fx |" % (
+            name, plain["vertices"], c, b, b / c, fill, bt, bt / ct), flush=True)
+        print("  cli: %s (%.3f s beside the tuned Blender)" % (" ".join(plain["cli_command"]), ct), file=sys.stderr)
+        print("  blender attributes: %s" % ", ".join(plain["attributes"]), file=sys.stderr)
 
 
 if "--inside-blender" in sys.argv:
