@@ -5,6 +5,7 @@ import os
 import queue
 import re
 import shutil
+import signal
 import subprocess
 import threading
 
@@ -144,9 +145,10 @@ class Process:
             self._reader.join(0.05)
 
     def terminate(self):
-        """Stops the child (surfrec batch leaves no half-written mesh when interrupted)."""
+        """Stops the child as Ctrl-C does: surfrec batch finishes no further frame, leaves no
+        half-written mesh and exits with 130."""
         if self._process.poll() is None:
-            self._process.terminate()
+            self._process.send_signal(signal.SIGINT)
 
     def summary(self, code):
         """One line for the panel: the last lines that say what happened."""
@@ -154,6 +156,8 @@ class Process:
         tail = [line.strip() for line in self.lines if line.strip()]
         if code == 0:
             return tail[-1] if tail else "done"
+        if code == 130:
+            return "cancelled: %d of %d frames were done" % (self.done, self.total)
         detail = errors[-1] if errors else (tail[-1] if tail else "no output")
         return "surfrec exited with code %d: %s" % (code, detail.strip())
 
