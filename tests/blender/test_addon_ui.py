@@ -113,7 +113,29 @@ def steps(args):
     in_window(lambda: scene.frame_set(3))
     check(addon.cache.hits == hits + 1 and "cached" in settings.message and jobs.current() is None,
           "a cached frame is shown at once, without a job")
+    yield from bake_cancel(args, settings, window)
     yield from panels_draw(addon, settings)
+
+
+def bake_cancel(args, settings, window):
+    """Bake sequence in the UI runs surfrec batch in the background; Esc interrupts it."""
+    prefs = bpy.context.preferences.addons["surfrec_blender"].preferences
+    prefs.cli_path = args.cli
+    settings.params.p_cube_size = 0.08
+    settings.bake_dir = os.path.join(args.workdir, "bake")
+    settings.bake_force = True
+    in_window(lambda: bpy.ops.surfrec.bake("INVOKE_DEFAULT"))
+    begin = time.monotonic()
+    while not settings.status.startswith("surfrec batch") and time.monotonic() - begin < TIMEOUT:
+        yield
+    check(settings.status.startswith("surfrec batch: 0/"), "the bake runs in the background (%s)" % settings.status)
+    window.event_simulate(type="ESC", value="PRESS")
+    window.event_simulate(type="ESC", value="RELEASE")
+    while settings.status and time.monotonic() - begin < TIMEOUT:
+        yield
+    check(settings.message.startswith("cancelled:") and settings.source == "LIVE",
+          "Esc interrupts surfrec batch (%s)" % settings.message)
+    settings.params.p_cube_size = 1.0
 
 
 def panels_draw(addon, settings):
@@ -137,7 +159,7 @@ def panels_draw(addon, settings):
 
 def main():
     args = parse_args()
-    workdir = args.workdir or tempfile.mkdtemp(prefix="surfrec_blender_ui_")
+    workdir = args.workdir = args.workdir or tempfile.mkdtemp(prefix="surfrec_blender_ui_")
     os.makedirs(workdir, exist_ok=True)
     folder = os.path.join(workdir, "sim")
     subprocess.run([args.cli, "generate", "--output-dir", folder, "--frames", "3"], check=True,

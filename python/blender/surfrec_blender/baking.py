@@ -101,7 +101,8 @@ class Process:
     def __init__(self, command):
         self.command = command
         self.lines = []
-        self.done = 0
+        self.reported = 0   # frames reported so far (any status)
+        self.done = 0       # of which done or skipped (current)
         self.total = 0
         self.failed = 0
         self._queue = queue.Queue()
@@ -130,7 +131,8 @@ class Process:
             self.lines.append(line)
             match = _DONE_LINE.match(line)
             if match:
-                self.done, self.total = int(match.group(1)), int(match.group(2))
+                self.reported, self.total = int(match.group(1)), int(match.group(2))
+                self.done += match.group(4) in ("done", "skipped")
                 self.failed += match.group(4) == "failed"
         if finished or (self._process.poll() is not None and not self._reader.is_alive()):
             self._reader.join()

@@ -320,9 +320,9 @@ class SURFREC_OT_bake(bpy.types.Operator):
             self._end(context)
             return self._finish(context, code)
         process, settings = self._process, context.scene.surfrec
-        fraction = process.done / process.total if process.total else 0.0
+        fraction = process.reported / process.total if process.total else 0.0
         text = "surfrec batch: %d/%s frames%s (Esc cancels)" % (
-            process.done, process.total or "?", ", %d failed" % process.failed if process.failed else "")
+            process.reported, process.total or "?", ", %d failed" % process.failed if process.failed else "")
         settings.status, settings.progress = text, fraction
         context.window_manager.progress_update(fraction)
         _status(context, text)
