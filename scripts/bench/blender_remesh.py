@@ -8,7 +8,7 @@ same frame with the same configuration.
 
 For each of two configurations (the file as it is, and the file with the `transfer_attributes`
 step the add-on adds for the `velocity` attribute) it times, alternating the two (so that other
-load on the machine hits both alike), median of --repeat runs:
+load on the machine hits both alike), best and median of --repeat runs:
 - `surfrec frame CONFIG --input FRAME --output OUT.vtk --threads T`, the whole process (start,
   read, reconstruct, write);
 - in one Blender session, with the add-on's cache cleared before each run,
@@ -116,20 +116,20 @@ def main_outside():
     args = parse_args(sys.argv[1:])
     workdir = args.workdir or tempfile.mkdtemp(prefix="surfrec_blender_bench_")
     os.makedirs(workdir, exist_ok=True)
-    print("frame %d of %s, %d threads, median of %d" % (args.frame, args.folder, args.threads, args.repeat))
+    print("frame %d of %s, %d threads, best and median of %d" % (args.frame, args.folder, args.threads, args.repeat))
     print("| configuration | vertices | `surfrec frame` | Blender | ratio | of which filling the mesh "
           "| Blender, tuned malloc | ratio |")
     print("|---|---|---|---|---|---|---|---|")
     for transfer in (False, True):
         plain = blender_run(args, transfer, workdir, tuned=False)
         tuned = blender_run(args, transfer, workdir, tuned=True)
-        c, ct = statistics.median(plain["cli_seconds"]), statistics.median(tuned["cli_seconds"])
-        b, fill, bt = (statistics.median(plain["seconds"]), statistics.median(plain["fill_seconds"]),
-                       statistics.median(tuned["seconds"]))
         name = os.path.basename(args.config) + (" + transfer_attributes" if transfer else "")
-        print("| %s | %d | %.3f s | %.3f s | %.2fx | %.3f s | %.3f s | %.2fx |" % (
-            name, plain["vertices"], c, b, b / c, fill, bt, bt / ct), flush=True)
-        print("  cli: %s (%.3f s beside the tuned Blender)" % (" ".join(plain["cli_command"]), ct), file=sys.stderr)
+        for label, pick in (("best", min), ("median", statistics.median)):
+            c, ct = pick(plain["cli_seconds"]), pick(tuned["cli_seconds"])
+            b, fill, bt = pick(plain["seconds"]), pick(plain["fill_seconds"]), pick(tuned["seconds"])
+            print("| %s, %s | %d | %.3f s | %.3f s | %.2fx | %.3f s | %.3f s | %.2fx |" % (
+                name, label, plain["vertices"], c, b, b / c, fill, bt, bt / ct), flush=True)
+        print("  cli: %s" % " ".join(plain["cli_command"]), file=sys.stderr)
         print("  blender attributes: %s" % ", ".join(plain["attributes"]), file=sys.stderr)
 
 
