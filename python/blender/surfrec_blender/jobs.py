@@ -29,9 +29,8 @@ class Request:
 
 
 def error_text(error):
-    """One line for the panel: surfrec's own message, or the exception's."""
-    text = str(error).strip() or type(error).__name__
-    return text.splitlines()[0] if len(text.splitlines()) == 1 else " ".join(text.split())
+    """One line for the panel: surfrec's own message (or the exception's), its lines joined."""
+    return " ".join(str(error).split()) or type(error).__name__
 
 
 _reconstructors = {}
