@@ -264,6 +264,8 @@ def main():
     test_slurm(settings, bake_dir)
     bpy.ops.preferences.addon_disable(module="surfrec_blender")
     check(not hasattr(bpy.types.Scene, "surfrec"), "the add-on disables cleanly")
+    if not args.workdir:
+        shutil.rmtree(workdir, ignore_errors=True)
 
 
 try:

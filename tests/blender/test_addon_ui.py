@@ -12,6 +12,7 @@ Exits 1 on any failure.
 """
 import argparse
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -40,7 +41,12 @@ def parse_args():
     return parser.parse_args(argv)
 
 
+_temporary = []   # the work folder when this script made it
+
+
 def finish():
+    for folder in _temporary:
+        shutil.rmtree(folder, ignore_errors=True)
     if failures:
         print("%d check(s) failed: %s" % (len(failures), "; ".join(failures)), flush=True)
     else:
@@ -159,7 +165,10 @@ def panels_draw(addon, settings):
 
 def main():
     args = parse_args()
-    workdir = args.workdir = args.workdir or tempfile.mkdtemp(prefix="surfrec_blender_ui_")
+    if not args.workdir:
+        args.workdir = tempfile.mkdtemp(prefix="surfrec_blender_ui_")
+        _temporary.append(args.workdir)
+    workdir = args.workdir
     os.makedirs(workdir, exist_ok=True)
     folder = os.path.join(workdir, "sim")
     subprocess.run([args.cli, "generate", "--output-dir", folder, "--frames", "3"], check=True,
