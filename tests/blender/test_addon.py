@@ -226,10 +226,9 @@ def test_slurm(settings, bake_dir):
           "it writes the job array and the summary job and shows the sbatch command")
 
 
-# ---- .vdb volumes ----------------------------------------------------------------------------------
-# Checks that a `.vdb` written by surfrec imports as a Blender Volume object go here, with the
-# .vdb output.
-# -----------------------------------------------------------------------------------------------------
+# .vdb volumes are checked in Blender by tests/blender/import_vdb.py, which tests/python/test_vdb.py
+# runs on a .vdb written by `surfrec frame` (Volume object, grids, Volume to Mesh of `surface` and
+# `density` against surfrec's mesh).
 
 
 def main():
