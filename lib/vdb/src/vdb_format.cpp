@@ -1,5 +1,6 @@
 #include "surfrec/vdb/vdb_format.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -79,6 +80,7 @@ openvdb::FloatGrid::Ptr signed_distance(const TriangleMesh* surface, const openv
 }
 
 /// Per lattice point of the stored blocks: Σ_j V_j v_j W(x − x_j) (three components) and Σ_j V_j W(x − x_j).
+/// Each particle visits the blocks its support overlaps, one block lookup each.
 std::vector<std::array<float, 4>> splat_velocity(const levelset::SparseGrid& samples, std::span<const Vec3f> positions,
                                                  const AttributeView& velocity, std::span<const float> densities,
                                                  const kernels::KernelTable& kernel) {
@@ -91,24 +93,33 @@ std::vector<std::array<float, 4>> splat_velocity(const levelset::SparseGrid& sam
     const Vec3f x = positions[j];
     const float volume = 1.0f / densities[j];
     const float v[3] = {velocity.floats[3 * j], velocity.floats[3 * j + 1], velocity.floats[3 * j + 2]};
-    const auto lo = [&](float a) { return static_cast<std::int64_t>(std::ceil((a - support) / c)); };
-    const auto hi = [&](float a) { return static_cast<std::int64_t>(std::floor((a + support) / c)); };
-    for (std::int64_t k = lo(x.z); k <= hi(x.z); ++k)
-      for (std::int64_t jj = lo(x.y); jj <= hi(x.y); ++jj)
-        for (std::int64_t i = lo(x.x); i <= hi(x.x); ++i) {
-          const float w = volume * kernel.value(squared_norm(samples.position(i, jj, k) - x));
-          if (w == 0) continue;
-          const levelset::BlockCoord coord{static_cast<std::int32_t>(levelset::floor_div(i, b)),
-                                           static_cast<std::int32_t>(levelset::floor_div(jj, b)),
-                                           static_cast<std::int32_t>(levelset::floor_div(k, b))};
-          const auto* block = samples.find_block(coord);
+    std::int64_t lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = static_cast<std::int64_t>(std::ceil((x[a] - support) / c));
+      hi[a] = static_cast<std::int64_t>(std::floor((x[a] + support) / c));
+    }
+    for (std::int64_t bz = levelset::floor_div(lo[2], b); bz <= levelset::floor_div(hi[2], b); ++bz)
+      for (std::int64_t by = levelset::floor_div(lo[1], b); by <= levelset::floor_div(hi[1], b); ++by)
+        for (std::int64_t bx = levelset::floor_div(lo[0], b); bx <= levelset::floor_div(hi[0], b); ++bx) {
+          const auto* block = samples.find_block({static_cast<std::int32_t>(bx), static_cast<std::int32_t>(by),
+                                                  static_cast<std::int32_t>(bz)});
           if (!block) continue;  // a block holding only the background: no density, no velocity
-          const std::size_t local = static_cast<std::size_t>(((k - std::int64_t{coord[2]} * b) * b +
-                                                              (jj - std::int64_t{coord[1]} * b)) * b +
-                                                             (i - std::int64_t{coord[0]} * b));
-          auto& sum = sums[static_cast<std::size_t>(block - blocks.data()) * per_block + local];
-          for (int d = 0; d < 3; ++d) sum[d] += w * v[d];
-          sum[3] += w;
+          auto* out = &sums[static_cast<std::size_t>(block - blocks.data()) * per_block];
+          const std::int64_t origin[3] = {bx * b, by * b, bz * b};
+          std::int64_t from[3], to[3];
+          for (int a = 0; a < 3; ++a) {
+            from[a] = std::max(lo[a], origin[a]);
+            to[a] = std::min(hi[a], origin[a] + b - 1);
+          }
+          for (std::int64_t k = from[2]; k <= to[2]; ++k)
+            for (std::int64_t jj = from[1]; jj <= to[1]; ++jj)
+              for (std::int64_t i = from[0]; i <= to[0]; ++i) {
+                const float w = volume * kernel.value(squared_norm(samples.position(i, jj, k) - x));
+                if (w == 0) continue;
+                auto& sum = out[((k - origin[2]) * b + (jj - origin[1])) * b + (i - origin[0])];
+                for (int d = 0; d < 3; ++d) sum[d] += w * v[d];
+                sum[3] += w;
+              }
         }
   }
   return sums;
