@@ -68,15 +68,6 @@ std::string plan_text(const batch::BatchPlan& plan, bool limit_given) {
   return text;
 }
 
-int exit_code(const std::vector<FrameResult>& results) {
-  bool failed = false, cancelled = false;
-  for (const auto& r : results) {
-    failed = failed || r.status == FrameResult::Status::failed;
-    cancelled = cancelled || r.status == FrameResult::Status::cancelled;
-  }
-  return cancelled ? 130 : (failed ? 3 : 0);
-}
-
 int run_batch_command(const BatchCliOptions& o) {
   nlohmann::json raw;
   const config::Settings settings = load_settings(o.config_path, o.overrides, &raw);
@@ -96,40 +87,17 @@ int run_batch_command(const BatchCliOptions& o) {
   options.force = o.force;
   options.memory_limit_bytes = static_cast<std::uint64_t>(o.memory_mb * 1024 * 1024);
 
-  const bool terminal = platform::stdout_is_terminal() && !o.quiet;
-  std::mutex print_mutex;
+  FileProgress progress(platform::stdout_is_terminal(), o.quiet);
   options.on_plan = [&](const batch::BatchPlan& plan) {
-    if (o.quiet) return;
-    std::lock_guard lock(print_mutex);
-    std::printf("%splan        %s\n", terminal ? "\r\033[K" : "", plan_text(plan, o.memory_mb > 0).c_str());
-    std::fflush(stdout);
+    progress.print_line("plan        " + plan_text(plan, o.memory_mb > 0));
   };
   Context ctx;
   cancel_on_interrupt(ctx);
   const auto start = std::chrono::steady_clock::now();
-  std::size_t failures = 0;
-  auto on_frame = [&](const FrameResult& r, std::size_t finished, std::size_t total) {
-    std::lock_guard lock(print_mutex);
-    if (r.status == FrameResult::Status::failed) ++failures;
-    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    if (terminal) {
-      const int width = 30, filled = static_cast<int>(width * finished / total);
-      const double eta = finished > 0 ? elapsed * static_cast<double>(total - finished) / static_cast<double>(finished) : 0;
-      std::printf("\r\033[Kframes %zu/%zu [%s%s] %zu failed  %.1fs  ETA %.1fs", finished, total,
-                  std::string(static_cast<std::size_t>(filled), '#').c_str(),
-                  std::string(static_cast<std::size_t>(width - filled), '.').c_str(), failures, elapsed, eta);
-      if (r.status == FrameResult::Status::failed)
-        std::printf("\r\033[Kframe %lld failed: %s\n", r.number, r.message.c_str());
-      std::fflush(stdout);
-    } else if (!o.quiet) {
-      std::printf("[%zu/%zu] frame %lld %s %.2fs %s\n", finished, total, r.number, batch::status_name(r.status), r.seconds,
-                  r.status == FrameResult::Status::failed ? r.message.c_str() : io::display(r.mesh.filename()).c_str());
-      std::fflush(stdout);
-    }
-  };
+  auto on_frame = [&](const FrameResult& r, std::size_t finished, std::size_t total) { progress(r, finished, total); };
   batch::BatchPlan plan;
   const auto results = batch::run_batch(frames, raw, options, ctx, on_frame, &plan);
-  if (terminal) std::printf("\r\033[K");
+  progress.finish();
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   const std::string hash = config::config_hash(settings.effective);

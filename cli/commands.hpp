@@ -14,6 +14,7 @@ Run add_info_command(CLI::App& app);
 Run add_frame_command(CLI::App& app);
 Run add_generate_command(CLI::App& app);
 Run add_batch_command(CLI::App& app);
+Run add_post_command(CLI::App& app);
 Run add_frames_command(CLI::App& app);
 Run add_summarize_command(CLI::App& app);
 Run add_slurm_command(CLI::App& app);

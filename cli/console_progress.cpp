@@ -3,6 +3,8 @@
 #include <csignal>
 #include <cstdio>
 
+#include "surfrec/io/file_util.hpp"
+
 namespace surfrec::cli {
 
 ConsoleProgress::ConsoleProgress(bool enabled)
@@ -63,6 +65,50 @@ void ConsoleProgress::finish() {
     std::fflush(stderr);
     drawn_ = false;
   }
+}
+
+FileProgress::FileProgress(bool terminal, bool quiet)
+    : terminal_(terminal && !quiet), quiet_(quiet), start_(std::chrono::steady_clock::now()) {}
+
+void FileProgress::operator()(const batch::FrameResult& r, std::size_t finished, std::size_t total) {
+  using Status = batch::FrameResult::Status;
+  std::lock_guard lock(mutex_);
+  if (r.status == Status::failed) ++failures_;
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  if (terminal_) {
+    const int width = 30, filled = static_cast<int>(width * finished / total);
+    const double eta = finished > 0 ? elapsed * static_cast<double>(total - finished) / static_cast<double>(finished) : 0;
+    if (r.status == Status::failed) std::printf("\r\033[Kframe %lld failed: %s\n", r.number, r.message.c_str());
+    std::printf("\r\033[Kframes %zu/%zu [%s%s] %zu failed  %.1fs  ETA %.1fs", finished, total,
+                std::string(static_cast<std::size_t>(filled), '#').c_str(),
+                std::string(static_cast<std::size_t>(width - filled), '.').c_str(), failures_, elapsed, eta);
+  } else if (!quiet_) {
+    std::printf("[%zu/%zu] frame %lld %s %.2fs %s\n", finished, total, r.number, batch::status_name(r.status), r.seconds,
+                r.status == Status::failed ? r.message.c_str() : io::display(r.mesh.filename()).c_str());
+  }
+  std::fflush(stdout);
+}
+
+void FileProgress::print_line(const std::string& line) {
+  if (quiet_) return;
+  std::lock_guard lock(mutex_);
+  std::printf("%s%s\n", terminal_ ? "\r\033[K" : "", line.c_str());
+  std::fflush(stdout);
+}
+
+void FileProgress::finish() {
+  std::lock_guard lock(mutex_);
+  if (terminal_) std::printf("\r\033[K");
+  std::fflush(stdout);
+}
+
+int exit_code(const std::vector<batch::FrameResult>& results) {
+  bool failed = false, cancelled = false;
+  for (const auto& r : results) {
+    failed = failed || r.status == batch::FrameResult::Status::failed;
+    cancelled = cancelled || r.status == batch::FrameResult::Status::cancelled;
+  }
+  return cancelled ? 130 : (failed ? 3 : 0);
 }
 
 namespace {

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "surfrec/batch/frame_job.hpp"
 #include "surfrec/core/context.hpp"
 
 namespace surfrec::cli {
@@ -33,6 +34,28 @@ class ConsoleProgress : public Context {
   mutable std::mutex mutex_;
   std::vector<std::string> warnings_;
 };
+
+/// Per-file progress of `surfrec batch` and `surfrec post`: on a terminal one line redrawn in place,
+/// "frames 3/20 [#####.....] 0 failed  1.2s  ETA 6.8s", failures printed above it; otherwise one
+/// line per file ("[3/20] frame 12 done 0.41s <mesh>"); nothing when quiet. Thread-safe.
+class FileProgress {
+ public:
+  FileProgress(bool terminal, bool quiet);
+  void operator()(const batch::FrameResult& result, std::size_t finished, std::size_t total);
+  /// Prints a line above the bar (keeping the bar below it).
+  void print_line(const std::string& line);
+  /// Erases the bar.
+  void finish();
+
+ private:
+  bool terminal_, quiet_;
+  std::size_t failures_ = 0;
+  std::chrono::steady_clock::time_point start_;
+  std::mutex mutex_;
+};
+
+/// 130 if a result was cancelled, 3 if one failed, else 0.
+int exit_code(const std::vector<batch::FrameResult>& results);
 
 /// Installs SIGINT handling that requests cancellation of `ctx` (a second Ctrl-C exits at once).
 void cancel_on_interrupt(Context& ctx);

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   runs["generate"] = surfrec::cli::add_generate_command(app);
   runs["frames"] = surfrec::cli::add_frames_command(app);
   runs["batch"] = surfrec::cli::add_batch_command(app);
+  runs["post"] = surfrec::cli::add_post_command(app);
   runs["slurm"] = surfrec::cli::add_slurm_command(app);
   runs["summarize"] = surfrec::cli::add_summarize_command(app);
   runs["config"] = surfrec::cli::add_config_command(app);
@@ -28,7 +29,7 @@ int main(int argc, char** argv) {
   }
   // Reconstructions touch most of their memory once: restart with huge-page malloc (see platform.hpp).
   for (auto* sub : app.get_subcommands())
-    if (sub->get_name() == "frame" || sub->get_name() == "batch") surfrec::platform::restart_with_tuned_allocator(argv);
+    if (sub->get_name() == "frame" || sub->get_name() == "batch" || sub->get_name() == "post") surfrec::platform::restart_with_tuned_allocator(argv);
   try {
     surfrec::register_optional_components();
     for (auto* sub : app.get_subcommands()) return runs.at(sub->get_name())();

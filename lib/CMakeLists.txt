@@ -46,6 +46,7 @@ add_library(surfrec_core
   src/register_builtins.cpp
   src/batch/frame_job.cpp
   src/batch/batch_runner.cpp
+  src/batch/post_job.cpp
   src/batch/slurm_script.cpp
 )
 add_library(surfrec::core ALIAS surfrec_core)

@@ -69,6 +69,8 @@ class Normals final : public PostStep {
  public:
   explicit Normals(NormalsParams p) : p_(p) {}
   std::string name() const override { return "normals"; }
+  bool uses_particles() const override { return p_.source == NormalsParams::Source::Sph; }
+  bool uses_densities() const override { return uses_particles(); }
 
   void apply(TriangleMesh& mesh, const PostInput& input, Context& ctx) const override {
     check_indices(mesh, "normals");

@@ -71,6 +71,8 @@ class Smoothing final : public PostStep {
  public:
   Smoothing(std::string name, SmoothingParams p) : name_(std::move(name)), p_(p) {}
   std::string name() const override { return name_; }
+  bool uses_particles() const override { return p_.weighting != SmoothingParams::Weighting::Uniform; }
+  bool uses_densities() const override { return p_.weighting == SmoothingParams::Weighting::Feature; }
 
   void apply(TriangleMesh& mesh, const PostInput& input, Context& ctx) const override {
     check_indices(mesh, name_);

@@ -22,6 +22,7 @@ class TransferAttributes final : public PostStep {
   TransferAttributes(bool all, std::vector<std::string> names) : all_(all), names_(std::move(names)) {}
   std::string name() const override { return "transfer_attributes"; }
   bool uses_particle_attributes() const override { return true; }
+  bool uses_densities() const override { return true; }
 
   void apply(TriangleMesh& mesh, const PostInput& input, Context& ctx) const override {
     if (!input.particles || input.particles->positions.empty())

@@ -12,6 +12,7 @@
 #include "surfrec/core/error.hpp"
 #include "surfrec/core/platform.hpp"
 #include "surfrec/io/file_util.hpp"
+#include "job_schedule.hpp"
 
 namespace surfrec::batch {
 
@@ -19,16 +20,6 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
-
-// A frame's context: cancelled when the batch is; its progress is not reported per stage.
-class FrameContext final : public Context {
- public:
-  explicit FrameContext(const Context& batch) : batch_(batch) {}
-  bool cancelled() const override { return batch_.cancelled() || Context::cancelled(); }
-
- private:
-  const Context& batch_;
-};
 
 constexpr std::uint64_t kDefaultFrameEstimate = std::uint64_t{256} << 20;  // no frame measured
 
@@ -41,12 +32,58 @@ std::uint64_t estimate_frame_bytes(const FrameResult& measured) {
   return bytes > 0 ? bytes : kDefaultFrameEstimate;
 }
 
-void remove_stale_temporaries(const std::vector<io::FrameFile>& frames, const fs::path& output_dir,
-                               const std::string& hash, const std::string& format) {
+// Where the plan's per-job estimate came from (BatchPlan::estimate_source).
+void note_estimate_source(BatchPlan& plan, const FrameResult* measured, bool nothing_to_run) {
+  if (!measured) plan.estimate_source = nothing_to_run ? "none" : "default";
+  else if (measured->accounted_bytes > measured->peak_bytes) plan.estimate_source = "accounted";
+  else plan.estimate_source = peak_kind_name(measured->peak_kind);
+  plan.estimate_frame = measured ? measured->number : 0;
+}
+
+}  // namespace
+
+namespace detail {
+
+void run_guarded(FrameResult& r, const Context& run_ctx, const std::function<FrameResult()>& work) {
+  try {
+    if (run_ctx.cancelled()) throw Cancelled();
+    FrameResult done = work();
+    done.number = r.number;
+    r = std::move(done);
+  } catch (const Cancelled&) {
+    r.status = FrameResult::Status::cancelled;
+    r.message = "cancelled";
+  } catch (const std::bad_alloc&) {
+    r.status = FrameResult::Status::failed;
+    r.message = "out of memory";
+  } catch (const std::exception& e) {
+    r.status = FrameResult::Status::failed;
+    r.message = e.what();
+  }
+}
+
+void Reporter::operator()(const FrameResult& result) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++finished_;
+  if (on_frame_) on_frame_(result, finished_, total_);
+}
+
+void take_sidecar_metrics(FrameResult& r) {
+  try {
+    const FrameResult previous = read_sidecar(sidecar_path_for(r.mesh));
+    r.stats = previous.stats;
+    r.seconds = previous.seconds;
+    r.peak_bytes = previous.peak_bytes;
+    r.peak_kind = previous.peak_kind;
+    r.accounted_bytes = previous.accounted_bytes;
+  } catch (const Error&) {
+  }
+}
+
+void remove_stale_temporaries(const std::vector<fs::path>& outputs) {
   std::vector<fs::path> folders;
   std::vector<std::string> prefixes;
-  for (const auto& f : frames) {
-    const fs::path mesh = mesh_path_for(f.path, output_dir, hash, format);
+  for (const auto& mesh : outputs) {
     if (std::find(folders.begin(), folders.end(), mesh.parent_path()) == folders.end())
       folders.push_back(mesh.parent_path());
     prefixes.push_back(io::display(mesh.stem().filename()));
@@ -54,7 +91,7 @@ void remove_stale_temporaries(const std::vector<io::FrameFile>& frames, const fs
   std::sort(prefixes.begin(), prefixes.end());
   std::error_code ec;
   for (const auto& folder : folders)
-    for (const auto& entry : fs::directory_iterator(folder, ec)) {
+    for (const auto& entry : fs::directory_iterator(folder.empty() ? fs::path(".") : folder, ec)) {
       const std::string name = io::display(entry.path().filename());
       const auto tmp = name.find(".tmp-");
       if (tmp == std::string::npos) continue;
@@ -63,7 +100,52 @@ void remove_stale_temporaries(const std::vector<io::FrameFile>& frames, const fs
     }
 }
 
-}  // namespace
+BatchPlan run_jobs(const std::vector<std::size_t>& todo, const std::vector<FrameResult>& results, int threads,
+                   std::uint64_t limit, const WorkerFactory& make_worker,
+                   const std::function<void(BatchPlan&)>& before_start, Context& ctx) {
+  // The first job runs alone with all threads and the whole limit; its own peak (the process's
+  // high-water mark during the job) is the per-job estimate. If it fails, the next one runs
+  // alone, until one succeeds.
+  std::size_t next = 0;
+  const FrameResult* measured = nullptr;
+  if (!todo.empty()) {
+    omp_set_num_threads(threads);
+    const JobRun alone = make_worker(limit);
+    while (next < todo.size() && !ctx.cancelled()) {
+      const std::size_t i = todo[next++];
+      alone(i, PeakKind::rss);
+      if (results[i].status == FrameResult::Status::done) {
+        measured = &results[i];
+        break;
+      }
+    }
+  }
+  const std::uint64_t estimate = measured ? estimate_frame_bytes(*measured) : kDefaultFrameEstimate;
+  BatchPlan plan = plan_frames(threads, todo.size() - next, limit, todo.empty() ? 0 : estimate);
+  note_estimate_source(plan, measured, todo.empty());
+  if (before_start && !todo.empty()) before_start(plan);
+
+  if (next < todo.size() && !ctx.cancelled()) {
+    std::atomic<std::size_t> cursor{next};
+    const int outer = plan.concurrent_frames, inner = plan.threads_per_frame;
+    // One job at a time: the process's high-water mark is that job's; otherwise it is shared.
+    const PeakKind peak = outer == 1 ? PeakKind::rss : PeakKind::accounted;
+    const int saved_levels = omp_get_max_active_levels();
+    omp_set_max_active_levels(inner > 1 ? 2 : 1);
+#pragma omp parallel num_threads(outer)
+    {
+      omp_set_num_threads(inner);
+      const JobRun worker = make_worker(plan.frame_budget_bytes);  // searches keep per-frame state
+      for (std::size_t k = cursor++; k < todo.size(); k = cursor++) worker(todo[k], peak);
+    }
+    omp_set_max_active_levels(saved_levels);
+  }
+  omp_set_num_threads(threads);
+  plan.process_peak_rss_bytes = process_peak_rss_bytes();
+  return plan;
+}
+
+}  // namespace detail
 
 BatchPlan plan_frames(int threads, std::size_t remaining, std::uint64_t memory_limit_bytes,
                       std::uint64_t frame_estimate_bytes) {
@@ -122,30 +204,21 @@ std::vector<FrameResult> run_batch(const std::vector<io::FrameFile>& frames, con
 
   std::vector<FrameResult> results(frames.size());
   std::vector<std::size_t> todo;
-  // Temporary files of an earlier run that was killed mid-write ("<mesh>.tmp-<n>") are removed.
-  remove_stale_temporaries(frames, options.output_dir, hash, format);
-  std::size_t finished = 0;
-  std::mutex report_mutex;
-  auto report = [&](const FrameResult& r) {
-    std::lock_guard<std::mutex> lock(report_mutex);
-    ++finished;
-    if (on_frame) on_frame(r, finished, frames.size());
-  };
+  std::vector<fs::path> outputs;
   for (std::size_t i = 0; i < frames.size(); ++i) {
     FrameResult& r = results[i];
     r.number = frames[i].number;
     r.input = frames[i].path;
     r.mesh = mesh_path_for(frames[i].path, options.output_dir, hash, format);
+    outputs.push_back(r.mesh);
+  }
+  // Temporary files of an earlier run that was killed mid-write ("<mesh>.tmp-<n>") are removed.
+  detail::remove_stale_temporaries(outputs);
+  detail::Reporter report(on_frame, frames.size());
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    FrameResult& r = results[i];
     if (!options.force && output_is_current(r.input, r.mesh, hash)) {
-      try {
-        FrameResult previous = read_sidecar(sidecar_path_for(r.mesh));
-        r.stats = previous.stats;
-        r.seconds = previous.seconds;
-        r.peak_bytes = previous.peak_bytes;
-        r.peak_kind = previous.peak_kind;
-        r.accounted_bytes = previous.accounted_bytes;
-      } catch (const Error&) {
-      }
+      detail::take_sidecar_metrics(r);
       r.status = FrameResult::Status::skipped;
       report(r);
     } else {
@@ -155,78 +228,28 @@ std::vector<FrameResult> run_batch(const std::vector<io::FrameFile>& frames, con
     }
   }
 
-  // One frame: never throws; the error becomes the frame's result.
-  auto run_one = [&](recon::Reconstructor& reconstructor, std::size_t i, PeakKind peak) {
-    FrameResult& r = results[i];
-    FrameContext frame_ctx(ctx);
-    try {
-      if (ctx.cancelled()) throw Cancelled();
-      const Frame frame = reconstruct_frame(r.input, reconstructor, frame_ctx, peak);
-      FrameResult done = write_frame(frame, r.mesh, reconstructor, frame_ctx);
-      done.number = r.number;
-      r = std::move(done);
-    } catch (const Cancelled&) {
-      r.status = FrameResult::Status::cancelled;
-      r.message = "cancelled";
-    } catch (const std::bad_alloc&) {
-      r.status = FrameResult::Status::failed;
-      r.message = "out of memory";
-    } catch (const std::exception& e) {
-      r.status = FrameResult::Status::failed;
-      r.message = e.what();
-    }
-    report(r);
+  // A worker: its own components (searches keep per-frame state); one frame never throws.
+  auto make_worker = [&](std::uint64_t frame_budget) -> detail::JobRun {
+    auto reconstructor = std::make_shared<recon::Reconstructor>(config_with_budget(frame_budget));
+    return [&, reconstructor](std::size_t i, PeakKind peak) {
+      FrameResult& r = results[i];
+      detail::JobContext frame_ctx(ctx);
+      detail::run_guarded(r, ctx, [&] {
+        const Frame frame = reconstruct_frame(r.input, *reconstructor, frame_ctx, peak);
+        return write_frame(frame, r.mesh, *reconstructor, frame_ctx);
+      });
+      report(r);
+    };
   };
-
-  // The first frame runs alone with all threads and the whole limit; its own peak (the process's
-  // high-water mark during the frame) is the per-frame estimate. If it fails, the next one runs
-  // alone, until one succeeds.
-  std::size_t next = 0;
-  const FrameResult* measured = nullptr;
-  if (!todo.empty()) {
-    omp_set_num_threads(threads);
-    recon::Reconstructor alone(config_with_budget(limit));
-    while (next < todo.size() && !ctx.cancelled()) {
-      const std::size_t i = todo[next++];
-      run_one(alone, i, PeakKind::rss);
-      if (results[i].status == FrameResult::Status::done) {
-        measured = &results[i];
-        break;
-      }
-    }
-  }
-  const std::uint64_t estimate = measured ? estimate_frame_bytes(*measured) : kDefaultFrameEstimate;
-  BatchPlan plan = plan_frames(threads, todo.size() - next, limit, todo.empty() ? 0 : estimate);
-  if (!measured) plan.estimate_source = todo.empty() ? "none" : "default";
-  else if (measured->accounted_bytes > measured->peak_bytes) plan.estimate_source = "accounted";
-  else plan.estimate_source = peak_kind_name(measured->peak_kind);
-  plan.estimate_frame = measured ? measured->number : 0;
-  plan.config_sets_budget = config_sets_budget;
-  if (config_sets_budget) plan.frame_budget_bytes = checked.pipeline.params.memory_budget_bytes;
-  if (options.on_plan && !todo.empty()) options.on_plan(plan);
-
-  if (next < todo.size() && !ctx.cancelled()) {
-    std::atomic<std::size_t> cursor{next};
-    const int outer = plan.concurrent_frames, inner = plan.threads_per_frame;
-    // One frame at a time: the process's high-water mark is that frame's; otherwise it is shared.
-    const PeakKind peak = outer == 1 ? PeakKind::rss : PeakKind::accounted;
-    const json frame_config = config_with_budget(plan.frame_budget_bytes);
-    const int saved_levels = omp_get_max_active_levels();
-    omp_set_max_active_levels(inner > 1 ? 2 : 1);
-#pragma omp parallel num_threads(outer)
-    {
-      omp_set_num_threads(inner);
-      // Each worker has its own components: searches keep per-frame state.
-      recon::Reconstructor reconstructor(frame_config);
-      for (std::size_t k = cursor++; k < todo.size(); k = cursor++) run_one(reconstructor, todo[k], peak);
-    }
-    omp_set_max_active_levels(saved_levels);
-  }
-  omp_set_num_threads(threads);
-  plan.process_peak_rss_bytes = process_peak_rss_bytes();
+  auto before_start = [&](BatchPlan& plan) {
+    plan.config_sets_budget = config_sets_budget;
+    if (config_sets_budget) plan.frame_budget_bytes = checked.pipeline.params.memory_budget_bytes;
+    if (options.on_plan) options.on_plan(plan);
+  };
+  const BatchPlan plan = detail::run_jobs(todo, results, threads, limit, make_worker, before_start, ctx);
   if (plan_out) *plan_out = plan;
-  for (std::size_t k = std::min(next, todo.size()); k < todo.size(); ++k)
-    if (results[todo[k]].message == "not started (cancelled)") report(results[todo[k]]);
+  for (std::size_t i : todo)
+    if (results[i].message == "not started (cancelled)") report(results[i]);
   return results;
 }
 

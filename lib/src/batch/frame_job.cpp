@@ -22,7 +22,9 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
-json input_stamp(const fs::path& input) {
+}  // namespace
+
+json file_stamp(const fs::path& input) {
   std::error_code ec;
   const auto size = fs::file_size(input, ec);
   const auto time = fs::last_write_time(input, ec);
@@ -30,6 +32,8 @@ json input_stamp(const fs::path& input) {
           {"size", ec ? 0 : size},
           {"mtime", ec ? 0 : static_cast<long long>(time.time_since_epoch().count())}};
 }
+
+namespace {
 
 // The process's high-water marks from before each reset_peak_rss() (their maximum).
 std::atomic<std::uint64_t> peak_before_resets{0};
@@ -64,6 +68,11 @@ PeakKind peak_kind_from_name(const std::string& name) {
 }
 
 }  // namespace
+
+bool reset_peak_for_job() {
+  note_process_peak(platform::peak_rss_bytes());  // kept for process_peak_rss_bytes()
+  return platform::reset_peak_rss();
+}
 
 const char* peak_kind_name(PeakKind kind) {
   switch (kind) {
@@ -155,10 +164,7 @@ Frame reconstruct_frame(const fs::path& input, recon::Reconstructor& reconstruct
   Frame frame;
   frame.input = input;
   frame.peak = peak;
-  if (peak == PeakKind::rss) {
-    note_process_peak(platform::peak_rss_bytes());  // kept for process_peak_rss_bytes()
-    frame.high_water_reset = platform::reset_peak_rss();
-  }
+  if (peak == PeakKind::rss) frame.high_water_reset = reset_peak_for_job();
   frame.start = std::chrono::steady_clock::now();
   ctx.begin_stage("read", 0);
   frame.particles = io::read_particles(input);
@@ -197,7 +203,7 @@ void write_sidecar(const fs::path& mesh, const FrameResult& result, const recon:
   const json sidecar = {{"surfrec_version", "0.1.0"},
                         {"config_hash", reconstructor.config_hash()},
                         {"config", reconstructor.effective_config()},
-                        {"input", input_stamp(result.input)},
+                        {"input", file_stamp(result.input)},
                         {"mesh_bytes", fs::file_size(mesh, ec)},
                         {"metrics", metrics_json(result)}};
   const fs::path side = sidecar_path_for(mesh);
@@ -239,7 +245,7 @@ bool output_is_current(const fs::path& input, const fs::path& mesh, const std::s
   try {
     std::ifstream in(side, std::ios::binary);
     const json s = json::parse(in);
-    const json now = input_stamp(input);
+    const json now = file_stamp(input);
     return s.at("config_hash") == config_hash && s.at("input").at("size") == now["size"] &&
            s.at("input").at("mtime") == now["mtime"] && s.at("mesh_bytes") == fs::file_size(mesh, ec);
   } catch (const std::exception&) {

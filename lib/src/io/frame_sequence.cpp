@@ -15,16 +15,20 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Splits a file name into (pattern with "{}", number) if it is a numbered particle file.
-// surfrec's own meshes: "<stem>_surface_<8 hex digits>.<ext>".
-bool is_surfrec_output(const std::string& stem) {
-  const std::string marker = "_surface_";
+// surfrec's own meshes: "<stem>_surface_<8 hex digits>.<ext>" (`surfrec frame`, `batch`) and
+// "<stem>_post_<8 hex digits>.<ext>" (`surfrec post`).
+bool ends_with_marker_and_hash(const std::string& stem, const std::string& marker) {
   if (stem.size() < marker.size() + 8) return false;
   const std::string tail = stem.substr(stem.size() - 8);
   return stem.compare(stem.size() - 8 - marker.size(), marker.size(), marker) == 0 &&
          std::all_of(tail.begin(), tail.end(), [](unsigned char c) { return std::isxdigit(c); });
 }
 
+bool is_surfrec_output(const std::string& stem) {
+  return ends_with_marker_and_hash(stem, "_surface_") || ends_with_marker_and_hash(stem, "_post_");
+}
+
+// Splits a file name into (pattern with "{}", number) if it is a numbered particle file.
 bool numbered_name(const std::string& name, const std::string& ext, std::string& pattern, long long& number) {
   const std::string stem = name.substr(0, name.size() - ext.size());
   if (is_surfrec_output(stem)) return false;

@@ -69,6 +69,15 @@ const char* status_name(FrameResult::Status status);
 /// high-water marks it had before reconstruct_frame() reset it for PeakKind::rss frames.
 std::uint64_t process_peak_rss_bytes();
 
+/// \brief Starts measuring one job's own peak (PeakKind::rss): keeps the process's high-water mark so
+/// far for process_peak_rss_bytes(), then resets it. Call it only when no other job runs.
+/// \return false where the mark cannot be reset (then measure PeakKind::accounted instead)
+bool reset_peak_for_job();
+
+/// \brief What identifies an input file in a sidecar: `{"path": absolute, "size", "mtime"}` (size and
+/// mtime 0 if the file cannot be read).
+nlohmann::json file_stamp(const std::filesystem::path& input);
+
 /// \brief A frame read and reconstructed in memory, not yet written: what reconstruct_frame()
 /// returns and write_frame() writes. A caller may keep its particles and mesh afterwards (the
 /// viewer shows them).

@@ -37,6 +37,13 @@ class PostStep {
   /// \brief True if apply() reads the particles' attributes (velocity, …); when no step does,
   /// a frame drops them after reading, which saves their memory.
   virtual bool uses_particle_attributes() const { return false; }
+  /// \brief True if apply() reads PostInput::particles with these parameters (attribute transfer,
+  /// weighted smoothing, SPH normals): post-processing a mesh read from a file needs the frame's
+  /// particles then.
+  virtual bool uses_particles() const { return uses_particle_attributes(); }
+  /// \brief True if apply() reads PostInput::densities (it computes them from the particles with
+  /// the kernel when they are missing, once per step).
+  virtual bool uses_densities() const { return false; }
 };
 
 /// \brief Registry of post-processing steps. Empty in the core library; the post-processing
