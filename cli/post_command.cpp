@@ -26,15 +26,9 @@ struct PostCliOptions {
   double memory_mb = 0;
 };
 
-// The jobs: the one --input mesh, or the folder's mesh sequence (--pattern, --frames).
-std::vector<batch::PostJob> make_jobs(const PostCliOptions& o, const nlohmann::json& config,
-                                      const config::Settings& settings) {
-  if (!o.input.empty()) {
-    const std::string hash = batch::post_config_hash(settings.effective);
-    const fs::path output =
-        o.output.empty() ? batch::post_path_for(o.input, o.output_dir, hash, settings.output.format) : fs::path(o.output);
-    return {batch::PostJob{0, o.input, output, o.particles, {}}};
-  }
+// The folder's mesh sequence (--pattern, --frames) as jobs.
+std::vector<batch::PostJob> folder_jobs(const PostCliOptions& o, const nlohmann::json& config,
+                                        const config::Settings& settings) {
   const io::FrameSequence seq = batch::find_mesh_sequence(o.folder, o.pattern, batch::raw_mesh_hash(settings.effective));
   const auto meshes = io::select_frames(seq.frames, o.frames);
   if (meshes.empty())
@@ -63,8 +57,72 @@ void note_particle_source(const PostCliOptions& o, const config::Settings& setti
   if (needing.empty() || o.quiet) return;
   std::string steps;
   for (const auto& s : needing) steps += (steps.empty() ? "" : ", ") + s;
-  std::printf("particles   %s read the frame's particles: %s\n", steps.c_str(),
+  std::printf("particles   %s need%s the frame's particles: %s\n", steps.c_str(), needing.size() == 1 ? "s" : "",
               o.particles.empty() ? "the files each mesh's sidecar records" : o.particles.c_str());
+}
+
+batch::PostOptions post_options(const PostCliOptions& o) {
+  batch::PostOptions options;
+  options.threads = o.threads;
+  options.force = o.force;
+  options.memory_limit_bytes = static_cast<std::uint64_t>(o.memory_mb * 1024 * 1024);
+  return options;
+}
+
+// --input: one mesh; a failure is an error (exit 1), a current output is reported as skipped.
+int run_single(const PostCliOptions& o, const nlohmann::json& config, const config::Settings& settings) {
+  const std::string hash = batch::post_config_hash(settings.effective);
+  const fs::path output =
+      o.output.empty() ? batch::post_path_for(o.input, o.output_dir, hash, settings.output.format) : fs::path(o.output);
+  Context ctx;
+  cancel_on_interrupt(ctx);
+  const auto results = batch::run_post({batch::PostJob{0, o.input, output, o.particles, {}}}, config, post_options(o), ctx);
+  const FrameResult& r = results[0];
+  if (r.status == FrameResult::Status::failed) throw InvalidInput(r.message);
+  if (r.status == FrameResult::Status::cancelled) throw Cancelled();
+  if (o.quiet) return 0;
+  std::printf("input       %s\noutput      %s (%s)\n", io::display(o.input).c_str(), io::display(output).c_str(),
+              r.status == FrameResult::Status::skipped ? "current, skipped; --force redoes it" : "written");
+  std::printf("mesh        %zu vertices, %zu triangles\ntime        %.3f s (", r.stats.vertices, r.stats.triangles, r.seconds);
+  for (std::size_t i = 0; i < r.stats.stages.size(); ++i)
+    std::printf("%s%s %.3f", i ? ", " : "", r.stats.stages[i].name.c_str(), r.stats.stages[i].seconds);
+  std::printf(")\nmetrics     %s\n", io::display(batch::sidecar_path_for(output)).c_str());
+  return 0;
+}
+
+// --folder: the sequence in parallel with progress, a summary table and files; exit 3 if one failed.
+int run_folder(const PostCliOptions& o, const nlohmann::json& config, const config::Settings& settings) {
+  const std::vector<batch::PostJob> jobs = folder_jobs(o, config, settings);
+  batch::PostOptions options = post_options(o);
+  FileProgress progress(platform::stdout_is_terminal(), o.quiet);
+  options.on_plan = [&](const batch::BatchPlan& plan) {
+    progress.print_line("plan        " + std::to_string(plan.concurrent_frames) + " meshes at a time x " +
+                        std::to_string(plan.threads_per_frame) + " threads each; per-mesh estimate " +
+                        megabytes(plan.frame_estimate_bytes) + " (" + plan.estimate_source + ")");
+  };
+  Context ctx;
+  cancel_on_interrupt(ctx);
+  const auto start = std::chrono::steady_clock::now();
+  batch::BatchPlan plan;
+  const auto results = batch::run_post(
+      jobs, config, options, ctx, [&](const FrameResult& r, std::size_t k, std::size_t n) { progress(r, k, n); }, &plan);
+  progress.finish();
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const std::string hash = batch::post_config_hash(settings.effective);
+  const fs::path out_dir = o.output_dir.empty() ? fs::path(o.folder) : fs::path(o.output_dir);
+  const fs::path stem = o.summary.empty() ? out_dir / ("surfrec_post_" + hash) : fs::path(o.summary);
+  batch::write_summary(results, stem,
+                       {{"post_hash", hash}, {"folder", io::display(fs::absolute(o.folder))}, {"seconds", elapsed},
+                        {"plan", batch::plan_json(plan)}, {"post_steps", settings.effective["postprocess"]}});
+  if (!o.quiet) {
+    print_post_table(results);
+    std::size_t counts[4] = {0, 0, 0, 0};
+    for (const auto& r : results) ++counts[static_cast<int>(r.status)];
+    std::printf("\n%zu meshes: %zu done, %zu skipped (current), %zu failed%s in %.2f s\nsummary     %s.json, .csv\n",
+                results.size(), counts[0], counts[1], counts[2], counts[3] ? ", cancelled" : "", elapsed,
+                io::display(stem).c_str());
+  }
+  return exit_code(results);
 }
 
 int run_post_command(const PostCliOptions& o) {
@@ -73,47 +131,8 @@ int run_post_command(const PostCliOptions& o) {
   if (settings.pipeline.post_steps.empty())
     throw InvalidInput("the configuration has no \"postprocess\" steps: nothing to do (add some, e.g. --set "
                        "'postprocess=[{\"type\":\"decimate\"}]')");
-  const std::vector<batch::PostJob> jobs = make_jobs(o, raw, settings);
   note_particle_source(o, settings);
-
-  batch::PostOptions options;
-  options.threads = o.threads;
-  options.force = o.force;
-  options.memory_limit_bytes = static_cast<std::uint64_t>(o.memory_mb * 1024 * 1024);
-  FileProgress progress(platform::stdout_is_terminal(), o.quiet);
-  options.on_plan = [&](const batch::BatchPlan& plan) {
-    progress.print_line("plan        " + std::to_string(plan.concurrent_frames) + " meshes at a time x " +
-                        std::to_string(plan.threads_per_frame) + " threads; per-mesh estimate " +
-                        megabytes(plan.frame_estimate_bytes) + " (" + plan.estimate_source + ")");
-  };
-  Context ctx;
-  cancel_on_interrupt(ctx);
-  const auto start = std::chrono::steady_clock::now();
-  batch::BatchPlan plan;
-  const auto results = batch::run_post(
-      jobs, raw, options, ctx, [&](const FrameResult& r, std::size_t k, std::size_t n) { progress(r, k, n); }, &plan);
-  progress.finish();
-  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-
-  const std::string hash = batch::post_config_hash(settings.effective);
-  if (o.input.empty()) {
-    const fs::path out_dir = o.output_dir.empty() ? fs::path(o.folder) : fs::path(o.output_dir);
-    const fs::path stem = o.summary.empty() ? out_dir / ("surfrec_post_" + hash) : fs::path(o.summary);
-    batch::write_summary(results, stem,
-                         {{"post_hash", hash}, {"folder", io::display(fs::absolute(o.folder))}, {"seconds", elapsed},
-                          {"plan", batch::plan_json(plan)}, {"post_steps", settings.effective["postprocess"]}});
-    if (!o.quiet) std::printf("summary     %s.json, .csv\n", io::display(stem).c_str());
-  } else if (results[0].status == FrameResult::Status::failed) {
-    throw InvalidInput(results[0].message);
-  }
-  if (!o.quiet) {
-    print_post_table(results);
-    std::size_t counts[4] = {0, 0, 0, 0};
-    for (const auto& r : results) ++counts[static_cast<int>(r.status)];
-    std::printf("\n%zu meshes: %zu done, %zu skipped (current), %zu failed%s in %.2f s\n", results.size(), counts[0],
-                counts[1], counts[2], counts[3] ? ", cancelled" : "", elapsed);
-  }
-  return exit_code(results);
+  return o.input.empty() ? run_folder(o, raw, settings) : run_single(o, raw, settings);
 }
 
 }  // namespace
@@ -121,7 +140,8 @@ int run_post_command(const PostCliOptions& o) {
 Run add_post_command(CLI::App& app) {
   auto o = std::make_shared<PostCliOptions>();
   CLI::App* cmd = app.add_subcommand("post", "Run a configuration's postprocess steps on existing meshes; resumable");
-  cmd->add_option("config", o->config_path, "JSON parameter file with the \"postprocess\" steps")->required();
+  cmd->add_option("config", o->config_path,
+                  "JSON parameter file with the \"postprocess\" steps (defaults and --set when omitted)");
   auto* input = cmd->add_option("--input,-i", o->input, "one mesh file (.vtk, .vtp, .ply, .obj)");
   auto* folder = cmd->add_option("--folder,-f", o->folder, "folder of a mesh sequence (see --pattern)");
   input->excludes(folder);

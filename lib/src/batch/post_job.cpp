@@ -229,8 +229,10 @@ fs::path particle_path(const PostJob& job, const config::Settings& settings) {
   }
   std::string steps;
   for (const auto& s : steps_needing_particles(settings)) steps += (steps.empty() ? "" : ", ") + s;
-  throw InvalidInput(steps + " needs the particles of frame " + std::to_string(job.number) + " (mesh " +
-                     io::display(job.mesh) + "), and " + why + ": give its particle file (surfrec post --particles)");
+  const std::string whose = job.number > 0 ? "frame " + std::to_string(job.number) + " (mesh " + io::display(job.mesh) + ")"
+                                           : "the mesh " + io::display(job.mesh);
+  throw InvalidInput(steps + " needs the particles of " + whose + ", and " + why +
+                     ": give its particle file (surfrec post --particles)");
 }
 
 // Reads the particles, filters them as the reconstruction did and computes their densities if
