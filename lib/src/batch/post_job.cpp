@@ -212,6 +212,11 @@ struct FrameParticles {
   std::optional<ParticleSet> filtered;
   std::vector<float> densities;
   const ParticleSet& used() const { return filtered ? *filtered : read; }
+  /// Positions, attributes and densities held.
+  std::uint64_t bytes() const {
+    return accounted_peak_bytes(0, read, TriangleMesh{}) + (filtered ? accounted_peak_bytes(0, *filtered, TriangleMesh{}) : 0) +
+           densities.size() * sizeof(float);
+  }
 };
 
 // Where the particles of `job` are, or an error naming the steps and what to do.
@@ -316,6 +321,20 @@ void write_post_sidecar(const FrameResult& result, const config::Settings& setti
   });
 }
 
+// The steps in order, each a stage "post:<step>" with the mesh size after it.
+void run_steps(TriangleMesh& mesh, const config::Settings& settings, const kernels::KernelTable& table,
+               const std::optional<FrameParticles>& particles, recon::ReconstructionStats& stats, Context& ctx) {
+  const ParticleView view = particles ? ParticleView(particles->used()) : ParticleView();
+  const post::PostInput input{particles ? &view : nullptr,
+                              particles ? std::span<const float>(particles->densities) : std::span<const float>(),
+                              &table, settings.pipeline.params.particle_radius, settings.pipeline.params.cube_size};
+  for (const auto& step : settings.pipeline.post_steps)
+    timed_stage(stats, "post:" + step->name(), &mesh, [&] {
+      ctx.begin_stage(step->name(), 0);
+      step->apply(mesh, input, ctx);
+    });
+}
+
 void check_output_path(const PostJob& job) {
   io::mesh_formats().for_path(job.output, true);  // an unwritable extension fails before any work
   if (fs::absolute(job.output).lexically_normal() == fs::absolute(job.mesh).lexically_normal())
@@ -339,18 +358,9 @@ FrameResult post_process_mesh(const PostJob& job, const config::Settings& settin
     mesh = io::read_mesh(job.mesh);
   });
   const InputMesh input_mesh{mesh.vertex_count(), mesh.triangle_count(), accounted_peak_bytes(0, ParticleSet{}, mesh)};
-  const auto& params = settings.pipeline.params;
-  const kernels::KernelTable table = settings.pipeline.kernel->make_table(params.smoothing_length);
+  const kernels::KernelTable table = settings.pipeline.kernel->make_table(settings.pipeline.params.smoothing_length);
   const std::optional<FrameParticles> particles = load_particles(job, settings, table, stats, ctx);
-  const ParticleView view = particles ? ParticleView(particles->used()) : ParticleView();
-  const post::PostInput input{particles ? &view : nullptr,
-                              particles ? std::span<const float>(particles->densities) : std::span<const float>(),
-                              &table, params.particle_radius, params.cube_size};
-  for (const auto& step : settings.pipeline.post_steps)
-    timed_stage(stats, "post:" + step->name(), &mesh, [&] {
-      ctx.begin_stage(step->name(), 0);
-      step->apply(mesh, input, ctx);
-    });
+  run_steps(mesh, settings, table, particles, stats, ctx);
   ctx.throw_if_cancelled();
   timed_stage(stats, "write", nullptr, [&] {
     ctx.begin_stage("write", 0);
@@ -360,11 +370,7 @@ FrameResult post_process_mesh(const PostJob& job, const config::Settings& settin
   stats.triangles = mesh.triangle_count();
   result.seconds = seconds_since(start);
   stats.seconds = result.seconds;
-  std::uint64_t accounted = input_mesh.bytes;
-  if (particles)
-    accounted += accounted_peak_bytes(0, particles->read, TriangleMesh{}) +
-                 (particles->filtered ? accounted_peak_bytes(0, *particles->filtered, TriangleMesh{}) : 0) +
-                 particles->densities.size() * sizeof(float);
+  const std::uint64_t accounted = input_mesh.bytes + (particles ? particles->bytes() : 0);
   measure_post_peak(peak, reset, accounted, result);
   result.status = FrameResult::Status::done;
   write_post_sidecar(result, settings, input_mesh, particles);  // last: its presence marks the output done

@@ -53,7 +53,7 @@ std::optional<std::filesystem::path> recorded_particle_file(const std::filesyste
 /// \brief One mesh to post-process.
 /// \ingroup batch
 struct PostJob {
-  long long number = 0;             ///< frame number (0 for a single file)
+  long long number = 0;             ///< frame number (0 for a single file: messages then name the mesh only)
   std::filesystem::path mesh;       ///< input mesh
   std::filesystem::path output;     ///< post-processed mesh to write
   /// The frame's particle file, for steps that read particles; empty: the one the mesh's sidecar
@@ -64,7 +64,8 @@ struct PostJob {
   std::string particles_note;
 };
 
-/// \brief The jobs of a mesh sequence: outputs by post_path_for(), particles by frame number from
+/// \brief The jobs of a mesh sequence for `config` (its post hash and output format): outputs by
+/// post_path_for(), particles by frame number from
 /// `particle_folder` (empty: none, each mesh's sidecar is asked when a step needs particles).
 std::vector<PostJob> post_jobs_for(const std::vector<io::FrameFile>& meshes, const std::filesystem::path& output_dir,
                                    const nlohmann::json& config, const std::filesystem::path& particle_folder = {});
