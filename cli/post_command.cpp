@@ -96,8 +96,10 @@ int run_folder(const PostCliOptions& o, const nlohmann::json& config, const conf
   batch::PostOptions options = post_options(o);
   FileProgress progress(platform::stdout_is_terminal(), o.quiet);
   options.on_plan = [&](const batch::BatchPlan& plan) {
-    progress.print_line("plan        " + std::to_string(plan.concurrent_frames) + " meshes at a time x " +
-                        std::to_string(plan.threads_per_frame) + " threads each; per-mesh estimate " +
+    progress.print_line("plan        " + std::to_string(plan.concurrent_frames) +
+                        (plan.concurrent_frames == 1 ? " mesh" : " meshes") + " at a time x " +
+                        std::to_string(plan.threads_per_frame) + (plan.threads_per_frame == 1 ? " thread" : " threads") +
+                        " each; per-mesh estimate " +
                         megabytes(plan.frame_estimate_bytes) + " (" + plan.estimate_source + ")");
   };
   Context ctx;
@@ -118,8 +120,8 @@ int run_folder(const PostCliOptions& o, const nlohmann::json& config, const conf
     print_post_table(results);
     std::size_t counts[4] = {0, 0, 0, 0};
     for (const auto& r : results) ++counts[static_cast<int>(r.status)];
-    std::printf("\n%zu meshes: %zu done, %zu skipped (current), %zu failed%s in %.2f s\nsummary     %s.json, .csv\n",
-                results.size(), counts[0], counts[1], counts[2], counts[3] ? ", cancelled" : "", elapsed,
+    std::printf("\n%zu mesh%s: %zu done, %zu skipped (current), %zu failed%s in %.2f s\nsummary     %s.json, .csv\n",
+                results.size(), results.size() == 1 ? "" : "es", counts[0], counts[1], counts[2], counts[3] ? ", cancelled" : "", elapsed,
                 io::display(stem).c_str());
   }
   return exit_code(results);
