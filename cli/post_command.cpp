@@ -50,6 +50,8 @@ void print_post_table(const std::vector<FrameResult>& results) {
                 r.stats.triangles, r.seconds, r.peak_kind != batch::PeakKind::none ? megabytes(r.peak_bytes).c_str() : "-",
                 ok ? io::display(r.mesh.filename()).c_str() : r.message.c_str());
   }
+  for (const auto& r : results)
+    for (const auto& w : r.stats.warnings) std::printf("warning     frame %lld: %s\n", r.number, w.c_str());
 }
 
 void note_particle_source(const PostCliOptions& o, const config::Settings& settings) {
@@ -87,6 +89,7 @@ int run_single(const PostCliOptions& o, const nlohmann::json& config, const conf
   for (std::size_t i = 0; i < r.stats.stages.size(); ++i)
     std::printf("%s%s %.3f", i ? ", " : "", r.stats.stages[i].name.c_str(), r.stats.stages[i].seconds);
   std::printf(")\nmetrics     %s\n", io::display(batch::sidecar_path_for(output)).c_str());
+  for (const auto& w : r.stats.warnings) std::printf("warning     %s\n", w.c_str());
   return 0;
 }
 

@@ -226,6 +226,20 @@ TEST_CASE("post: feature weighting and attribute transfer recompute the densitie
   CHECK(worst < 1e-4f);
 }
 
+TEST_CASE("post: a value the steps read that differs from the mesh's own is a warning") {
+  const fs::path frames = make_frames("post_mismatch", 1), raw = frames / "raw";
+  reconstruct(frames, config_with(json::array()), raw);
+  json cfg = config_with(laplacian_decimate);
+  const auto same = post_meshes(jobs_for(raw, cfg, frames / "same"), cfg);
+  REQUIRE(same[0].status == Status::done);
+  CHECK(same[0].stats.warnings.empty());
+  cfg["cube_size"] = 1.0;  // the raw meshes were made at 0.75: still the only surfrec meshes there
+  const auto other = post_meshes(jobs_for(raw, cfg, frames / "other"), cfg);
+  REQUIRE(other[0].status == Status::done);
+  REQUIRE(other[0].stats.warnings.size() == 1);
+  CHECK(other[0].stats.warnings[0] == "the mesh was made with cube_size 0.75, the steps use 1.0 (the configuration's)");
+}
+
 TEST_CASE("post: which meshes a folder holds") {
   const fs::path dir = test::scratch_dir("post_mesh_names");
   const TriangleMesh mesh = test::octahedron();

@@ -321,6 +321,21 @@ void write_post_sidecar(const FrameResult& result, const config::Settings& setti
   });
 }
 
+// A warning for each value the steps read that differs from what the mesh was made with (as its
+// sidecar records): the steps use the configuration's.
+void note_parameter_mismatch(const PostJob& job, const config::Settings& settings, recon::ReconstructionStats& stats) {
+  json recorded;
+  try {
+    recorded = read_json_file(sidecar_path_for(job.mesh)).at("config");
+  } catch (const std::exception&) {
+    return;  // no sidecar (another tool's mesh): nothing to compare with
+  }
+  for (const char* key : {"particle_radius", "smoothing_length", "cube_size", "kernel"})
+    if (recorded.contains(key) && settings.effective.contains(key) && recorded[key] != settings.effective[key])
+      stats.warnings.push_back("the mesh was made with " + std::string(key) + " " + recorded[key].dump() +
+                               ", the steps use " + settings.effective[key].dump() + " (the configuration's)");
+}
+
 // The steps in order, each a stage "post:<step>" with the mesh size after it.
 void run_steps(TriangleMesh& mesh, const config::Settings& settings, const kernels::KernelTable& table,
                const std::optional<FrameParticles>& particles, recon::ReconstructionStats& stats, Context& ctx) {
@@ -358,6 +373,7 @@ FrameResult post_process_mesh(const PostJob& job, const config::Settings& settin
     mesh = io::read_mesh(job.mesh);
   });
   const InputMesh input_mesh{mesh.vertex_count(), mesh.triangle_count(), accounted_peak_bytes(0, ParticleSet{}, mesh)};
+  note_parameter_mismatch(job, settings, stats);
   const kernels::KernelTable table = settings.pipeline.kernel->make_table(settings.pipeline.params.smoothing_length);
   const std::optional<FrameParticles> particles = load_particles(job, settings, table, stats, ctx);
   run_steps(mesh, settings, table, particles, stats, ctx);

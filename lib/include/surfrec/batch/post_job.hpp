@@ -80,7 +80,9 @@ std::vector<std::string> steps_needing_particles(const config::Settings& setting
 /// output's extension, binary as the configuration's `output.binary`) and then its sidecar
 /// (`config_hash`: post_config_hash(); the effective configuration; the stamps of the input mesh and
 /// of the particles; the metrics), both atomically. Stages: "read", "read_particles",
-/// "particle_filter", "densities", "post:<step>", "write".
+/// "particle_filter", "densities", "post:<step>", "write". A value the steps read (`particle_radius`,
+/// `smoothing_length`, `cube_size`, `kernel`) that differs from the one in the mesh's sidecar is
+/// a warning in stats.warnings (the configuration's value is used).
 /// \return the result (status done); stats.particles is the particles used (0 if none)
 /// \throw InvalidInput naming the step and the frame if a step needs particles that cannot be found;
 ///        IoError for unreadable or unwritable files; Cancelled via `ctx`
