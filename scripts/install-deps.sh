@@ -3,7 +3,7 @@
 # Idempotent: packages already present are skipped; `apt-get update` runs only when needed.
 #
 #   scripts/install-deps.sh            build + test dependencies
-#   scripts/install-deps.sh --bench    also what the peer benchmarks need (OpenVDB, TBB, ParaView), Xvfb for figures
+#   scripts/install-deps.sh --bench    also what the peer benchmarks need (TBB, GNU time)
 #   scripts/install-deps.sh --windows  also the MinGW-w64 cross compiler, MinGW zlib and Wine (scripts/windows/cross-test.sh)
 #   scripts/install-deps.sh --reliability  also clang with libFuzzer and the sanitizer runtimes
 #   scripts/install-deps.sh --blender  also Blender (the add-on's tests, docs/blender.md)
