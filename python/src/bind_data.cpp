@@ -1,4 +1,6 @@
 // surfrec.Particles, surfrec.Mesh, read_particles(), read_mesh().
+#include <algorithm>
+
 #include <pybind11/stl.h>
 
 #include "bindings.hpp"
@@ -129,6 +131,25 @@ Every array views the mesh's own memory, which the arrays keep alive.
           py::arg("path"), py::arg("binary") = py::none(), R"doc(
 Writes the mesh, its format chosen by the extension (.vtk, .ply, .vtp, .obj), atomically.
 ``binary`` defaults to the configuration's ``output.binary``.
+)doc")
+      .def(
+          "edge_table",
+          [](const Mesh& m) {
+            EdgeTable table;
+            {
+              py::gil_scoped_release release;
+              table = edge_table(m.mesh);
+            }
+            py::array_t<std::uint32_t> edges({static_cast<py::ssize_t>(table.edges.size()), py::ssize_t{2}});
+            py::array_t<std::uint32_t> loop_edges(static_cast<py::ssize_t>(table.loop_edges.size()));
+            std::copy_n(&table.edges.data()->front(), 2 * table.edges.size(), edges.mutable_data());
+            std::copy_n(table.loop_edges.data(), table.loop_edges.size(), loop_edges.mutable_data());
+            return py::make_tuple(edges, loop_edges);
+          },
+          R"doc(
+The unique edges and the edge of every corner, for polygon-mesh structures such as Blender's:
+``(edges, loop_edges)``, ``edges`` (E, 2) uint32 (lower, higher vertex), ``loop_edges`` (3T + 4Q,)
+uint32, the edge from each corner of the triangles (then of the quads) to the next corner.
 )doc")
       .def("__repr__", [](const Mesh& m) {
         return "<surfrec.Mesh " + std::to_string(m.mesh.vertex_count()) + " vertices, " +

@@ -1,6 +1,6 @@
 """Type stubs of the surfrec Python module (the implementation is the C++ extension _surfrec)."""
 import os
-from typing import Any, Callable, Dict, List, Optional, Union
+from typing import Any, Callable, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -60,6 +60,8 @@ class Mesh:
     def config_hash(self) -> str: ...
     def write(self, path: PathLike, binary: Optional[bool] = None) -> None:
         """Writes .vtk, .ply, .vtp or .obj (by extension), atomically."""
+    def edge_table(self) -> Tuple[npt.NDArray[np.uint32], npt.NDArray[np.uint32]]:
+        """(edges (E, 2), loop_edges (3T + 4Q,)): unique edges and the edge of every corner."""
 
 class Config:
     """The CLI's JSON configuration, validated."""

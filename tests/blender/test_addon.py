@@ -129,6 +129,9 @@ def test_remesh_on_frame_change(settings, scene, module):
     check(obj is not None and len(obj.data.vertices) > 0, "frame_set(1) re-meshes into the surface object (%s)" % settings.message)
     if obj is None:
         return None
+    data = obj.data
+    check(len(data.edges) * 2 == 3 * len(data.polygons) and not data.validate(verbose=False),
+          "the mesh is valid as filled, with the edge table of a closed triangle mesh (E = 3F/2)")
     material = bpy.data.materials.new("water")
     obj.data.materials.append(material)
     mesh_name, first = obj.data.name, mesh_arrays(obj)

@@ -82,6 +82,38 @@ class EdgeCounter {
 
 }  // namespace
 
+EdgeTable edge_table(const TriangleMesh& mesh) {
+  // Loop k of every cell runs from corner k to corner k + 1.
+  std::vector<std::array<std::uint32_t, 2>> sides;
+  sides.reserve(3 * mesh.triangles.size() + 4 * mesh.quads.size());
+  auto add_cell = [&](const auto& cell) {
+    for (std::size_t k = 0; k < cell.size(); ++k) sides.push_back({cell[k], cell[(k + 1) % cell.size()]});
+  };
+  for (const auto& t : mesh.triangles) add_cell(t);
+  for (const auto& q : mesh.quads) add_cell(q);
+  // Bucket the sides by their lower vertex (a counting sort), then number the distinct higher
+  // vertices of each bucket: a bucket holds a vertex's few edges, so the search in it is short.
+  const std::size_t n = mesh.vertices.size();
+  std::vector<std::uint32_t> start(n + 1, 0);
+  for (const auto& [a, b] : sides) ++start[std::min(a, b) + 1];
+  for (std::size_t v = 0; v < n; ++v) start[v + 1] += start[v];
+  std::vector<std::uint32_t> bucket(sides.size()), fill(start.begin(), start.end() - 1);
+  for (std::uint32_t loop = 0; loop < sides.size(); ++loop) bucket[fill[std::min(sides[loop][0], sides[loop][1])]++] = loop;
+  EdgeTable table;
+  table.loop_edges.resize(sides.size());
+  for (std::uint32_t v = 0; v < n; ++v) {
+    const std::size_t first_edge = table.edges.size();
+    for (std::uint32_t s = start[v]; s < start[v + 1]; ++s) {
+      const std::uint32_t loop = bucket[s], other = std::max(sides[loop][0], sides[loop][1]);
+      std::size_t e = first_edge;
+      while (e < table.edges.size() && table.edges[e][1] != other) ++e;
+      if (e == table.edges.size()) table.edges.push_back({v, other});
+      table.loop_edges[loop] = static_cast<std::uint32_t>(e);
+    }
+  }
+  return table;
+}
+
 MeshTopology analyze_topology(const TriangleMesh& mesh) {
   MeshTopology topo;
   EdgeCounter counter(mesh);

@@ -81,7 +81,13 @@ def apply(obj, mesh, smooth=True, custom_normals=False):
     data.polygons.foreach_set("loop_total", totals)
     if smooth and len(totals):
         data.polygons.foreach_set("use_smooth", np.ones(len(totals), dtype=bool))
-    data.update(calc_edges=True)
+    # The edge table from surfrec (linear time, in C++) rather than Blender's calc_edges, which
+    # took as long as the whole reconstruction of a frame.
+    edges, loop_edges = mesh.edge_table()
+    data.edges.add(len(edges))
+    data.edges.foreach_set("vertices", edges.ravel())
+    data.loops.foreach_set("edge_index", loop_edges)
+    data.update(calc_edges=False)
     added = _add_attributes(data, mesh)
     normals = np.asarray(mesh.normals)
     if custom_normals and len(normals) == len(vertices) and len(vertices):

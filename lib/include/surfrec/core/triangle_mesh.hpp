@@ -49,6 +49,18 @@ struct MeshTopology {
   }
 };
 
+/// \brief The unique edges of a mesh and the edge of every cell corner ("loop"), as polygon-mesh
+/// data structures (Blender's, for one) store them.
+struct EdgeTable {
+  std::vector<std::array<std::uint32_t, 2>> edges;  ///< (lower, higher) vertex index, by lower index
+  /// Per loop: the index into `edges` of the side from this corner to the next. Loops are the
+  /// triangles' corners in order, then the quads'.
+  std::vector<std::uint32_t> loop_edges;
+};
+
+/// \brief The edge table of `mesh`, in time linear in its cells (a bucket per lower vertex).
+EdgeTable edge_table(const TriangleMesh& mesh);
+
 /// \brief Computes edge and component statistics of `mesh`. The edges of a quad are its four
 /// sides (not its diagonals), so a closed quad-dominant mesh is a closed manifold.
 MeshTopology analyze_topology(const TriangleMesh& mesh);
