@@ -65,7 +65,7 @@ add_subdirectory(cli)
 if(SURFREC_WITH_PYTHON AND NOT SURFREC_SANITIZE AND NOT SURFREC_FUZZ AND NOT MINGW)
   # The static libraries end up in a shared module.
   set_target_properties(surfrec_core surfrec_components PROPERTIES POSITION_INDEPENDENT_CODE ON)
-  foreach(optional_module surfrec_post surfrec_vdb)
+  foreach(optional_module surfrec_post surfrec_vdb_loader)
     if(TARGET ${optional_module})
       set_target_properties(${optional_module} PROPERTIES POSITION_INDEPENDENT_CODE ON)
     endif()

@@ -46,7 +46,11 @@ int run_frame(const FrameOptions& o) {
   } else {
     output = batch::mesh_path_for(input, "", reconstructor.config_hash(), reconstructor.settings().output.format);
   }
-  if (!io::is_volume_path(output)) io::mesh_formats().for_path(output, true);  // fail early on an unwritable extension
+  // Fail early on an unwritable extension, or a volume format that cannot write here.
+  if (const io::VolumeFormat* volume = io::volume_formats().find(output))
+    volume->check_available(output);
+  else
+    io::mesh_formats().for_path(output, true);
 
   ConsoleProgress progress(!o.quiet && !o.json_output && platform::stderr_is_terminal());
   cancel_on_interrupt(progress);

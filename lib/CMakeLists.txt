@@ -52,7 +52,7 @@ add_library(surfrec_core
 )
 add_library(surfrec::core ALIAS surfrec_core)
 target_include_directories(surfrec_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(surfrec_core PUBLIC OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json PRIVATE ZLIB::ZLIB)
+target_link_libraries(surfrec_core PUBLIC OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json PRIVATE ZLIB::ZLIB ${CMAKE_DL_LIBS})
 if(WIN32)
   target_link_libraries(surfrec_core PRIVATE psapi)
 endif()

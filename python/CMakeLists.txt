@@ -22,3 +22,12 @@ endforeach()
 # pybind11 and nlohmann/json are most of each file's compile time: parse them once.
 target_precompile_headers(surfrec_python PRIVATE <pybind11/pybind11.h> <pybind11/numpy.h> <pybind11/stl.h>
                           <nlohmann/json.hpp>)
+
+# The OpenVDB plugin beside the module, so that an installed copy of the package writes .vdb too
+# (surfrec/__init__.py points SURFREC_VDB_PLUGIN at it).
+if(TARGET surfrec_vdb)
+  add_dependencies(surfrec_python surfrec_vdb)
+  add_custom_command(TARGET surfrec_python POST_BUILD
+    COMMAND ${CMAKE_COMMAND} -E copy_if_different $<TARGET_FILE:surfrec_vdb> ${SURFREC_PYTHON_PACKAGE}/
+    VERBATIM)
+endif()

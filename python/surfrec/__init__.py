@@ -8,7 +8,15 @@
 See docs/python.md for the whole API.
 """
 
-from ._surfrec import (  # noqa: F401
+import os as _os
+
+# The .vdb writer is a plugin loaded on first use; an installed package carries it beside the module.
+for _name in ("libsurfrec_vdb.so", "surfrec_vdb.dll", "libsurfrec_vdb.dylib"):
+    _plugin = _os.path.join(_os.path.dirname(__file__), _name)
+    if _os.path.isfile(_plugin):
+        _os.environ.setdefault("SURFREC_VDB_PLUGIN", _plugin)
+
+from ._surfrec import (  # noqa: F401,E402
     Cancelled,
     Config,
     ConfigError,

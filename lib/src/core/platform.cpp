@@ -15,6 +15,7 @@
 // psapi.h needs windows.h first.
 #include <psapi.h>
 #else
+#include <dlfcn.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -102,6 +103,26 @@ std::filesystem::path executable_path() {
   std::error_code ec;
   auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
   return ec ? std::filesystem::path() : p;
+#endif
+}
+
+void* load_library(const std::filesystem::path& path, std::string& error) {
+#if defined(_WIN32)
+  HMODULE library = LoadLibraryW(path.wstring().c_str());
+  if (!library) error = "LoadLibrary failed with error " + std::to_string(GetLastError());
+  return reinterpret_cast<void*>(library);
+#else
+  void* library = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+  if (!library) error = dlerror();
+  return library;
+#endif
+}
+
+void* library_symbol(void* library, const char* name) {
+#if defined(_WIN32)
+  return reinterpret_cast<void*>(GetProcAddress(reinterpret_cast<HMODULE>(library), name));
+#else
+  return dlsym(library, name);
 #endif
 }
 

@@ -46,6 +46,7 @@ void write_volume(const LevelSetVolume& volume, const std::filesystem::path& pat
                                            : "; supported: " + join_names(known)));
   }
   if (!volume.phi) throw IoError(path, "cannot write a volume: the reconstruction kept no level set");
+  format->check_available(path);
   write_atomically(path, [&](const std::filesystem::path& temp) { format->write(volume, temp); });
 }
 

@@ -12,7 +12,6 @@
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/MeshToVolume.h>
 
-#include "surfrec/core/error.hpp"
 
 namespace surfrec::vdb {
 
@@ -156,37 +155,47 @@ openvdb::Vec3SGrid::Ptr velocity_grid(const io::LevelSetVolume& volume, const op
   return grid;
 }
 
-class VdbFormat final : public io::VolumeFormat {
- public:
-  std::string name() const override { return "vdb"; }
-  std::vector<std::string> extensions() const override { return {".vdb"}; }
-
-  void write(const io::LevelSetVolume& volume, const std::filesystem::path& path) const override {
-    if (!volume.phi) throw IoError(path, "cannot write a volume without level-set samples");
-    initialize_openvdb();
-    try {
-      const auto transform = openvdb::math::Transform::createLinearTransform(volume.phi->cube_size());
-      const float c = volume.iso_value;
-      auto phi = make_grid("phi", volume.phi->background(), openvdb::GRID_UNKNOWN, transform, c);
-      auto density = make_grid("density", 0.0f, openvdb::GRID_FOG_VOLUME, transform, c);
-      fill_phi_and_density(*volume.phi, c, *phi, *density);
-      openvdb::GridPtrVec grids{signed_distance(volume.surface, transform, c), phi, density};
-      if (auto velocity = velocity_grid(volume, transform)) grids.push_back(velocity);
-      openvdb::MetaMap file_meta;
-      file_meta.insertMeta("creator", openvdb::StringMetadata("surfrec"));
-      openvdb::io::File file(path.string());
-      file.write(grids, file_meta);
-      file.close();
-    } catch (const openvdb::Exception& e) {
-      throw IoError(path, std::string("cannot write the OpenVDB file: ") + e.what());
-    }
-  }
-};
+/// Writes the grids of `volume` into `path`. Throws what OpenVDB throws.
+void write_grids(const io::LevelSetVolume& volume, const std::string& path) {
+  initialize_openvdb();
+  const auto transform = openvdb::math::Transform::createLinearTransform(volume.phi->cube_size());
+  const float c = volume.iso_value;
+  auto phi = make_grid("phi", volume.phi->background(), openvdb::GRID_UNKNOWN, transform, c);
+  auto density = make_grid("density", 0.0f, openvdb::GRID_FOG_VOLUME, transform, c);
+  fill_phi_and_density(*volume.phi, c, *phi, *density);
+  openvdb::GridPtrVec grids{signed_distance(volume.surface, transform, c), phi, density};
+  if (auto velocity = velocity_grid(volume, transform)) grids.push_back(velocity);
+  openvdb::MetaMap file_meta;
+  file_meta.insertMeta("creator", openvdb::StringMetadata("surfrec"));
+  openvdb::io::File file(path);
+  file.write(grids, file_meta);
+  file.close();
+}
 
 }  // namespace
 
-std::unique_ptr<io::VolumeFormat> make_vdb_format() { return std::make_unique<VdbFormat>(); }
-
-void register_vdb_format(io::VolumeFormatRegistry& registry) { registry.add(make_vdb_format()); }
-
 }  // namespace surfrec::vdb
+
+/// The plugin's entry point (vdb::PluginWrite): nothing is thrown across the library boundary.
+extern "C"
+#if defined(_WIN32)
+    __declspec(dllexport)
+#else
+    __attribute__((visibility("default")))
+#endif
+    const char* surfrec_vdb_write(const surfrec::io::LevelSetVolume* volume, const char* path) {
+  thread_local std::string failure;
+  try {
+    if (!volume || !volume->phi) {
+      failure = "cannot write a volume without level-set samples";
+      return failure.c_str();
+    }
+    surfrec::vdb::write_grids(*volume, path);
+    return nullptr;
+  } catch (const openvdb::Exception& e) {
+    failure = std::string("cannot write the OpenVDB file: ") + e.what();
+  } catch (const std::exception& e) {
+    failure = std::string("cannot write the OpenVDB file: ") + e.what();
+  }
+  return failure.c_str();
+}

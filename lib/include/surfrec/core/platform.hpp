@@ -29,6 +29,12 @@ int run_command(const std::string& command, std::string& output);
 /// \brief Absolute path of the running executable (empty if unknown).
 std::filesystem::path executable_path();
 
+/// \brief Loads a shared library (a plugin) and returns its handle, or nullptr with the system's
+/// reason in `error`. Libraries stay loaded until the process ends.
+void* load_library(const std::filesystem::path& path, std::string& error);
+/// \brief The address of an exported C function of a loaded library, or nullptr.
+void* library_symbol(void* library, const char* name);
+
 /// \brief Restarts the program once with the C allocator tuned for a reconstruction's large,
 /// short-lived buffers, if that helps on this system; returns if it does not.
 ///

@@ -38,6 +38,9 @@ class VolumeFormat {
   virtual std::string name() const = 0;
   /// \brief Lower-case extensions including the dot.
   virtual std::vector<std::string> extensions() const = 0;
+  /// \brief Throws an IoError naming `path` if the format cannot write here (e.g. a plugin it
+  /// needs is missing), before anything is written.
+  virtual void check_available(const std::filesystem::path& path) const { (void)path; }
   /// \brief Writes `volume` into `path` (the caller handles the temporary name; see write_volume()).
   /// \throw IoError naming the file.
   virtual void write(const LevelSetVolume& volume, const std::filesystem::path& path) const = 0;

@@ -16,7 +16,9 @@
 ///   positive (a vec3s grid, background 0), for motion blur.
 /// Grid metadata `surfrec_iso_value` holds c; file metadata `creator` is "surfrec".
 
+#include <filesystem>
 #include <memory>
+#include <vector>
 
 #include "surfrec/io/volume_io.hpp"
 
@@ -25,10 +27,21 @@ namespace surfrec::vdb {
 /// \brief Half width of the `surface` grid's narrow band, in voxels.
 inline constexpr float surface_half_width = 3.0f;
 
-/// \brief The `.vdb` writer.
+/// \brief The C function the plugin exports: writes `volume` into `path` (UTF-8) and returns
+/// nullptr, or a message saying what failed (valid until the next call on the same thread).
+using PluginWrite = const char* (*)(const io::LevelSetVolume* volume, const char* path);
+/// \brief Its exported name.
+inline constexpr const char* plugin_write_symbol = "surfrec_vdb_write";
+
+/// \brief Where the plugin is looked for, in order: `$SURFREC_VDB_PLUGIN`, the file this build
+/// made, and a file of the same name beside the running executable.
+std::vector<std::filesystem::path> plugin_candidates();
+
+/// \brief The `.vdb` volume format. It loads the plugin (the only part linked with OpenVDB, about
+/// 55 ms to load) on its first write, so that processes that write no volume never load OpenVDB.
 std::unique_ptr<io::VolumeFormat> make_vdb_format();
 
-/// \brief Adds the `.vdb` writer to `registry`.
+/// \brief Adds the `.vdb` format to `registry`.
 void register_vdb_format(io::VolumeFormatRegistry& registry);
 
 }  // namespace surfrec::vdb
