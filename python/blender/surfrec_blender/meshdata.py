@@ -87,7 +87,6 @@ def apply(obj, mesh, smooth=True, custom_normals=False):
     data.edges.add(len(edges))
     data.edges.foreach_set("vertices", edges.ravel())
     data.loops.foreach_set("edge_index", loop_edges)
-    data.update(calc_edges=False)
     added = _add_attributes(data, mesh)
     normals = np.asarray(mesh.normals)
     if custom_normals and len(normals) == len(vertices) and len(vertices):
