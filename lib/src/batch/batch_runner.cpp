@@ -68,6 +68,25 @@ void Reporter::operator()(const FrameResult& result) {
   if (on_frame_) on_frame_(result, finished_, total_);
 }
 
+std::vector<std::size_t> skip_current_jobs(std::vector<FrameResult>& results, bool force,
+                                           const std::function<bool(std::size_t)>& is_current,
+                                           const std::function<void(const FrameResult&)>& report) {
+  std::vector<std::size_t> todo;
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    FrameResult& r = results[i];
+    if (!force && is_current(i)) {
+      take_sidecar_metrics(r);
+      r.status = FrameResult::Status::skipped;
+      report(r);
+    } else {
+      r.status = FrameResult::Status::cancelled;  // until it runs
+      r.message = "not started (cancelled)";
+      todo.push_back(i);
+    }
+  }
+  return todo;
+}
+
 void take_sidecar_metrics(FrameResult& r) {
   try {
     const FrameResult previous = read_sidecar(sidecar_path_for(r.mesh));
@@ -203,7 +222,6 @@ std::vector<FrameResult> run_batch(const std::vector<io::FrameFile>& frames, con
   };
 
   std::vector<FrameResult> results(frames.size());
-  std::vector<std::size_t> todo;
   std::vector<fs::path> outputs;
   for (std::size_t i = 0; i < frames.size(); ++i) {
     FrameResult& r = results[i];
@@ -215,18 +233,9 @@ std::vector<FrameResult> run_batch(const std::vector<io::FrameFile>& frames, con
   // Temporary files of an earlier run that was killed mid-write ("<mesh>.tmp-<n>") are removed.
   detail::remove_stale_temporaries(outputs);
   detail::Reporter report(on_frame, frames.size());
-  for (std::size_t i = 0; i < frames.size(); ++i) {
-    FrameResult& r = results[i];
-    if (!options.force && output_is_current(r.input, r.mesh, hash)) {
-      detail::take_sidecar_metrics(r);
-      r.status = FrameResult::Status::skipped;
-      report(r);
-    } else {
-      r.status = FrameResult::Status::cancelled;  // until it runs
-      r.message = "not started (cancelled)";
-      todo.push_back(i);
-    }
-  }
+  const std::vector<std::size_t> todo = detail::skip_current_jobs(
+      results, options.force, [&](std::size_t i) { return output_is_current(results[i].input, results[i].mesh, hash); },
+      std::ref(report));
 
   // A worker: its own components (searches keep per-frame state); one frame never throws.
   auto make_worker = [&](std::uint64_t frame_budget) -> detail::JobRun {

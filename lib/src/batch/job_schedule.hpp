@@ -52,6 +52,13 @@ class Reporter {
 /// cannot be read leaves the figures 0.
 void take_sidecar_metrics(FrameResult& result);
 
+/// Marks every job whose output `is_current(i)` says is up to date as skipped (its sidecar's
+/// figures taken, reported) unless `force`, and every other one as not started; returns the
+/// indices of the others, the jobs to run.
+std::vector<std::size_t> skip_current_jobs(std::vector<FrameResult>& results, bool force,
+                                           const std::function<bool(std::size_t)>& is_current,
+                                           const std::function<void(const FrameResult&)>& report);
+
 /// Removes the temporaries ("<output>.tmp-<n>") that a killed run left beside any of `outputs`.
 void remove_stale_temporaries(const std::vector<std::filesystem::path>& outputs);
 

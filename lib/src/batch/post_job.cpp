@@ -422,19 +422,8 @@ std::vector<FrameResult> run_post(const std::vector<PostJob>& jobs, const json& 
   }
   detail::remove_stale_temporaries(outputs);  // left by a run that was killed mid-write
   detail::Reporter report(on_file, jobs.size());
-  std::vector<std::size_t> todo;
-  for (std::size_t i = 0; i < jobs.size(); ++i) {
-    FrameResult& r = results[i];
-    if (!options.force && post_output_is_current(jobs[i], hash)) {
-      detail::take_sidecar_metrics(r);
-      r.status = FrameResult::Status::skipped;
-      report(r);
-    } else {
-      r.status = FrameResult::Status::cancelled;  // until it runs
-      r.message = "not started (cancelled)";
-      todo.push_back(i);
-    }
-  }
+  const std::vector<std::size_t> todo = detail::skip_current_jobs(
+      results, options.force, [&](std::size_t i) { return post_output_is_current(jobs[i], hash); }, std::ref(report));
   // A worker: its own steps and neighbour search (which keeps per-frame state).
   auto make_worker = [&](std::uint64_t) -> detail::JobRun {
     auto settings = std::make_shared<config::Settings>(config::build_settings(checked.effective));
