@@ -54,6 +54,7 @@ InteriorBound::InteriorBound(const ParticleBlocks& blocks, const std::vector<flo
     : blocks_(blocks),
       volumes_(volumes),
       table_{kernel.samples(), kernel.inverse_step(), kernel.size(), static_cast<double>(kernel.support_squared())},
+      last_table_index_(std::nextafter(static_cast<float>(kernel.size() - 1), 0.0f)),
       iso_(iso),
       brick_(brick_size_for(blocks.block_size(), blocks.cube_size(), blocks.support())),
       usable_(table_is_convex(kernel) && brick_ >= 2) {
@@ -63,45 +64,66 @@ InteriorBound::InteriorBound(const ParticleBlocks& blocks, const std::vector<flo
 }
 
 // Coordinates relative to the block's first lattice point (small numbers: no cancellation in G).
-// Anchor i (brick centre) is at a_i = (k·i + (k − 1)/2)·c on each axis. Per anchor the sums
-// F = Σ v T(u), S = Σ v s and M = Σ v s x_j, from which G = 2 (a·S − M). Float sums of at most a
-// few hundred terms of size ≤ 1: their rounding (~1e-5) is far below kMargin.
-void InteriorBound::add_particle(const BlockCoord& block, std::uint32_t p, float* sums) const {
+// Anchor i (brick centre) is at a_i = (k·i + (k − 1)/2)·c on each axis; i runs over −nb … 2nb − 1
+// here, the block and its neighbours on either side.
+bool InteriorBound::particle_reach(const BlockCoord& block, std::uint32_t p, Reach& reach) const {
   const int B = blocks_.block_size(), k = brick_, nb = B / k;
   const double c = blocks_.cube_size();
-  const auto H2 = static_cast<float>(table_.support_squared);
   const auto step = static_cast<float>(k * c), inverse_step = static_cast<float>(1.0 / (k * c));
   const auto H = static_cast<float>(blocks_.support());
   const auto first = static_cast<float>(0.5 * (k - 1) * c);
+  const Vec3f xp = blocks_.sorted_positions()[p];
+  for (int a = 0; a < 3; ++a) {
+    const float xr = static_cast<float>(xp[a] - static_cast<double>(block[a]) * B * c);
+    reach.xr[a] = xr;
+    // Anchors within the support along this axis (one more either side is harmless: u ≥ H² is skipped).
+    const int lo = std::max(-nb, static_cast<int>(std::floor((xr - H - first) * inverse_step)));
+    const int hi = std::min(2 * nb - 1, static_cast<int>(std::ceil((xr + H - first) * inverse_step)));
+    if (lo > hi) return false;
+    reach.lo[a] = lo;
+    reach.hi[a] = hi;
+    for (int i = lo; i <= hi; ++i) {
+      const float di = first + static_cast<float>(i) * step - xr;
+      reach.d[a][i + nb] = di * di;
+    }
+  }
+  reach.volume = volumes_[p];
+  return true;
+}
+
+// Per anchor the sums F = Σ v T(u), S = Σ v s and M = Σ v s x_j, from which G = 2 (a·S − M). Float
+// sums of at most a few hundred terms of size ≤ 1: their rounding (~1e-5) is far below kMargin.
+void InteriorBound::add_reach(const Reach& reach, const int* offset, float* sums) const {
+  const int B = blocks_.block_size(), k = brick_, nb = B / k;
+  const double c = blocks_.cube_size();
+  int lo[3], hi[3];
+  const float* d[3];  // d[a][i]: squared distance along axis a to this block's anchor i
+  float xr[3];
+  for (int a = 0; a < 3; ++a) {
+    const int shift = offset[a] * nb;
+    lo[a] = std::max(reach.lo[a] - shift, 0);
+    hi[a] = std::min(reach.hi[a] - shift, nb - 1);
+    if (lo[a] > hi[a]) return;
+    d[a] = reach.d[a] + nb + shift;
+    xr[a] = reach.xr[a] - static_cast<float>(offset[a] * B * c);
+  }
+  const float v = reach.volume;
+  const float vx[3] = {v * xr[0], v * xr[1], v * xr[2]};
+#ifdef SURFREC_BOUND_SSE
+  if (nb == 4 && use_sse_) {  // blocks of 8 points, bricks of 2: two rows of four anchors, eight lanes
+    add_rows_avx2(d, lo, hi, v, vx, sums);
+    return;
+  }
+#endif
   const std::size_t n_anchors = static_cast<std::size_t>(nb) * nb * nb;
   float* const F = sums;
   float* const S = F + n_anchors;
   float* const M[3] = {S + n_anchors, S + 2 * n_anchors, S + 3 * n_anchors};
+  const auto H2 = static_cast<float>(table_.support_squared);
+  const auto inverse_step = static_cast<float>(1.0 / (k * c));
+  const auto first = static_cast<float>(0.5 * (k - 1) * c);
   const float* const table = table_.samples;
   const auto inverse_table_step = static_cast<float>(table_.inverse_step);
-  const float last = std::nextafter(static_cast<float>(table_.size - 1), 0.0f);
-  const Vec3f xp = blocks_.sorted_positions()[p];
-  float xr[3], d[3][32];
-  int lo[3], hi[3];
-  for (int a = 0; a < 3; ++a) {
-    xr[a] = static_cast<float>(xp[a] - static_cast<double>(block[a]) * B * c);
-    // Anchors within the support along this axis (one more either side is harmless: u ≥ H² is skipped).
-    lo[a] = std::max(0, static_cast<int>(std::floor((xr[a] - H - first) * inverse_step)));
-    hi[a] = std::min(nb - 1, static_cast<int>(std::ceil((xr[a] + H - first) * inverse_step)));
-    if (lo[a] > hi[a]) return;
-    for (int i = lo[a]; i <= hi[a]; ++i) {
-      const float di = first + static_cast<float>(i) * step - xr[a];
-      d[a][i] = di * di;
-    }
-  }
-  const float v = volumes_[p];
-  const float vx[3] = {v * xr[0], v * xr[1], v * xr[2]};
-#ifdef SURFREC_BOUND_SSE
-  if (nb == 4 && use_sse_) {  // blocks of 8 points, bricks of 2: rows of four anchors, four lanes
-    add_rows_sse(d, lo, hi, v, vx, sums);
-    return;
-  }
-#endif
   const float x0 = xr[0] - first;  // the particle in anchor units along x: anchors ix with |ix·step − x0| < reach
   for (int iz = lo[2]; iz <= hi[2]; ++iz)
     for (int iy = lo[1]; iy <= hi[1]; ++iy) {
@@ -109,13 +131,13 @@ void InteriorBound::add_particle(const BlockCoord& block, std::uint32_t p, float
       if (uyz >= H2) continue;
       const std::size_t row = static_cast<std::size_t>((iz * nb + iy) * nb);
       // The anchors of this row within the support (widened by one: the test below decides).
-      const float reach = std::sqrt(H2 - uyz);
-      const int from = std::max(lo[0], static_cast<int>(std::floor((x0 - reach) * inverse_step))),
-                to = std::min(hi[0], static_cast<int>(std::ceil((x0 + reach) * inverse_step)));
+      const float row_reach = std::sqrt(H2 - uyz);
+      const int from = std::max(lo[0], static_cast<int>(std::floor((x0 - row_reach) * inverse_step))),
+                to = std::min(hi[0], static_cast<int>(std::ceil((x0 + row_reach) * inverse_step)));
       for (int ix = from; ix <= to; ++ix) {
         const float u = d[0][ix] + uyz;
         if (u >= H2) continue;
-        const float t = std::min(u * inverse_table_step, last);
+        const float t = std::min(u * inverse_table_step, last_table_index_);
         const auto j = static_cast<std::int32_t>(t);
         const float w0 = table[j], dw = table[j + 1] - w0;
         const float w = w0 + (t - static_cast<float>(j)) * dw;
@@ -131,10 +153,11 @@ void InteriorBound::add_particle(const BlockCoord& block, std::uint32_t p, float
 }
 
 #ifdef SURFREC_BOUND_SSE
-// add_particle's rows for nb = 4 with 128-bit AVX2 (gathers from the table): the same float
-// operations per anchor as the scalar loop, anchors outside the support masked to 0.
-__attribute__((target("avx2"))) void InteriorBound::add_rows_sse(const float (*d)[32], const int* lo, const int* hi,
-                                                                 float v, const float* vx, float* sums) const {
+// add_reach's rows for nb = 4 with AVX2: rows iy and iy + 1 of a z-plane are eight consecutive
+// anchors; the same float operations per anchor as the scalar loop, anchors outside the support
+// (or outside this particle's range) masked to 0.
+__attribute__((target("avx2"))) void InteriorBound::add_rows_avx2(const float* const* d, const int* lo, const int* hi,
+                                                                  float v, const float* vx, float* sums) const {
   constexpr std::size_t n_anchors = 64;
   float* const F = sums;
   float* const S = F + n_anchors;
@@ -143,31 +166,33 @@ __attribute__((target("avx2"))) void InteriorBound::add_rows_sse(const float (*d
   float* const M2 = M1 + n_anchors;
   const auto H2 = static_cast<float>(table_.support_squared);
   const auto inverse_table_step = static_cast<float>(table_.inverse_step);
-  const float last = std::nextafter(static_cast<float>(table_.size - 1), 0.0f);
   // Lanes outside [lo[0], hi[0]] get u = H² (masked).
-  alignas(16) float dx[4];
-  for (int i = 0; i < 4; ++i) dx[i] = (i >= lo[0] && i <= hi[0]) ? d[0][i] : H2;
-  const __m128 dxv = _mm_load_ps(dx), h2 = _mm_set1_ps(H2), inv = _mm_set1_ps(inverse_table_step),
-               lastv = _mm_set1_ps(last), vv = _mm_set1_ps(v), vx0 = _mm_set1_ps(vx[0]), vx1 = _mm_set1_ps(vx[1]),
-               vx2 = _mm_set1_ps(vx[2]);
+  alignas(32) float dx[8];
+  for (int i = 0; i < 4; ++i) dx[i] = dx[i + 4] = (i >= lo[0] && i <= hi[0]) ? d[0][i] : H2;
+  const __m256 dxv = _mm256_load_ps(dx), h2 = _mm256_set1_ps(H2), inv = _mm256_set1_ps(inverse_table_step),
+               lastv = _mm256_set1_ps(last_table_index_), vv = _mm256_set1_ps(v), vx0 = _mm256_set1_ps(vx[0]),
+               vx1 = _mm256_set1_ps(vx[1]), vx2 = _mm256_set1_ps(vx[2]);
   for (int iz = lo[2]; iz <= hi[2]; ++iz)
-    for (int iy = lo[1]; iy <= hi[1]; ++iy) {
-      const float uyz = d[1][iy] + d[2][iz];
-      if (uyz >= H2) continue;
+    for (int pair = lo[1] / 2; pair <= hi[1] / 2; ++pair) {
+      const int iy = 2 * pair;
+      const float u0 = iy >= lo[1] ? d[1][iy] + d[2][iz] : H2;
+      const float u1 = iy + 1 <= hi[1] ? d[1][iy + 1] + d[2][iz] : H2;
+      if (u0 >= H2 && u1 >= H2) continue;
       const std::size_t row = static_cast<std::size_t>((iz * 4 + iy) * 4);
-      const __m128 u = _mm_add_ps(dxv, _mm_set1_ps(uyz));
-      const __m128 mask = _mm_cmplt_ps(u, h2);
-      const __m128 t = _mm_min_ps(_mm_mul_ps(u, inv), lastv);
-      const __m128i j = _mm_cvttps_epi32(t);
-      const __m128 w0 = _mm_i32gather_ps(table_.samples, j, 4), w1 = _mm_i32gather_ps(table_.samples + 1, j, 4);
-      const __m128 dw = _mm_sub_ps(w1, w0);
-      const __m128 w = _mm_and_ps(_mm_add_ps(w0, _mm_mul_ps(_mm_sub_ps(t, _mm_cvtepi32_ps(j)), dw)), mask);
-      const __m128 slope = _mm_and_ps(_mm_mul_ps(dw, inv), mask);
-      _mm_storeu_ps(F + row, _mm_add_ps(_mm_loadu_ps(F + row), _mm_mul_ps(vv, w)));
-      _mm_storeu_ps(S + row, _mm_add_ps(_mm_loadu_ps(S + row), _mm_mul_ps(vv, slope)));
-      _mm_storeu_ps(M0 + row, _mm_add_ps(_mm_loadu_ps(M0 + row), _mm_mul_ps(vx0, slope)));
-      _mm_storeu_ps(M1 + row, _mm_add_ps(_mm_loadu_ps(M1 + row), _mm_mul_ps(vx1, slope)));
-      _mm_storeu_ps(M2 + row, _mm_add_ps(_mm_loadu_ps(M2 + row), _mm_mul_ps(vx2, slope)));
+      const __m256 u = _mm256_add_ps(dxv, _mm256_set_m128(_mm_set1_ps(u1), _mm_set1_ps(u0)));
+      const __m256 mask = _mm256_cmp_ps(u, h2, _CMP_LT_OQ);
+      const __m256 t = _mm256_min_ps(_mm256_mul_ps(u, inv), lastv);
+      const __m256i j = _mm256_cvttps_epi32(t);
+      const __m256 w0 = _mm256_i32gather_ps(table_.samples, j, 4), w1 = _mm256_i32gather_ps(table_.samples + 1, j, 4);
+      const __m256 dw = _mm256_sub_ps(w1, w0);
+      const __m256 w =
+          _mm256_and_ps(_mm256_add_ps(w0, _mm256_mul_ps(_mm256_sub_ps(t, _mm256_cvtepi32_ps(j)), dw)), mask);
+      const __m256 slope = _mm256_and_ps(_mm256_mul_ps(dw, inv), mask);
+      _mm256_storeu_ps(F + row, _mm256_add_ps(_mm256_loadu_ps(F + row), _mm256_mul_ps(vv, w)));
+      _mm256_storeu_ps(S + row, _mm256_add_ps(_mm256_loadu_ps(S + row), _mm256_mul_ps(vv, slope)));
+      _mm256_storeu_ps(M0 + row, _mm256_add_ps(_mm256_loadu_ps(M0 + row), _mm256_mul_ps(vx0, slope)));
+      _mm256_storeu_ps(M1 + row, _mm256_add_ps(_mm256_loadu_ps(M1 + row), _mm256_mul_ps(vx1, slope)));
+      _mm256_storeu_ps(M2 + row, _mm256_add_ps(_mm256_loadu_ps(M2 + row), _mm256_mul_ps(vx2, slope)));
     }
 }
 #endif
@@ -199,7 +224,11 @@ std::size_t InteriorBound::sums_size() const {
 
 void InteriorBound::brick_bounds(const BlockCoord& block, std::vector<double>& lower) const {
   std::vector<float> sums(sums_size(), 0.0f);
-  blocks_.for_each_source_particle(block, [&](std::uint32_t p) { add_particle(block, p, sums.data()); });
+  Reach reach;
+  const int here[3] = {0, 0, 0};
+  blocks_.for_each_source_particle(block, [&](std::uint32_t p) {
+    if (particle_reach(block, p, reach)) add_reach(reach, here, sums.data());
+  });
   lower_bounds(sums.data(), lower);
 }
 
@@ -270,17 +299,20 @@ std::vector<char> InteriorBound::prove_inside(const std::vector<BlockCoord>& tar
                 hi[a] = (static_cast<double>(bin.coord[a]) + 1) * B * c - H;
               }
               const auto& x = blocks_.sorted_positions();
+              Reach reach;
               for (std::uint32_t p = bin.first; p < bin.last; ++p) {
                 int from[3], to[3];
                 for (int a = 0; a < 3; ++a) {
                   from[a] = x[p][a] < lo[a] ? -1 : 0;
                   to[a] = x[p][a] > hi[a] ? 1 : 0;
                 }
-                for (int dz = from[2]; dz <= to[2]; ++dz)
-                  for (int dy = from[1]; dy <= to[1]; ++dy)
-                    for (int dx = from[0]; dx <= to[0]; ++dx)
-                      if (float* sums = slots[(dz + 1) * 9 + (dy + 1) * 3 + dx + 1])
-                        add_particle({bin.coord[0] + dx, bin.coord[1] + dy, bin.coord[2] + dz}, p, sums);
+                if (!particle_reach(bin.coord, p, reach)) continue;
+                int offset[3];
+                for (offset[2] = from[2]; offset[2] <= to[2]; ++offset[2])
+                  for (offset[1] = from[1]; offset[1] <= to[1]; ++offset[1])
+                    for (offset[0] = from[0]; offset[0] <= to[0]; ++offset[0])
+                      if (float* sums = slots[(offset[2] + 1) * 9 + (offset[1] + 1) * 3 + offset[0] + 1])
+                        add_reach(reach, offset, sums);
               }
             },
             1);

@@ -66,18 +66,31 @@ class InteriorBound {
     std::size_t size;
     double support_squared;
   };
+  /// A particle's reach over the anchors of a block and its 26 neighbours, computed once per
+  /// particle: per axis, the squared distances to the anchors with block-relative index
+  /// −nb … 2nb − 1 (stored at index + nb) and the range within the support.
+  struct Reach {
+    static constexpr int kMaxAnchors = 3 * 32;
+    float xr[3];  // relative to the block's first lattice point
+    float volume;
+    int lo[3], hi[3];
+    float d[3][kMaxAnchors];
+  };
   void brick_bounds(const BlockCoord& block, std::vector<double>& lower) const;
-  void add_particle(const BlockCoord& block, std::uint32_t p, float* sums) const;
+  bool particle_reach(const BlockCoord& block, std::uint32_t p, Reach& reach) const;
+  /// Adds the particle of `reach` to the sums of the neighbour block at `offset` (each −1, 0 or 1).
+  void add_reach(const Reach& reach, const int* offset, float* sums) const;
   void lower_bounds(const float* sums, std::vector<double>& lower) const;
   std::size_t sums_size() const;
 #ifdef SURFREC_BOUND_SSE
-  void add_rows_sse(const float (*d)[32], const int* lo, const int* hi, float v, const float* vx, float* sums) const;
+  void add_rows_avx2(const float* const* d, const int* lo, const int* hi, float v, const float* vx, float* sums) const;
   bool use_sse_ = false;
 #endif
 
   const ParticleBlocks& blocks_;
   const std::vector<float>& volumes_;
   Table table_;
+  float last_table_index_;  // just below the table's last index
   double iso_;
   int brick_;
   bool usable_;

@@ -6,6 +6,10 @@
 #endif
 #include <string>
 
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 #include "surfrec/core/error.hpp"
 #include "surfrec/levelset/level_set.hpp"
 #include "../core/parallel.hpp"
@@ -157,6 +161,79 @@ int ParticleBlocks::source_ranges(const BlockCoord& block, Ranges& out) const {
   return n;
 }
 
+namespace {
+
+constexpr std::size_t kLanes = 8;
+
+// Candidate arrays padded to a multiple of kLanes with a far point (never within the support).
+void pad_candidates(std::vector<float>& x, std::vector<float>& y, std::vector<float>& z, std::size_t count) {
+  const std::size_t padded = (count + kLanes - 1) / kLanes * kLanes;
+  x.resize(padded, 3.0e38f);
+  y.resize(padded, 3.0e38f);
+  z.resize(padded, 3.0e38f);
+}
+
+// Writes to `out`, in candidate order, the squared distances from p of the candidates within the
+// support (r² < H²), each computed as squared_norm(x_j − p) is: dx·dx + dy·dy + dz·dz, no fused
+// operations. Returns their number. The arrays are padded (pad_candidates); `out` has room for
+// count + kLanes values.
+std::size_t within_support_scalar(const float* xs, const float* ys, const float* zs, std::size_t count, Vec3f p,
+                                  float H2, float* out) {
+  std::size_t n = 0;
+  for (std::size_t j = 0; j < count; ++j) {
+    const float dx = xs[j] - p.x, dy = ys[j] - p.y, dz = zs[j] - p.z;
+    const float d2 = dx * dx + dy * dy + dz * dz;
+    out[n] = d2;
+    n += d2 < H2;  // branch-free: most candidates are outside
+  }
+  return n;
+}
+
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
+// Lane indices of the set bits of each 8-bit mask, packed to the front.
+struct LeftPack {
+  alignas(32) std::int32_t lanes[256][8];
+  LeftPack() {
+    for (int m = 0; m < 256; ++m) {
+      int n = 0;
+      for (int b = 0; b < 8; ++b)
+        if (m >> b & 1) lanes[m][n++] = b;
+      while (n < 8) lanes[m][n++] = 0;
+    }
+  }
+};
+
+__attribute__((target("avx2,popcnt"))) std::size_t within_support_avx2(const float* xs, const float* ys,
+                                                                       const float* zs, std::size_t count, Vec3f p,
+                                                                       float H2, float* out) {
+  static const LeftPack pack;
+  const __m256 px = _mm256_set1_ps(p.x), py = _mm256_set1_ps(p.y), pz = _mm256_set1_ps(p.z), h2 = _mm256_set1_ps(H2);
+  std::size_t n = 0;
+  for (std::size_t j = 0; j < count; j += kLanes) {
+    const __m256 dx = _mm256_sub_ps(_mm256_loadu_ps(xs + j), px), dy = _mm256_sub_ps(_mm256_loadu_ps(ys + j), py),
+                 dz = _mm256_sub_ps(_mm256_loadu_ps(zs + j), pz);
+    const __m256 d2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)), _mm256_mul_ps(dz, dz));
+    const unsigned mask = static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(d2, h2, _CMP_LT_OQ)));
+    if (!mask) continue;
+    const __m256i lanes = _mm256_load_si256(reinterpret_cast<const __m256i*>(pack.lanes[mask]));
+    _mm256_storeu_ps(out + n, _mm256_permutevar8x32_ps(d2, lanes));
+    n += static_cast<std::size_t>(__builtin_popcount(mask));
+  }
+  return n;
+}
+#endif
+
+std::size_t within_support(const float* xs, const float* ys, const float* zs, std::size_t count, Vec3f p, float H2,
+                           float* out) {
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
+  static const bool has_avx2 = __builtin_cpu_supports("avx2");
+  if (has_avx2) return within_support_avx2(xs, ys, zs, count, p, H2, out);
+#endif
+  return within_support_scalar(xs, ys, zs, count, p, H2, out);
+}
+
+}  // namespace
+
 void ParticleBlocks::densities(const kernels::KernelTable& kernel, std::vector<float>& out, Context& ctx) const {
   const int m = fine_, cells = m * m * m;
   out.assign(sorted_.size(), 0.0f);
@@ -213,6 +290,8 @@ void ParticleBlocks::densities(const kernels::KernelTable& kernel, std::vector<f
               scratch.y[at] = q.y;
               scratch.z[at] = q.z;
             }
+          pad_candidates(scratch.x, scratch.y, scratch.z, count);
+          scratch.d2.resize(count + kLanes);
           const float* xs = scratch.x.data();
           const float* ys = scratch.y.data();
           const float* zs = scratch.z.data();
@@ -220,14 +299,10 @@ void ParticleBlocks::densities(const kernels::KernelTable& kernel, std::vector<f
           for (std::uint32_t k = own[cell]; k < own[cell + 1]; ++k) {
             const std::uint32_t i = fine_order_[k];
             const Vec3f p = sorted_[i];
-            // The same float operations as squared_norm(x_j − x_i), in the same order.
-            for (std::size_t j = 0; j < count; ++j) {
-              const float dx = xs[j] - p.x, dy = ys[j] - p.y, dz = zs[j] - p.z;
-              d2[j] = dx * dx + dy * dy + dz * dz;
-            }
+            // The squared distances within the support, in candidate order.
+            const std::size_t within = within_support(xs, ys, zs, count, p, H2, d2);
             double sum = 0.0;
-            for (std::size_t j = 0; j < count; ++j)
-              if (d2[j] < H2) sum += kernel.value_within_support(d2[j]);
+            for (std::size_t j = 0; j < within; ++j) sum += kernel.value_within_support(d2[j]);
             out[i] = static_cast<float>(sum);
           }
         }
