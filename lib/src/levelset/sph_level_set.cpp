@@ -28,6 +28,7 @@ namespace {
 // the sums equal those of adding only the points within the support, in the same order, bit for bit.
 struct RowSplat {
   const float* table;
+  const float* pairs;  // (T[j], T[j + 1] − T[j]) for each j: one 64-bit gather per point
   float inverse_step;
   float last_position;  // the largest sample position below n − 1
   float support_squared;
@@ -39,12 +40,16 @@ struct RowSplat {
 // operations, no fused multiply-add, so the same bits. The whole loop lives in this
 // one function so that nothing AVX2 is called across a function boundary.
 __attribute__((target("avx2"))) bool splat_block_avx2(const detail::ParticleBlocks& blocks, const BlockCoord& coord,
-                                                      const std::vector<float>& volumes, const RowSplat& k, float* out) {
+                                                      const std::vector<float>& volumes, const RowSplat& k,
+                                                      const std::uint64_t* rows, float* out) {
   detail::ParticleBlocks::Ranges ranges;
   const int n_ranges = blocks.source_ranges(coord, ranges);
   const int B = blocks.block_size();
   const __m256 inv = _mm256_set1_ps(k.inverse_step), last = _mm256_set1_ps(k.last_position),
                h2 = _mm256_set1_ps(k.support_squared);
+  const __m256i pair_order = _mm256_setr_epi32(0, 1, 4, 5, 2, 3, 6, 7);
+  const auto* const pairs = reinterpret_cast<const double*>(k.pairs);
+  const __m256d zero = _mm256_setzero_pd(), all = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
   detail::ParticleBlocks::SupportBox box;
   bool reached = false;
   for (int r = 0; r < n_ranges; ++r)
@@ -55,7 +60,7 @@ __attribute__((target("avx2"))) bool splat_block_avx2(const detail::ParticleBloc
       for (int z = 0; z < box.n[2]; ++z)
         for (int y = 0; y < box.n[1]; ++y) {
           const float dyz = box.dy2[y] + box.dz2[z];
-          if (dyz >= k.support_squared) continue;
+          if (dyz >= k.support_squared || (rows && !((rows[box.lo[2] + z] >> (box.lo[1] + y)) & 1))) continue;
           float* const o = out + ((box.lo[2] + z) * B + box.lo[1] + y) * B + box.lo[0];
           const __m256 yz = _mm256_set1_ps(dyz);
           for (int i = 0; i < box.n[0]; i += 8) {  // writes past the row add 0 (dx2 is padded with H²)
@@ -63,8 +68,16 @@ __attribute__((target("avx2"))) bool splat_block_avx2(const detail::ParticleBloc
             const __m256 x = _mm256_min_ps(_mm256_mul_ps(r2, inv), last);
             const __m256i j = _mm256_cvttps_epi32(x);
             const __m256 t = _mm256_sub_ps(x, _mm256_cvtepi32_ps(j));
-            const __m256 a = _mm256_i32gather_ps(k.table, j, 4), b = _mm256_i32gather_ps(k.table + 1, j, 4);
-            const __m256 w = _mm256_add_ps(a, _mm256_mul_ps(t, _mm256_sub_ps(b, a)));
+            // Points (0, 1, 4, 5) and (2, 3, 6, 7) gathered as pairs, so that the shuffles below
+            // give the values and differences in point order.
+            const __m256i jp = _mm256_permutevar8x32_epi32(j, pair_order);
+            const __m256 lo = _mm256_castpd_ps(
+                _mm256_mask_i32gather_pd(zero, pairs, _mm256_castsi256_si128(jp), all, 8));
+            const __m256 hi = _mm256_castpd_ps(
+                _mm256_mask_i32gather_pd(zero, pairs, _mm256_extracti128_si256(jp, 1), all, 8));
+            const __m256 a = _mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(2, 0, 2, 0));
+            const __m256 d = _mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(3, 1, 3, 1));
+            const __m256 w = _mm256_add_ps(a, _mm256_mul_ps(t, d));
             const __m256 term = _mm256_and_ps(_mm256_mul_ps(v, w), _mm256_cmp_ps(r2, h2, _CMP_LT_OQ));
             _mm256_storeu_ps(o + i, _mm256_add_ps(_mm256_loadu_ps(o + i), term));
           }
@@ -75,18 +88,45 @@ __attribute__((target("avx2"))) bool splat_block_avx2(const detail::ParticleBloc
 
 #endif
 
+// The rows (y, z) of a B³ block within two lattice steps, in y and z, of a neighbour flagged in
+// `exact` (see Field::evaluate_inside_near): bit y of rows[z].
+void exact_rows(int B, std::uint32_t exact, std::uint64_t* rows) {
+  const std::uint64_t all = B == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << B) - 1;
+  const std::uint64_t band[3] = {0x3, all, std::uint64_t{0x3} << (B - 2)};  // d = −1, 0, +1
+  for (int d = 0; d < 27; ++d) {
+    if (!((exact >> d) & 1) || d == 13) continue;
+    const int dy = (d / 3) % 3, dz = d / 9;  // 0, 1, 2 for −1, 0, +1
+    for (int z = 0; z < B; ++z)
+      if ((band[dz] >> z) & 1) rows[z] |= band[dy];
+  }
+}
+
+// (T[j], T[j + 1] − T[j]) for j < n − 1: the same differences the scalar loop computes.
+std::vector<float> value_pairs(const kernels::KernelTable& kernel) {
+  const float* t = kernel.samples();
+  std::vector<float> pairs(2 * kernel.size(), 0.0f);
+  for (std::size_t j = 0; j + 1 < kernel.size(); ++j) {
+    pairs[2 * j] = t[j];
+    pairs[2 * j + 1] = t[j + 1] - t[j];
+  }
+  return pairs;
+}
+
 // Fills one block's values (zeroed, with at least 8 floats of padding) from the particles around
 // it; returns false if none reached it.
+// `rows`, if not null, says which rows to fill: bit y of rows[z] (the others are left as they are).
 using SplatBlock = bool (*)(const detail::ParticleBlocks&, const BlockCoord&, const std::vector<float>&,
-                            const RowSplat&, float*);
+                            const RowSplat&, const std::uint64_t* rows, float*);
 
 bool splat_block_scalar(const detail::ParticleBlocks& blocks, const BlockCoord& coord,
-                        const std::vector<float>& volumes, const RowSplat& k, float* out) {
+                        const std::vector<float>& volumes, const RowSplat& k, const std::uint64_t* rows, float* out) {
   bool reached = false;
+  const int B = blocks.block_size();
   blocks.for_each_source_particle(coord, [&](std::uint32_t p) {
     {
       const float v = volumes[p];
       reached |= blocks.for_each_row_in_support(coord, p, [&](int row, const float* dx2, int n, float dyz) {
+        if (rows && !((rows[row / (B * B)] >> ((row / B) % B)) & 1)) return;
         float* const o = out + row;
         for (int i = 0; i < n; ++i) {
           const float r2 = dx2[i] + dyz;
@@ -122,7 +162,8 @@ class SphField final : public Field {
            MemoryBudget::Reservation held, bool simd, bool skip, Context& ctx)
       : blocks_(std::move(blocks)),
         iso_(input.iso_value),
-        row_splat_{input.kernel->samples(), input.kernel->inverse_step(),
+        table_pairs_(value_pairs(*input.kernel)),
+        row_splat_{input.kernel->samples(), table_pairs_.data(), input.kernel->inverse_step(),
                    std::nextafter(static_cast<float>(input.kernel->size() - 1), 0.0f),
                    input.kernel->support() * input.kernel->support()},
         splat_block_(choose_splat_block(simd)),
@@ -142,8 +183,28 @@ class SphField final : public Field {
   void evaluate(std::size_t index, float* out) const override {
     const std::size_t points = static_cast<std::size_t>(block_size()) * block_size() * block_size();
     std::fill(out, out + points + kPadding, 0.0f);
-    splat_block_(blocks_, blocks_.candidates()[index], volumes_, row_splat_, out);
+    splat_block_(blocks_, blocks_.candidates()[index], volumes_, row_splat_, nullptr, out);
     for (std::size_t i = 0; i < points; ++i) out[i] -= iso_;
+  }
+  // Only the rows (y, z) that hold a sample within two steps of a flagged neighbour are splatted;
+  // the others are set to 1 (the block is proven inside: every sample is positive).
+  void evaluate_inside_near(std::size_t index, std::uint32_t exact, float* out) const override {
+    const int B = block_size();
+    std::uint64_t rows[64] = {};
+    exact_rows(B, exact, rows);
+    const std::uint64_t all = B == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << B) - 1;
+    if (std::all_of(rows, rows + B, [&](std::uint64_t r) { return r == all; })) return evaluate(index, out);
+    const std::size_t points = static_cast<std::size_t>(B) * B * B;
+    std::fill(out, out + points + kPadding, 0.0f);
+    splat_block_(blocks_, blocks_.candidates()[index], volumes_, row_splat_, rows, out);
+    for (int z = 0; z < B; ++z)
+      for (int y = 0; y < B; ++y) {
+        float* const row = out + static_cast<std::size_t>((z * B + y) * B);
+        if ((rows[z] >> y) & 1)
+          for (int x = 0; x < B; ++x) row[x] -= iso_;
+        else
+          std::fill(row, row + B, 1.0f);
+      }
   }
   std::uint64_t memory_bytes() const override {
     return blocks_.memory_bytes() + volumes_.capacity() * sizeof(float) + signs_.capacity();
@@ -236,6 +297,7 @@ class SphField final : public Field {
 
   detail::ParticleBlocks blocks_;
   float iso_;
+  std::vector<float> table_pairs_;
   RowSplat row_splat_;
   SplatBlock splat_block_;
   std::vector<float> volumes_;  // per sorted particle
