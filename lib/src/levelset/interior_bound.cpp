@@ -66,35 +66,42 @@ InteriorBound::InteriorBound(const ParticleBlocks& blocks, const std::vector<flo
 // Coordinates relative to the block's first lattice point (small numbers: no cancellation in G).
 // Anchor i (brick centre) is at a_i = (k·i + (k − 1)/2)·c on each axis; i runs over −nb … 2nb − 1
 // here, the block and its neighbours on either side.
-bool InteriorBound::particle_reach(const BlockCoord& block, std::uint32_t p, Reach& reach) const {
-  const int B = blocks_.block_size(), k = brick_, nb = B / k;
+void InteriorBound::add_particle_reach(const BlockCoord& block, std::uint32_t p, std::vector<Reach>& reaches,
+                                       std::vector<float>& distances) const {
+  const int B = blocks_.block_size(), k = brick_, nb = B / k, W = window();
   const double c = blocks_.cube_size();
   const auto step = static_cast<float>(k * c), inverse_step = static_cast<float>(1.0 / (k * c));
   const auto H = static_cast<float>(blocks_.support());
   const auto first = static_cast<float>(0.5 * (k - 1) * c);
   const Vec3f xp = blocks_.sorted_positions()[p];
+  Reach reach{};
+  reach.distances = distances.size();
   for (int a = 0; a < 3; ++a) {
     const float xr = static_cast<float>(xp[a] - static_cast<double>(block[a]) * B * c);
     reach.xr[a] = xr;
     // Anchors within the support along this axis (one more either side is harmless: u ≥ H² is skipped).
-    const int lo = std::max(-nb, static_cast<int>(std::floor((xr - H - first) * inverse_step)));
-    const int hi = std::min(2 * nb - 1, static_cast<int>(std::ceil((xr + H - first) * inverse_step)));
-    if (lo > hi) return false;
-    reach.lo[a] = lo;
-    reach.hi[a] = hi;
-    for (int i = lo; i <= hi; ++i) {
-      const float di = first + static_cast<float>(i) * step - xr;
-      reach.d[a][i + nb] = di * di;
+    reach.lo[a] = std::max(-nb, static_cast<int>(std::floor((xr - H - first) * inverse_step)));
+    reach.hi[a] = std::min(2 * nb - 1, static_cast<int>(std::ceil((xr + H - first) * inverse_step)));
+    if (reach.lo[a] > reach.hi[a]) return;
+    reach.from[a] = reach.lo[a] < 0 ? -1 : (reach.lo[a] < nb ? 0 : 1);
+    reach.to[a] = reach.hi[a] >= nb ? 1 : (reach.hi[a] >= 0 ? 0 : -1);
+  }
+  distances.resize(reach.distances + 3 * static_cast<std::size_t>(W));
+  for (int a = 0; a < 3; ++a) {
+    float* const d = distances.data() + reach.distances + static_cast<std::size_t>(a * W + nb);
+    for (int i = reach.lo[a]; i <= reach.hi[a]; ++i) {
+      const float di = first + static_cast<float>(i) * step - reach.xr[a];
+      d[i] = di * di;
     }
   }
   reach.volume = volumes_[p];
-  return true;
+  reaches.push_back(reach);
 }
 
 // Per anchor the sums F = Σ v T(u), S = Σ v s and M = Σ v s x_j, from which G = 2 (a·S − M). Float
 // sums of at most a few hundred terms of size ≤ 1: their rounding (~1e-5) is far below kMargin.
-void InteriorBound::add_reach(const Reach& reach, const int* offset, float* sums) const {
-  const int B = blocks_.block_size(), k = brick_, nb = B / k;
+void InteriorBound::add_reach(const Reach& reach, const float* distances, const int* offset, float* sums) const {
+  const int B = blocks_.block_size(), k = brick_, nb = B / k, W = window();
   const double c = blocks_.cube_size();
   int lo[3], hi[3];
   const float* d[3];  // d[a][i]: squared distance along axis a to this block's anchor i
@@ -104,7 +111,7 @@ void InteriorBound::add_reach(const Reach& reach, const int* offset, float* sums
     lo[a] = std::max(reach.lo[a] - shift, 0);
     hi[a] = std::min(reach.hi[a] - shift, nb - 1);
     if (lo[a] > hi[a]) return;
-    d[a] = reach.d[a] + nb + shift;
+    d[a] = distances + reach.distances + static_cast<std::size_t>(a * W + nb + shift);
     xr[a] = reach.xr[a] - static_cast<float>(offset[a] * B * c);
   }
   const float v = reach.volume;
@@ -224,15 +231,19 @@ std::size_t InteriorBound::sums_size() const {
 
 void InteriorBound::brick_bounds(const BlockCoord& block, std::vector<double>& lower) const {
   std::vector<float> sums(sums_size(), 0.0f);
-  Reach reach;
+  std::vector<Reach> reaches;
+  std::vector<float> distances;
+  blocks_.for_each_source_particle(block, [&](std::uint32_t p) { add_particle_reach(block, p, reaches, distances); });
   const int here[3] = {0, 0, 0};
-  blocks_.for_each_source_particle(block, [&](std::uint32_t p) {
-    if (particle_reach(block, p, reach)) add_reach(reach, here, sums.data());
-  });
+  for (const Reach& reach : reaches) add_reach(reach, distances.data(), here, sums.data());
   lower_bounds(sums.data(), lower);
 }
 
 std::vector<char> InteriorBound::prove_inside(const std::vector<BlockCoord>& targets, Context& ctx) const {
+  struct Scratch {
+    std::vector<Reach> reaches;
+    std::vector<float> distances;
+  };
   std::vector<char> inside(targets.size(), 0);
   if (!usable_ || targets.empty()) return inside;
   using Key = std::uint64_t;
@@ -243,13 +254,20 @@ std::vector<char> InteriorBound::prove_inside(const std::vector<BlockCoord>& tar
     if (by_z.count(bin.coord[2] - 1) || by_z.count(bin.coord[2]) || by_z.count(bin.coord[2] + 1))
       bins_by_z[bin.coord[2]].push_back(bin);
   std::unordered_map<Key, float*> live;  // target block → its sums, for three slabs at a time
+  // Each block's sums start on a cache line and fill whole lines: blocks written by different
+  // threads at once never share one (sharing them made two threads slower than one).
+  constexpr std::size_t kLineFloats = 64 / sizeof(float);
+  const std::size_t sums_floats = (sums_size() + kLineFloats - 1) / kLineFloats * kLineFloats;
   std::vector<std::vector<float>> storage(targets.size());
+  std::vector<float*> sums_of(targets.size(), nullptr);
   auto open_slab = [&](std::int32_t z) {
     auto it = by_z.find(z);
     if (it == by_z.end()) return;
     for (std::uint32_t t : it->second) {
-      storage[t].assign(sums_size(), 0.0f);
-      live.emplace(SparseGrid::key(targets[t]), storage[t].data());
+      storage[t].assign(sums_floats + kLineFloats, 0.0f);
+      const auto address = reinterpret_cast<std::uintptr_t>(storage[t].data());
+      sums_of[t] = storage[t].data() + (kLineFloats - address / sizeof(float) % kLineFloats) % kLineFloats;
+      live.emplace(SparseGrid::key(targets[t]), sums_of[t]);
     }
   };
   auto close_slab = [&](std::int32_t z) {
@@ -257,14 +275,12 @@ std::vector<char> InteriorBound::prove_inside(const std::vector<BlockCoord>& tar
     if (it == by_z.end()) return;
     std::vector<double> lower;
     for (std::uint32_t t : it->second) {
-      lower_bounds(storage[t].data(), lower);
+      lower_bounds(sums_of[t], lower);
       inside[t] = std::all_of(lower.begin(), lower.end(), [](double l) { return l > kMargin; });
       live.erase(SparseGrid::key(targets[t]));
       std::vector<float>().swap(storage[t]);
     }
   };
-  const int B = blocks_.block_size();
-  const double c = blocks_.cube_size(), H = blocks_.support();
   const std::int32_t z_first = by_z.begin()->first - 1, z_last = by_z.rbegin()->first + 1;
   open_slab(z_first - 1);
   open_slab(z_first);
@@ -279,8 +295,8 @@ std::vector<char> InteriorBound::prove_inside(const std::vector<BlockCoord>& tar
         for (const auto& bin : it->second)
           if (((bin.coord[0] % 3 + 3) % 3) * 3 + (bin.coord[1] % 3 + 3) % 3 == colour) mine.push_back(&bin);
         surfrec::detail::parallel_for(
-            static_cast<std::int64_t>(mine.size()), ctx, [] { return 0; },
-            [&](int&, std::int64_t b) {
+            static_cast<std::int64_t>(mine.size()), ctx, [] { return Scratch(); },
+            [&](Scratch& scratch, std::int64_t b) {
               const ParticleBlocks::BinRange& bin = *mine[static_cast<std::size_t>(b)];
               float* slots[27];
               bool any = false;
@@ -291,28 +307,20 @@ std::vector<char> InteriorBound::prove_inside(const std::vector<BlockCoord>& tar
                 any = any || slots[d];
               }
               if (!any) return;
-              // Per axis, the neighbour blocks a particle reaches: the lower one if it is within H
-              // of the bin's first lattice point, the upper one if within H of the next bin's.
-              double lo[3], hi[3];
-              for (int a = 0; a < 3; ++a) {
-                lo[a] = static_cast<double>(bin.coord[a]) * B * c + H;
-                hi[a] = (static_cast<double>(bin.coord[a]) + 1) * B * c - H;
-              }
-              const auto& x = blocks_.sorted_positions();
-              Reach reach;
-              for (std::uint32_t p = bin.first; p < bin.last; ++p) {
-                int from[3], to[3];
-                for (int a = 0; a < 3; ++a) {
-                  from[a] = x[p][a] < lo[a] ? -1 : 0;
-                  to[a] = x[p][a] > hi[a] ? 1 : 0;
+              // The bin's particles' reaches once, then block by block, so that one block's sums
+              // are written at a time (they stay in the first-level cache).
+              scratch.reaches.clear();
+              scratch.distances.clear();
+              for (std::uint32_t p = bin.first; p < bin.last; ++p)
+                add_particle_reach(bin.coord, p, scratch.reaches, scratch.distances);
+              for (int d = 0; d < 27; ++d) {
+                if (!slots[d]) continue;
+                const int offset[3] = {d % 3 - 1, (d / 3) % 3 - 1, d / 9 - 1};
+                for (const Reach& reach : scratch.reaches) {
+                  bool reaches = true;
+                  for (int a = 0; a < 3; ++a) reaches = reaches && offset[a] >= reach.from[a] && offset[a] <= reach.to[a];
+                  if (reaches) add_reach(reach, scratch.distances.data(), offset, slots[d]);
                 }
-                if (!particle_reach(bin.coord, p, reach)) continue;
-                int offset[3];
-                for (offset[2] = from[2]; offset[2] <= to[2]; ++offset[2])
-                  for (offset[1] = from[1]; offset[1] <= to[1]; ++offset[1])
-                    for (offset[0] = from[0]; offset[0] <= to[0]; ++offset[0])
-                      if (float* sums = slots[(offset[2] + 1) * 9 + (offset[1] + 1) * 3 + offset[0] + 1])
-                        add_reach(reach, offset, sums);
               }
             },
             1);

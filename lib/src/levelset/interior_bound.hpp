@@ -67,19 +67,24 @@ class InteriorBound {
     double support_squared;
   };
   /// A particle's reach over the anchors of a block and its 26 neighbours, computed once per
-  /// particle: per axis, the squared distances to the anchors with block-relative index
-  /// −nb … 2nb − 1 (stored at index + nb) and the range within the support.
+  /// particle: the range of anchors within the support per axis (block-relative indices
+  /// −nb … 2nb − 1) and, in a separate buffer of 3·window() floats per particle, the squared
+  /// distances along each axis to those anchors (axis a, anchor i at a·window() + i + nb).
   struct Reach {
-    static constexpr int kMaxAnchors = 3 * 32;
     float xr[3];  // relative to the block's first lattice point
     float volume;
     int lo[3], hi[3];
-    float d[3][kMaxAnchors];
+    int from[3], to[3];  // the neighbour offsets (−1, 0, 1) it reaches per axis
+    std::size_t distances;  // start of its squared distances in the buffer
   };
+  int window() const { return 3 * (blocks_.block_size() / brick_); }
   void brick_bounds(const BlockCoord& block, std::vector<double>& lower) const;
-  bool particle_reach(const BlockCoord& block, std::uint32_t p, Reach& reach) const;
+  /// Appends the reach of particle p (relative to `block`) to `reaches` and `distances`, unless it
+  /// reaches no anchor.
+  void add_particle_reach(const BlockCoord& block, std::uint32_t p, std::vector<Reach>& reaches,
+                          std::vector<float>& distances) const;
   /// Adds the particle of `reach` to the sums of the neighbour block at `offset` (each −1, 0 or 1).
-  void add_reach(const Reach& reach, const int* offset, float* sums) const;
+  void add_reach(const Reach& reach, const float* distances, const int* offset, float* sums) const;
   void lower_bounds(const float* sums, std::vector<double>& lower) const;
   std::size_t sums_size() const;
 #ifdef SURFREC_BOUND_SSE
