@@ -1,9 +1,7 @@
 #include "particle_blocks.hpp"
 
 #include <algorithm>
-#if defined(__GLIBCXX__) && defined(_OPENMP) && !defined(__clang__)
-#include <parallel/algorithm>
-#endif
+#include <bit>
 #include <string>
 
 #if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
@@ -24,6 +22,32 @@ int block_size_for(float support, float cube_size) {
 namespace {
 
 constexpr const char* kHint = "use a larger cube_size or raise memory_budget_mb";
+
+// Sorts `items` by key(item), stably: a radix sort, eleven bits a pass, over the windows of bits
+// that differ between keys (a frame's blocks span a few bits of each coordinate: usually three
+// passes). For (key, particle) pairs with ascending particles this is the order std::sort gives.
+template <class T, class Key>
+void radix_sort(std::vector<T>& items, Key key) {
+  if (items.size() < 2) return;
+  std::uint64_t varying = 0;
+  const std::uint64_t first = key(items.front());
+  for (const T& item : items) varying |= key(item) ^ first;
+  if (!varying) return;
+  constexpr int kBits = 11;
+  constexpr std::uint64_t kMask = (std::uint64_t{1} << kBits) - 1;
+  std::vector<T> other(items.size());
+  std::vector<std::size_t> start(kMask + 2);
+  for (int shift = std::countr_zero(varying); shift < 64;) {
+    std::fill(start.begin(), start.end(), 0);
+    for (const T& item : items) ++start[((key(item) >> shift) & kMask) + 1];
+    for (std::size_t b = 0; b <= kMask; ++b) start[b + 1] += start[b];
+    for (const T& item : items) other[start[(key(item) >> shift) & kMask]++] = item;
+    items.swap(other);
+    const std::uint64_t rest = shift + kBits < 64 ? varying >> (shift + kBits) : 0;
+    if (!rest) break;
+    shift += kBits + std::countr_zero(rest);
+  }
+}
 
 // Sorts (block key, particle) pairs; the keys of particles too far out are flagged.
 std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed_by_block(std::span<const Vec3f> positions, float cube_size,
@@ -49,11 +73,7 @@ std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed_by_block(std::span<co
   if (out_of_range)
     throw InvalidInput("particle coordinates are too far from the origin for cube size " + std::to_string(cube_size) +
                        " (more than " + std::to_string(limit) + " cubes); increase cube_size");
-#if defined(__GLIBCXX__) && defined(_OPENMP) && !defined(__clang__)
-  __gnu_parallel::sort(keyed.begin(), keyed.end());  // libstdc++'s parallel mode: the threads of the frame
-#else
-  std::sort(keyed.begin(), keyed.end());
-#endif
+  radix_sort(keyed, [](const std::pair<std::uint64_t, std::uint32_t>& k) { return k.first; });
   return keyed;
 }
 
@@ -129,7 +149,7 @@ ParticleBlocks::ParticleBlocks(std::span<const Vec3f> positions, float cube_size
       for (int dz = -1; dz <= 1; ++dz)
         for (int dy = -1; dy <= 1; ++dy)
           for (int dx = -1; dx <= 1; ++dx) candidate_keys.push_back(SparseGrid::key({h[0] + dx, h[1] + dy, h[2] + dz}));
-    std::sort(candidate_keys.begin(), candidate_keys.end());
+    radix_sort(candidate_keys, [](std::uint64_t k) { return k; });
     candidate_keys.erase(std::unique(candidate_keys.begin(), candidate_keys.end()), candidate_keys.end());
     candidates_.reserve(candidate_keys.size());
     for (std::uint64_t k : candidate_keys) candidates_.push_back(SparseGrid::coord_from_key(k));
