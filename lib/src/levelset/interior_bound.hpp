@@ -29,7 +29,7 @@
 #include "surfrec/levelset/field.hpp"
 
 #if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
-#define SURFREC_BOUND_SSE 1
+#define SURFREC_BOUND_AVX2 1
 #endif
 
 namespace surfrec::levelset::detail {
@@ -47,8 +47,8 @@ class InteriorBound {
   /// True if every sample of `block` is proven outside (Φ < 0).
   bool proven_outside(const BlockCoord& block) const;
   /// For each of `targets`, whether every brick is proven inside. The bound of brick_lower_bound(),
-  /// with the sums accumulated bin by bin (each particle visited once per block it reaches, z-slab
-  /// by z-slab, three slabs of sums alive) instead of block by block.
+  /// with the sums accumulated bin by bin (each particle's reach computed once, then added to
+  /// every block it reaches; z-slab by z-slab, three slabs of sums alive) instead of block by block.
   std::vector<char> prove_inside(const std::vector<BlockCoord>& targets, Context& ctx) const;
   /// The lower bound of Φ over brick (bx, by, bz) (brick indices within `block`), for tests.
   double brick_lower_bound(const BlockCoord& block, int bx, int by, int bz) const;
@@ -87,9 +87,9 @@ class InteriorBound {
   void add_reach(const Reach& reach, const float* distances, const int* offset, float* sums) const;
   void lower_bounds(const float* sums, std::vector<double>& lower) const;
   std::size_t sums_size() const;
-#ifdef SURFREC_BOUND_SSE
+#ifdef SURFREC_BOUND_AVX2
   void add_rows_avx2(const float* const* d, const int* lo, const int* hi, float v, const float* vx, float* sums) const;
-  bool use_sse_ = false;
+  bool use_avx2_ = false;
 #endif
 
   const ParticleBlocks& blocks_;
