@@ -59,13 +59,13 @@ TEST_CASE("restart_with_tuned_allocator restarts once with huge-page malloc and 
   INFO(out);
   CHECK(field(out, "args") == "one|two words");
   CHECK(field(out, "tunables") ==
-        "glibc.malloc.hugetlb=1:glibc.malloc.top_pad=67108864:glibc.malloc.mmap_threshold=67108864");
+        "glibc.malloc.hugetlb=1:glibc.malloc.top_pad=67108864:glibc.malloc.mmap_threshold=4194304");
   // The kernel backed (part of) the touched 64 MB with 2 MB pages.
   CHECK(std::stol(field(out, "anon_huge_kb")) >= 2048);
 
   // The user's own tunables are kept, theirs win where they overlap.
   const std::string mine = run_probe("GLIBC_TUNABLES=glibc.malloc.top_pad=4096");
-  CHECK(field(mine, "tunables") == "glibc.malloc.top_pad=4096:glibc.malloc.hugetlb=1:glibc.malloc.mmap_threshold=67108864");
+  CHECK(field(mine, "tunables") == "glibc.malloc.top_pad=4096:glibc.malloc.hugetlb=1:glibc.malloc.mmap_threshold=4194304");
 
   // Opting out, either way: no restart, no huge pages from malloc.
   const std::string off = run_probe("SURFREC_MALLOC=default");

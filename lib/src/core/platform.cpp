@@ -150,7 +150,7 @@ void restart_with_tuned_allocator(char** argv) {
     if (!std::getline(thp, modes) || modes.find("[never]") != std::string::npos) return;
   }
   tunables += std::string(tunables.empty() ? "" : ":") + "glibc.malloc.hugetlb=1";
-  for (const char* setting : {"glibc.malloc.top_pad=67108864", "glibc.malloc.mmap_threshold=67108864"}) {
+  for (const char* setting : {"glibc.malloc.top_pad=67108864", "glibc.malloc.mmap_threshold=4194304"}) {
     const std::string_view key(setting, std::string_view(setting).find('='));
     if (tunables.find(key) == std::string::npos) tunables += std::string(":") + setting;  // else the user's value wins
   }
