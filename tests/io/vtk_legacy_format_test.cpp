@@ -561,6 +561,39 @@ TEST_CASE("vtk_legacy: generated particle files in every layout") {
       }
 }
 
+TEST_CASE("vtk_legacy: positions only: the same positions, no attributes, the same errors") {
+  const fs::path dir = surfrec::test::scratch_dir("vtk_legacy_positions_only");
+  for (const bool binary : {false, true})
+    for (const bool unstructured : {false, true}) {
+      CAPTURE(binary);
+      CAPTURE(unstructured);
+      const std::string text = particle_file(binary, false, unstructured);
+      const fs::path path = dir / ("particles_" + std::to_string(binary) + std::to_string(unstructured) + ".vtk");
+      write_text(path, text);
+      const ParticleSet all = surfrec::io::read_particles(path);
+      const ParticleSet positions = surfrec::io::read_particles(path, {.attributes = false});
+      CHECK(positions.positions == all.positions);
+      CHECK(positions.attributes.empty());
+      CHECK_FALSE(all.attributes.empty());
+      // A truncated file is refused the same way with or without the attributes.
+      const fs::path cut = dir / ("cut_" + std::to_string(binary) + std::to_string(unstructured) + ".vtk");
+      write_text(cut, text.substr(0, text.size() - 40));
+      std::string with, without;
+      try {
+        (void)surfrec::io::read_particles(cut);
+      } catch (const surfrec::IoError& e) {
+        with = e.what();
+      }
+      try {
+        (void)surfrec::io::read_particles(cut, {.attributes = false});
+      } catch (const surfrec::IoError& e) {
+        without = e.what();
+      }
+      CHECK_FALSE(with.empty());
+      CHECK(without == with);
+    }
+}
+
 TEST_CASE("vtk_legacy: generated meshes in every layout") {
   const fs::path dir = surfrec::test::scratch_dir("vtk_legacy_meshes");
   for (const bool binary : {false, true})

@@ -168,10 +168,9 @@ Frame reconstruct_frame(const fs::path& input, recon::Reconstructor& reconstruct
   if (peak == PeakKind::rss) frame.high_water_reset = reset_peak_for_job();
   frame.start = std::chrono::steady_clock::now();
   ctx.begin_stage("read", 0);
-  frame.particles = io::read_particles(input);
+  // Attributes no step reads are not kept, not even while reading (the read is often the peak).
+  frame.particles = io::read_particles(input, {.attributes = keep_attributes || reconstructor.uses_particle_attributes()});
   frame.read_seconds = seconds_since(frame.start);
-  if (!keep_attributes && !reconstructor.uses_particle_attributes())
-    std::vector<Attribute>().swap(frame.particles.attributes);
   frame.reconstruction = reconstructor.reconstruct(frame.particles, ctx);
   return frame;
 }

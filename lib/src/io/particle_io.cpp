@@ -41,6 +41,12 @@ const ParticleFormat& ParticleFormatRegistry::detect(const std::filesystem::path
   throw IoError(path, "not a recognised particle file (by content); supported: " + join_names(known), 0);
 }
 
+ParticleSet ParticleFormat::read_with(const std::filesystem::path& path, const ReadOptions& options) const {
+  ParticleSet set = read(path);
+  if (!options.attributes) std::vector<Attribute>().swap(set.attributes);
+  return set;
+}
+
 void ParticleFormat::write(const ParticleSet&, const std::filesystem::path& path) const {
   throw IoError(path, "the " + name() + " format cannot be written");
 }
@@ -79,6 +85,10 @@ ParticleSet checked(ParticleSet set, const std::filesystem::path& path) {
 
 ParticleSet read_particles(const std::filesystem::path& path) {
   return checked(particle_formats().detect(path).read(path), path);
+}
+
+ParticleSet read_particles(const std::filesystem::path& path, const ReadOptions& options) {
+  return checked(particle_formats().detect(path).read_with(path, options), path);
 }
 
 ParticleSet read_particles_from_memory(std::span<const std::uint8_t> bytes, std::string_view format,

@@ -264,8 +264,13 @@ enum class CellBlockKind { Vertices, Lines, Polygons, Strips, Cells };
 
 class Parser {
  public:
-  Parser(std::span<const std::uint8_t> bytes, const fs::path& path, bool for_mesh)
-      : data_(reinterpret_cast<const char*>(bytes.data())), size_(bytes.size()), path_(path), for_mesh_(for_mesh) {}
+  /// `attributes` false: point data arrays are checked but not kept.
+  Parser(std::span<const std::uint8_t> bytes, const fs::path& path, bool for_mesh, bool attributes = true)
+      : data_(reinterpret_cast<const char*>(bytes.data())),
+        size_(bytes.size()),
+        path_(path),
+        for_mesh_(for_mesh),
+        attributes_(attributes) {}
 
   LegacyContent parse() {
     parse_header();
@@ -652,7 +657,7 @@ class Parser {
       } else if (section == Section::Geometry) {
         parse_geometry_keyword(w, key);
       } else {
-        parse_attribute(w, key, section == Section::PointData);
+        parse_attribute(w, key, section == Section::PointData && attributes_);
       }
     }
     if (content_.unstructured && content_.cells.present && content_.has_cell_types &&
@@ -1062,6 +1067,7 @@ class Parser {
   std::uint64_t token_line_ = 1;
   const fs::path& path_;
   bool for_mesh_;
+  bool attributes_;
   bool binary_ = false;
   std::uint64_t section_tuples_ = 0;
   std::uint64_t cells_read_ = 0;
@@ -1226,6 +1232,9 @@ class VtkLegacyParticleFormat final : public ParticleFormat {
   std::vector<std::string> extensions() const override { return {".vtk"}; }
   bool sniff(std::string_view head) const override { return head.starts_with(kMagic); }
   ParticleSet read(const fs::path& path) const override { return parse(read_file_bytes(path), path); }
+  ParticleSet read_with(const fs::path& path, const ReadOptions& options) const override {
+    return to_particles(Parser(read_file_bytes(path), path, false, options.attributes).parse(), path);
+  }
   bool can_parse_memory() const override { return true; }
   ParticleSet parse(std::span<const std::uint8_t> bytes, const fs::path& name) const override {
     return to_particles(Parser(bytes, name, false).parse(), name);

@@ -14,6 +14,14 @@
 
 namespace surfrec::io {
 
+/// \brief What to read of a particle file.
+/// \ingroup io
+struct ReadOptions {
+  /// \brief False: positions only. Formats that can skip their attribute arrays do not hold them
+  /// while reading (a frame's peak memory is often its read); the others drop them after.
+  bool attributes = true;
+};
+
 /// \brief A particle file format. Implementations are stateless and thread-safe.
 /// \ingroup io
 class ParticleFormat {
@@ -31,6 +39,8 @@ class ParticleFormat {
   /// \brief Reads the whole file.
   /// \throw IoError naming the file and the offset or line of the problem.
   virtual ParticleSet read(const std::filesystem::path& path) const = 0;
+  /// \brief read() with `options`; the default reads everything and drops what was not asked for.
+  virtual ParticleSet read_with(const std::filesystem::path& path, const ReadOptions& options) const;
   /// \brief True if parse() reads file contents already in memory.
   virtual bool can_parse_memory() const { return false; }
   /// \brief Reads particles from the bytes of a file; `name` only appears in error messages.
@@ -69,6 +79,10 @@ void write_particles(const ParticleSet& particles, const std::filesystem::path& 
 /// \brief Reads a particle file, detecting the format; checks for NaN/Inf positions and zero particles.
 /// \throw IoError on any problem, naming the file.
 ParticleSet read_particles(const std::filesystem::path& path);
+
+/// \brief read_particles() with `options` (e.g. positions only).
+/// \throw IoError on any problem, naming the file.
+ParticleSet read_particles(const std::filesystem::path& path, const ReadOptions& options);
 
 /// \brief Reads particles from file contents in memory with the registered format `format`
 /// (e.g. "bgeo", "ply", "xyz"), with the same checks as read_particles(); `name` is used in messages.
