@@ -13,6 +13,12 @@ data=$build/bench-data
 out=$build/bench-decimate
 mkdir -p "$out"
 threads=${THREADS:-2}
+# The allocator settings `surfrec frame`, `batch` and `post` restart themselves with on Linux
+# (platform::restart_with_tuned_allocator): the step is measured as those commands run it.
+# SURFREC_MALLOC=default measures with glibc's defaults instead.
+if [[ ${SURFREC_MALLOC:-} != default && -z ${GLIBC_TUNABLES:-} ]]; then
+  export GLIBC_TUNABLES=glibc.malloc.hugetlb=1:glibc.malloc.top_pad=67108864:glibc.malloc.mmap_threshold=4194304
+fi
 
 mesh() {  # name particles r c
   local name=$1 particles=$2 r=$3 c=$4
