@@ -5,6 +5,7 @@
 #include <chrono>
 #include <fstream>
 
+#include "../core/stopwatch.hpp"
 #include "surfrec/core/error.hpp"
 #include "surfrec/core/platform.hpp"
 #include "surfrec/io/file_util.hpp"
@@ -19,9 +20,7 @@ using nlohmann::json;
 
 namespace {
 
-double seconds_since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
+using surfrec::detail::seconds_since;
 
 }  // namespace
 

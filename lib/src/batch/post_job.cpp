@@ -7,6 +7,7 @@
 #include <fstream>
 #include <map>
 
+#include "../core/stopwatch.hpp"
 #include "job_schedule.hpp"
 #include "surfrec/core/error.hpp"
 #include "surfrec/core/platform.hpp"
@@ -22,9 +23,7 @@ using nlohmann::json;
 
 namespace {
 
-double seconds_since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
+using surfrec::detail::seconds_since;
 
 // True if `stem` ends with `marker` and eight hex digits.
 bool ends_with_hash(const std::string& stem, const std::string& marker) {

@@ -1231,7 +1231,7 @@ class VtkLegacyParticleFormat final : public ParticleFormat {
   std::string name() const override { return "vtk"; }
   std::vector<std::string> extensions() const override { return {".vtk"}; }
   bool sniff(std::string_view head) const override { return head.starts_with(kMagic); }
-  ParticleSet read(const fs::path& path) const override { return parse(read_file_bytes(path), path); }
+  ParticleSet read(const fs::path& path) const override { return read_with(path, ReadOptions{}); }
   ParticleSet read_with(const fs::path& path, const ReadOptions& options) const override {
     return to_particles(Parser(read_file_bytes(path), path, false, options.attributes).parse(), path);
   }

@@ -15,6 +15,7 @@
 #include <cmath>
 
 #include "../builtins.hpp"
+#include "../core/stopwatch.hpp"
 #include "anisotropy.hpp"
 #include "particle_blocks.hpp"
 #include "surfrec/config/param_reader.hpp"
@@ -24,9 +25,7 @@
 namespace surfrec::levelset {
 namespace {
 
-double seconds_since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
+using surfrec::detail::seconds_since;
 
 // A particle's kernel in sorted order, with its weight det(A) / ρ folded in.
 struct SortedKernel {

@@ -8,10 +8,6 @@
 
 #include "../core/parallel.hpp"
 
-#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
-#include <immintrin.h>
-#endif
-
 namespace surfrec::levelset::detail {
 
 namespace {
@@ -58,8 +54,8 @@ InteriorBound::InteriorBound(const ParticleBlocks& blocks, const std::vector<flo
       iso_(iso),
       brick_(brick_size_for(blocks.block_size(), blocks.cube_size(), blocks.support())),
       usable_(table_is_convex(kernel) && brick_ >= 2) {
-#ifdef SURFREC_BOUND_AVX2
-  use_avx2_ = __builtin_cpu_supports("avx2");
+#ifdef SURFREC_AVX2
+  use_avx2_ = surfrec::detail::cpu_has_avx2();
 #endif
 }
 
@@ -116,7 +112,7 @@ void InteriorBound::add_reach(const Reach& reach, const float* distances, const 
   }
   const float v = reach.volume;
   const float vx[3] = {v * xr[0], v * xr[1], v * xr[2]};
-#ifdef SURFREC_BOUND_AVX2
+#ifdef SURFREC_AVX2
   if (nb == 4 && use_avx2_) {  // blocks of 8 points, bricks of 2: two rows of four anchors, eight lanes
     add_rows_avx2(d, lo, hi, v, vx, sums);
     return;
@@ -159,7 +155,7 @@ void InteriorBound::add_reach(const Reach& reach, const float* distances, const 
     }
 }
 
-#ifdef SURFREC_BOUND_AVX2
+#ifdef SURFREC_AVX2
 // add_reach's rows for nb = 4 with AVX2: rows iy and iy + 1 of a z-plane are eight consecutive
 // anchors; the same float operations per anchor as the scalar loop, anchors outside the support
 // (or outside this particle's range) masked to 0.

@@ -23,14 +23,11 @@
 #include <cstdint>
 #include <vector>
 
+#include "../core/cpu.hpp"
 #include "particle_blocks.hpp"
 #include "surfrec/core/context.hpp"
 #include "surfrec/kernels/kernel.hpp"
 #include "surfrec/levelset/field.hpp"
-
-#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
-#define SURFREC_BOUND_AVX2 1
-#endif
 
 namespace surfrec::levelset::detail {
 
@@ -87,7 +84,7 @@ class InteriorBound {
   void add_reach(const Reach& reach, const float* distances, const int* offset, float* sums) const;
   void lower_bounds(const float* sums, std::vector<double>& lower) const;
   std::size_t sums_size() const;
-#ifdef SURFREC_BOUND_AVX2
+#ifdef SURFREC_AVX2
   void add_rows_avx2(const float* const* d, const int* lo, const int* hi, float v, const float* vx, float* sums) const;
   bool use_avx2_ = false;
 #endif

@@ -4,12 +4,9 @@
 #include <bit>
 #include <string>
 
-#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
-#include <immintrin.h>
-#endif
-
 #include "surfrec/core/error.hpp"
 #include "surfrec/levelset/level_set.hpp"
+#include "../core/cpu.hpp"
 #include "../core/parallel.hpp"
 
 namespace surfrec::levelset::detail {
@@ -209,7 +206,7 @@ std::size_t within_support_scalar(const float* xs, const float* ys, const float*
   return n;
 }
 
-#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
+#ifdef SURFREC_AVX2
 // Lane indices of the set bits of each 8-bit mask, packed to the front.
 struct LeftPack {
   alignas(32) std::int32_t lanes[256][8];
@@ -245,9 +242,8 @@ __attribute__((target("avx2,popcnt"))) std::size_t within_support_avx2(const flo
 
 std::size_t within_support(const float* xs, const float* ys, const float* zs, std::size_t count, Vec3f p, float H2,
                            float* out) {
-#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
-  static const bool has_avx2 = __builtin_cpu_supports("avx2");
-  if (has_avx2) return within_support_avx2(xs, ys, zs, count, p, H2, out);
+#ifdef SURFREC_AVX2
+  if (surfrec::detail::cpu_has_avx2()) return within_support_avx2(xs, ys, zs, count, p, H2, out);
 #endif
   return within_support_scalar(xs, ys, zs, count, p, H2, out);
 }

@@ -8,11 +8,8 @@
 #include <string>
 #include <vector>
 
-#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
-#include <immintrin.h>
-#endif
-
 #include "../builtins.hpp"
+#include "../core/cpu.hpp"
 #include "particle_blocks.hpp"
 #include "interior_bound.hpp"
 #include "../core/parallel.hpp"
@@ -34,8 +31,7 @@ struct RowSplat {
   float support_squared;
 };
 
-#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
-#define SURFREC_SPLAT_AVX2 1
+#ifdef SURFREC_AVX2
 // splat_block_scalar with AVX2, eight points of a row at a time (gathers from the table): the same
 // operations, no fused multiply-add, so the same bits. The whole loop lives in this
 // one function so that nothing AVX2 is called across a function boundary.
@@ -89,8 +85,8 @@ __attribute__((target("avx2"))) bool splat_block_avx2(const detail::ParticleBloc
 #endif
 
 // The rows (y, z) of a B³ block within two lattice steps, in y and z, of a neighbour flagged in
-// `exact` (see Field::evaluate_inside_near): bit y of rows[z].
-void exact_rows(int B, std::uint32_t exact, std::uint64_t* rows) {
+// `exact` (see Field::evaluate_inside_near): bit y of rows[z]. Returns true if that is every row.
+bool exact_rows(int B, std::uint32_t exact, std::uint64_t* rows) {
   const std::uint64_t all = B == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << B) - 1;
   const std::uint64_t band[3] = {0x3, all, std::uint64_t{0x3} << (B - 2)};  // d = −1, 0, +1
   for (int d = 0; d < 27; ++d) {
@@ -99,6 +95,7 @@ void exact_rows(int B, std::uint32_t exact, std::uint64_t* rows) {
     for (int z = 0; z < B; ++z)
       if ((band[dz] >> z) & 1) rows[z] |= band[dy];
   }
+  return std::all_of(rows, rows + B, [&](std::uint64_t r) { return r == all; });
 }
 
 // (T[j], T[j + 1] − T[j]) for j < n − 1: the same differences the scalar loop computes.
@@ -144,9 +141,8 @@ bool splat_block_scalar(const detail::ParticleBlocks& blocks, const BlockCoord& 
 
 // The AVX2 block function where it is compiled and the processor has AVX2, else the scalar one.
 SplatBlock choose_splat_block(bool simd) {
-#ifdef SURFREC_SPLAT_AVX2
-  static const bool has_avx2 = __builtin_cpu_supports("avx2");
-  if (simd && has_avx2) return splat_block_avx2;
+#ifdef SURFREC_AVX2
+  if (simd && surfrec::detail::cpu_has_avx2()) return splat_block_avx2;
 #else
   (void)simd;
 #endif
@@ -180,31 +176,12 @@ class SphField final : public Field {
   float background() const override { return -iso_; }
   const std::vector<BlockCoord>& blocks() const override { return blocks_.candidates(); }
   Sign sign(std::size_t index) const override { return signs_[index]; }
-  void evaluate(std::size_t index, float* out) const override {
-    const std::size_t points = static_cast<std::size_t>(block_size()) * block_size() * block_size();
-    std::fill(out, out + points + kPadding, 0.0f);
-    splat_block_(blocks_, blocks_.candidates()[index], volumes_, row_splat_, nullptr, out);
-    for (std::size_t i = 0; i < points; ++i) out[i] -= iso_;
-  }
-  // Only the rows (y, z) that hold a sample within two steps of a flagged neighbour are splatted;
-  // the others are set to 1 (the block is proven inside: every sample is positive).
+  void evaluate(std::size_t index, float* out) const override { splat(index, nullptr, out); }
+  // Only the rows (y, z) that hold a sample within two steps of a flagged neighbour are splatted.
   void evaluate_inside_near(std::size_t index, std::uint32_t exact, float* out) const override {
-    const int B = block_size();
     std::uint64_t rows[64] = {};
-    exact_rows(B, exact, rows);
-    const std::uint64_t all = B == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << B) - 1;
-    if (std::all_of(rows, rows + B, [&](std::uint64_t r) { return r == all; })) return evaluate(index, out);
-    const std::size_t points = static_cast<std::size_t>(B) * B * B;
-    std::fill(out, out + points + kPadding, 0.0f);
-    splat_block_(blocks_, blocks_.candidates()[index], volumes_, row_splat_, rows, out);
-    for (int z = 0; z < B; ++z)
-      for (int y = 0; y < B; ++y) {
-        float* const row = out + static_cast<std::size_t>((z * B + y) * B);
-        if ((rows[z] >> y) & 1)
-          for (int x = 0; x < B; ++x) row[x] -= iso_;
-        else
-          std::fill(row, row + B, 1.0f);
-      }
+    const bool every_row = exact_rows(block_size(), exact, rows);
+    splat(index, every_row ? nullptr : rows, out);
   }
   std::uint64_t memory_bytes() const override {
     return blocks_.memory_bytes() + volumes_.capacity() * sizeof(float) + signs_.capacity();
@@ -217,6 +194,27 @@ class SphField final : public Field {
   }
 
  private:
+  // Φ of block `index` in the rows `rows` flags (all if null); the other rows are set to 1, which
+  // is right in sign for a block proven inside (the only one evaluate_inside_near leaves rows out of).
+  void splat(std::size_t index, const std::uint64_t* rows, float* out) const {
+    const int B = block_size();
+    const std::size_t points = static_cast<std::size_t>(B) * B * B;
+    std::fill(out, out + points + kPadding, 0.0f);
+    splat_block_(blocks_, blocks_.candidates()[index], volumes_, row_splat_, rows, out);
+    if (!rows) {
+      for (std::size_t i = 0; i < points; ++i) out[i] -= iso_;
+      return;
+    }
+    for (int z = 0; z < B; ++z)
+      for (int y = 0; y < B; ++y) {
+        float* const row = out + static_cast<std::size_t>((z * B + y) * B);
+        if ((rows[z] >> y) & 1)
+          for (int x = 0; x < B; ++x) row[x] -= iso_;
+        else
+          std::fill(row, row + B, 1.0f);
+      }
+  }
+
   void classify(const kernels::KernelTable& kernel, Context& ctx) {
     const auto start = std::chrono::steady_clock::now();
     const detail::InteriorBound bound(blocks_, volumes_, kernel, iso_);
