@@ -43,7 +43,7 @@ void* library_symbol(void* library, const char* name);
 /// `GLIBC_TUNABLES` asking malloc for transparent huge pages (`glibc.malloc.hugetlb=1`), a 64 MB
 /// heap pad and a 4 MB mmap threshold (arrays from 4 MB up, such as a file read whole or the
 /// attributes dropped after reading, go back to the system when freed instead of staying in the
-/// heap: 13 % less peak memory on a 1M-particle frame, at the same speed). Settings the user already gave in `GLIBC_TUNABLES` are
+/// heap; see docs/benchmarks.md). Settings the user already gave in `GLIBC_TUNABLES` are
 /// kept; nothing happens if they name `glibc.malloc.hugetlb`, if `SURFREC_MALLOC=default` is set,
 /// if transparent huge pages are off, in sanitizer builds and on other systems. Call it first in
 /// `main`, before any thread starts or anything is printed; `argv` is passed on unchanged.
