@@ -160,7 +160,7 @@ json metrics_json(const FrameResult& r) {
 }
 
 Frame reconstruct_frame(const fs::path& input, recon::Reconstructor& reconstructor, Context& ctx, PeakKind peak,
-                        bool keep_attributes) {
+                        bool keep_particles) {
   Frame frame;
   frame.input = input;
   frame.peak = peak;
@@ -168,9 +168,15 @@ Frame reconstruct_frame(const fs::path& input, recon::Reconstructor& reconstruct
   frame.start = std::chrono::steady_clock::now();
   ctx.begin_stage("read", 0);
   // Attributes no step reads are not kept, not even while reading (the read is often the peak).
-  frame.particles = io::read_particles(input, {.attributes = keep_attributes || reconstructor.uses_particle_attributes()});
+  frame.particles = io::read_particles(input, {.attributes = keep_particles || reconstructor.uses_particle_attributes()});
   frame.read_seconds = seconds_since(frame.start);
-  frame.reconstruction = reconstructor.reconstruct(frame.particles, ctx);
+  frame.particle_bytes = accounted_peak_bytes(0, frame.particles, TriangleMesh{});
+  recon::EarlyRelease release;
+  if (!keep_particles) {
+    release.particles = [&frame] { frame.particles = ParticleSet{}; };
+    release.densities = true;
+  }
+  frame.reconstruction = reconstructor.reconstruct(frame.particles, release, ctx);
   return frame;
 }
 
@@ -182,7 +188,8 @@ void measure_peak(const Frame& frame, FrameResult& result) {
   note_process_peak(high_water);  // Linux updates VmHWM lazily: what we saw here may be lost after frees
   result.stats.peak_rss_bytes = process_peak_rss_bytes();
   const recon::Reconstruction& rec = frame.reconstruction;
-  result.accounted_bytes = accounted_peak_bytes(result.stats.working_peak_bytes, frame.particles, rec.mesh);
+  result.accounted_bytes = accounted_peak_bytes(result.stats.working_peak_bytes, ParticleSet{}, rec.mesh) +
+                           frame.particle_bytes;
   if (rec.filtered_particles)  // the filtered copy was held beside the particles read
     result.accounted_bytes += accounted_peak_bytes(0, *rec.filtered_particles, TriangleMesh{});
   if (frame.peak == PeakKind::rss && frame.high_water_reset && high_water > 0) {

@@ -55,6 +55,32 @@ std::vector<std::uint8_t> read_file_bytes(const fs::path& path) {
   return data;
 }
 
+SequentialFile::SequentialFile(const fs::path& path) : path_(path) {
+  check_regular_file(path);
+  in_.open(path, std::ios::binary);
+  if (!in_) throw IoError(path, "cannot be opened for reading");
+  in_.seekg(0, std::ios::end);
+  const std::streamoff size = in_.tellg();
+  if (size < 0) throw IoError(path, "cannot determine the file size");
+  in_.seekg(0, std::ios::beg);
+  size_ = static_cast<std::uint64_t>(size);
+}
+
+void SequentialFile::read(char* out, std::size_t n) {
+  if (n == 0) return;
+  if (!in_.read(out, static_cast<std::streamsize>(n)))
+    throw IoError(path_, "read failed after " + std::to_string(offset_ + static_cast<std::uint64_t>(in_.gcount())) +
+                             " of " + std::to_string(size_) + " bytes (was the file changed while it was read?)");
+  offset_ += n;
+}
+
+void SequentialFile::skip(std::uint64_t n) {
+  if (n == 0) return;
+  if (n > size_ - offset_ || !in_.seekg(static_cast<std::streamoff>(n), std::ios::cur))
+    throw IoError(path_, "cannot move past byte " + std::to_string(offset_ + n) + " of " + std::to_string(size_));
+  offset_ += n;
+}
+
 std::string read_file_head(const fs::path& path, std::size_t max_bytes) {
   check_regular_file(path);
   std::ifstream in(path, std::ios::binary);

@@ -1,5 +1,7 @@
 // Legacy VTK reader (.vtk): POLYDATA and UNSTRUCTURED_GRID, ASCII and big-endian BINARY, both cell
-// layouts. Parses from memory. Every count in the file is checked against the bytes that follow
+// layouts. Parses from memory, or from a file read in pieces: only a window of it is held, from the
+// start of the values being decoded on, and arrays that are not kept are skipped unread in binary
+// files, so a reader that keeps only the positions needs little more than them. Every count in the file is checked against the bytes that follow
 // before a vector is sized from it, multiplications are overflow-checked, and every read is bounded
 // by the buffer, so arbitrary bytes give an IoError, never a crash or a huge allocation.
 //
@@ -16,6 +18,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -264,10 +267,20 @@ enum class CellBlockKind { Vertices, Lines, Polygons, Strips, Cells };
 
 class Parser {
  public:
-  /// `attributes` false: point data arrays are checked but not kept.
+  /// Parses bytes in memory. `attributes` false: point data arrays are checked but not kept.
   Parser(std::span<const std::uint8_t> bytes, const fs::path& path, bool for_mesh, bool attributes = true)
-      : data_(reinterpret_cast<const char*>(bytes.data())),
+      : window_(reinterpret_cast<const char*>(bytes.data())),
+        end_(bytes.size()),
         size_(bytes.size()),
+        path_(path),
+        for_mesh_(for_mesh),
+        attributes_(attributes) {}
+  /// Parses a file read front to back in pieces.
+  Parser(SequentialFile& file, const fs::path& path, bool for_mesh, bool attributes = true)
+      : window_(nullptr),
+        end_(0),
+        size_(static_cast<std::size_t>(file.size())),
+        file_(&file),
         path_(path),
         for_mesh_(for_mesh),
         attributes_(attributes) {}
@@ -294,11 +307,48 @@ class Parser {
   }
   std::size_t remaining() const { return size_ - pos_; }
 
+  // --- the window -------------------------------------------------------------------------------
+  // Offsets are the file's. The window holds bytes [base_, end_); reading past end_ loads more and
+  // drops what lies before keep_from_. keep_from_ only moves forward where no view into the window
+  // is held any more (mark_consumed()), so views the parser holds stay valid.
+
+  /// True if byte p exists, loading it if needed.
+  bool available(std::size_t p) { return p < end_ || load_through(p); }
+  char at(std::size_t p) const { return window_[p - base_]; }
+  const char* pointer(std::size_t p) const { return window_ + (p - base_); }
+  /// Bytes before pos_ are no longer needed.
+  void mark_consumed() { keep_from_ = pos_; }
+
+  /// Loads the file up to byte p and at least kChunk bytes further (fewer at its end); false if p
+  /// lies past the end of the data.
+  bool load_through(std::size_t p) {
+    if (file_ == nullptr || p >= size_) return false;
+    if (keep_from_ > end_) {  // bytes skipped unread
+      file_->skip(keep_from_ - end_);
+      base_ = end_ = keep_from_;
+    }
+    const std::size_t kept = end_ - keep_from_;
+    const std::size_t more = std::min(size_ - end_, std::max(kChunk, p + 1 - end_));
+    if (kept + more > capacity_) {
+      std::unique_ptr<char[]> bigger(new char[kept + more]);
+      if (kept > 0) std::memcpy(bigger.get(), pointer(keep_from_), kept);
+      buffer_ = std::move(bigger);
+      capacity_ = kept + more;
+    } else if (kept > 0 && keep_from_ > base_) {
+      std::memmove(buffer_.get(), pointer(keep_from_), kept);
+    }
+    file_->read(buffer_.get() + kept, more);
+    window_ = buffer_.get();
+    base_ = keep_from_;
+    end_ += more;
+    return p < end_;
+  }
+
   // --- text -----------------------------------------------------------------------------------
 
   void skip_space() {
-    while (pos_ < size_) {
-      const char c = data_[pos_];
+    while (available(pos_)) {
+      const char c = at(pos_);
       if (c == '\n') {
         ++line_;
       } else if (!is_space(c)) {
@@ -314,8 +364,8 @@ class Parser {
     token_pos_ = pos_;
     token_line_ = line_;
     const std::size_t start = pos_;
-    while (pos_ < size_ && !is_space(data_[pos_])) ++pos_;
-    return {data_ + start, pos_ - start};
+    while (available(pos_) && !is_space(at(pos_))) ++pos_;
+    return {pointer(start), pos_ - start};
   }
 
   /// True if the next word is `lower_keyword` (case-insensitive); consumes nothing.
@@ -334,13 +384,19 @@ class Parser {
 
   /// The rest of the current line without its newline (consumed); nullopt at the end of the file.
   std::optional<std::string_view> rest_of_line() {
-    if (pos_ >= size_) return std::nullopt;
+    if (!available(pos_)) return std::nullopt;
     const std::size_t start = pos_;
-    const void* newline = std::memchr(data_ + pos_, '\n', size_ - pos_);
-    const std::size_t end = newline ? static_cast<std::size_t>(static_cast<const char*>(newline) - data_) : size_;
+    std::size_t end = size_;
+    for (std::size_t scan = pos_; scan < end_ || load_through(scan); scan = end_) {
+      const void* newline = std::memchr(pointer(scan), '\n', end_ - scan);
+      if (newline) {
+        end = scan + static_cast<std::size_t>(static_cast<const char*>(newline) - pointer(scan));
+        break;
+      }
+    }
     pos_ = end < size_ ? end + 1 : size_;
     if (end < size_) ++line_;
-    std::string_view line(data_ + start, end - start);
+    std::string_view line(pointer(start), end - start);
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     return line;
   }
@@ -480,6 +536,7 @@ class Parser {
   void read_values(const DataType& type, std::uint64_t count, const std::string& block, Sink&& sink) {
     if (!binary_) {
       for (std::uint64_t k = 0; k < count; ++k) {
+        mark_consumed();
         const std::string_view t = word();
         if (t.empty())
           fail("the file ends inside " + block + " (expected " + std::to_string(count) + " values, found " +
@@ -488,8 +545,31 @@ class Parser {
       }
       return;
     }
-    const auto* p = reinterpret_cast<const std::uint8_t*>(data_ + pos_);
+    const auto bytes = static_cast<std::size_t>(type.bytes);
+    for (std::uint64_t done = 0; done < count;) {
+      mark_consumed();
+      available(pos_ + bytes - 1);  // begin_block() checked that the file holds them
+      const std::uint64_t n = std::min<std::uint64_t>(count - done, (end_ - pos_) / bytes);
+      if (n == 0) fail_at_byte("the file ends inside " + block + " (the file is truncated)", pos_);
+      decode_binary(type, reinterpret_cast<const std::uint8_t*>(pointer(pos_)), done, n, sink);
+      pos_ += static_cast<std::size_t>(n) * bytes;
+      done += n;
+    }
+  }
+
+  /// Moves past `count` values of `type` that are not kept (begin_block() has checked that they can
+  /// be there): unread in binary files, checked token by token in ASCII ones.
+  void skip_values(const DataType& type, std::uint64_t count, const std::string& block) {
+    if (!binary_) return read_values(type, count, block, [](std::uint64_t, auto) {});
     pos_ += static_cast<std::size_t>(count) * static_cast<std::size_t>(type.bytes);
+    mark_consumed();
+  }
+
+  /// Decodes the big-endian binary values first … first+count−1 at p, calling sink(k, value).
+  template <class Sink>
+  static void decode_binary(const DataType& type, const std::uint8_t* p, std::uint64_t first, std::uint64_t count,
+                            Sink& sink) {
+    auto put = [&](std::uint64_t k, auto v) { sink(first + k, v); };
     auto be = [](const std::uint8_t* q, int n) {
       std::uint64_t u = 0;
       for (int i = 0; i < n; ++i) u = (u << 8) | q[i];
@@ -497,46 +577,46 @@ class Parser {
     };
     switch (type.code) {
       case Code::F32:
-        for (std::uint64_t k = 0; k < count; ++k) sink(k, static_cast<double>(load_be_f32(p + 4 * k)));
+        for (std::uint64_t k = 0; k < count; ++k) put(k, static_cast<double>(load_be_f32(p + 4 * k)));
         break;
       case Code::F64:
         for (std::uint64_t k = 0; k < count; ++k) {
           const std::uint64_t u = be(p + 8 * k, 8);
           double d;
           std::memcpy(&d, &u, 8);
-          sink(k, d);
+          put(k, d);
         }
         break;
       case Code::U8:
-        for (std::uint64_t k = 0; k < count; ++k) sink(k, static_cast<std::int64_t>(p[k]));
+        for (std::uint64_t k = 0; k < count; ++k) put(k, static_cast<std::int64_t>(p[k]));
         break;
       case Code::I8:
-        for (std::uint64_t k = 0; k < count; ++k) sink(k, static_cast<std::int64_t>(static_cast<std::int8_t>(p[k])));
+        for (std::uint64_t k = 0; k < count; ++k) put(k, static_cast<std::int64_t>(static_cast<std::int8_t>(p[k])));
         break;
       case Code::U16:
-        for (std::uint64_t k = 0; k < count; ++k) sink(k, static_cast<std::int64_t>(be(p + 2 * k, 2)));
+        for (std::uint64_t k = 0; k < count; ++k) put(k, static_cast<std::int64_t>(be(p + 2 * k, 2)));
         break;
       case Code::I16:
         for (std::uint64_t k = 0; k < count; ++k)
-          sink(k, static_cast<std::int64_t>(static_cast<std::int16_t>(static_cast<std::uint16_t>(be(p + 2 * k, 2)))));
+          put(k, static_cast<std::int64_t>(static_cast<std::int16_t>(static_cast<std::uint16_t>(be(p + 2 * k, 2)))));
         break;
       case Code::U32:
-        for (std::uint64_t k = 0; k < count; ++k) sink(k, static_cast<std::int64_t>(load_be_u32(p + 4 * k)));
+        for (std::uint64_t k = 0; k < count; ++k) put(k, static_cast<std::int64_t>(load_be_u32(p + 4 * k)));
         break;
       case Code::I32:
         for (std::uint64_t k = 0; k < count; ++k)
-          sink(k, static_cast<std::int64_t>(static_cast<std::int32_t>(load_be_u32(p + 4 * k))));
+          put(k, static_cast<std::int64_t>(static_cast<std::int32_t>(load_be_u32(p + 4 * k))));
         break;
       case Code::I64:
-        for (std::uint64_t k = 0; k < count; ++k) sink(k, static_cast<std::int64_t>(be(p + 8 * k, 8)));
+        for (std::uint64_t k = 0; k < count; ++k) put(k, static_cast<std::int64_t>(be(p + 8 * k, 8)));
         break;
       case Code::U64:
         for (std::uint64_t k = 0; k < count; ++k) {
           const std::uint64_t u = be(p + 8 * k, 8);
           if (u > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max())) {
-            sink(k, Huge{u});
+            put(k, Huge{u});
           } else {
-            sink(k, static_cast<std::int64_t>(u));
+            put(k, static_cast<std::int64_t>(u));
           }
         }
         break;
@@ -558,19 +638,21 @@ class Parser {
            " bytes follow (the file is truncated or corrupt)");
     rest_of_line();  // the keyword line
     for (std::uint64_t k = 0; k < count; ++k) {
-      if (pos_ >= size_)
+      mark_consumed();
+      if (!available(pos_))
         fail("the file ends inside " + block + " (expected " + std::to_string(count) + " strings, found " +
              std::to_string(k) + ")");
       if (!binary_) {
         rest_of_line();
         continue;
       }
-      const auto first = static_cast<std::uint8_t>(data_[pos_]);
+      const auto first = static_cast<std::uint8_t>(at(pos_));
       const int header = (first & 0xC0) == 0xC0 ? 1 : (first & 0xC0) == 0x80 ? 2 : (first & 0xC0) == 0x40 ? 4 : 8;
       if (remaining() < static_cast<std::size_t>(header))
         fail_at_byte("the file ends inside the length of string " + std::to_string(k) + " of " + block, pos_);
+      available(pos_ + static_cast<std::size_t>(header) - 1);
       std::uint64_t length = 0;
-      for (int i = 0; i < header; ++i) length = (length << 8) | static_cast<std::uint8_t>(data_[pos_ + i]);
+      for (int i = 0; i < header; ++i) length = (length << 8) | static_cast<std::uint8_t>(at(pos_ + i));
       length &= (header == 8 ? 0x3FFFFFFFFFFFFFFFull : (std::uint64_t{1} << (8 * header - 2)) - 1);
       if (length > remaining() - static_cast<std::size_t>(header))
         fail_at_byte("string " + std::to_string(k) + " of " + block + " claims " + std::to_string(length) +
@@ -583,8 +665,8 @@ class Parser {
   // --- header ---------------------------------------------------------------------------------
 
   void parse_header() {
-    const std::string_view all(data_, size_);
-    if (!all.starts_with(kMagic)) fail_at_byte("not a legacy VTK file: it does not start with \"# vtk DataFile\"", 0);
+    const bool magic = available(kMagic.size() - 1) && std::string_view(pointer(0), kMagic.size()) == kMagic;
+    if (!magic) fail_at_byte("not a legacy VTK file: it does not start with \"# vtk DataFile\"", 0);
     const std::string_view first = *rest_of_line();
     {
       // "# vtk DataFile Version <major>.<minor>"
@@ -680,6 +762,7 @@ class Parser {
   void skip_metadata() {
     rest_of_line();
     while (true) {
+      mark_consumed();
       const std::optional<std::string_view> line = rest_of_line();
       if (!line || trim(*line).empty()) return;
     }
@@ -878,7 +961,7 @@ class Parser {
       const DataType& type = binary_ ? kUnsignedChar : kFloat;
       const std::string what = "LOOKUP_TABLE " + shown(name);
       begin_block(*values, type, what + " claims " + std::to_string(size) + " colours");
-      read_values(type, *values, what, [](std::uint64_t, auto) {});
+      skip_values(type, *values, what);
       return;
     }
     struct Fixed {
@@ -972,7 +1055,7 @@ class Parser {
     array.tuples = tuples;
     array.usable = keep && components >= 1 && components <= 4;
     if (!array.usable) {
-      read_values(type, *values, what, [](std::uint64_t, auto) {});
+      skip_values(type, *values, what);
       if (keep) add_array(std::move(array), normals);
       return;
     }
@@ -1023,7 +1106,7 @@ class Parser {
     array.tuples = tuples;
     array.usable = keep && components <= 4;
     if (!array.usable) {
-      read_values(type, *values, what, [](std::uint64_t, auto) {});
+      skip_values(type, *values, what);
     } else {
       Attribute& a = array.attribute;
       a.name = name;
@@ -1059,8 +1142,15 @@ class Parser {
     if (normals && !content_.active_normals) content_.active_normals = index;
   }
 
-  const char* data_;
-  std::size_t size_;
+  static constexpr std::size_t kChunk = std::size_t{1} << 20;
+  const char* window_;
+  std::size_t base_ = 0;       // file offset of window_[0]
+  std::size_t end_;            // file offset one past the window's last byte
+  std::size_t keep_from_ = 0;  // the window never drops bytes from here on
+  std::size_t size_;           // of the whole data
+  SequentialFile* file_ = nullptr;
+  std::unique_ptr<char[]> buffer_;
+  std::size_t capacity_ = 0;
   std::size_t pos_ = 0;
   std::uint64_t line_ = 1;
   std::size_t token_pos_ = 0;
@@ -1233,7 +1323,8 @@ class VtkLegacyParticleFormat final : public ParticleFormat {
   bool sniff(std::string_view head) const override { return head.starts_with(kMagic); }
   ParticleSet read(const fs::path& path) const override { return read_with(path, ReadOptions{}); }
   ParticleSet read_with(const fs::path& path, const ReadOptions& options) const override {
-    return to_particles(Parser(read_file_bytes(path), path, false, options.attributes).parse(), path);
+    SequentialFile file(path);
+    return to_particles(Parser(file, path, false, options.attributes).parse(), path);
   }
   bool can_parse_memory() const override { return true; }
   ParticleSet parse(std::span<const std::uint8_t> bytes, const fs::path& name) const override {
@@ -1247,7 +1338,10 @@ class VtkLegacyMeshFormat final : public MeshFormat {
   std::vector<std::string> extensions() const override { return {".vtk"}; }
   bool can_read() const override { return true; }
   bool can_write() const override { return true; }
-  TriangleMesh read(const fs::path& path) const override { return parse(read_file_bytes(path), path); }
+  TriangleMesh read(const fs::path& path) const override {
+    SequentialFile file(path);
+    return to_mesh(Parser(file, path, true).parse(), path);
+  }
   bool can_parse_memory() const override { return true; }
   TriangleMesh parse(std::span<const std::uint8_t> bytes, const fs::path& name) const override {
     return to_mesh(Parser(bytes, name, true).parse(), name);

@@ -344,6 +344,7 @@ class SphLevelSet final : public LevelSet {
       blocks.densities(*input.kernel, volumes, ctx);
     }
     blocks.release_cell_lists();
+    if (input.positions_done) input.positions_done();  // from here on only the sorted copy is read
     for (float& v : volumes) v = 1.0f / v;
     lap("densities");
     result.field = std::make_unique<SphField>(input, std::move(blocks), std::move(volumes), std::move(held), simd_, skip_, ctx);

@@ -1,5 +1,6 @@
 #include "surfrec/recon/reconstruct.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -50,9 +51,21 @@ std::optional<ParticleSet> apply_particle_filter(const ParticleView& particles, 
       {"particle_filter", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()});
   return kept;
 }
+
+// True if a post step or the volume output reads what `uses` asks about.
+template <class Uses>
+bool read_after_extraction(const Pipeline& pipeline, Uses&& uses) {
+  return pipeline.keep_level_set || std::any_of(pipeline.post_steps.begin(), pipeline.post_steps.end(),
+                                                [&](const auto& step) { return uses(*step); });
+}
 }  // namespace
 
 Reconstruction reconstruct_surface(const ParticleView& input_particles, const Pipeline& pipeline, Context& ctx) {
+  return reconstruct_surface(input_particles, pipeline, EarlyRelease{}, ctx);
+}
+
+Reconstruction reconstruct_surface(const ParticleView& input_particles, const Pipeline& pipeline,
+                                   const EarlyRelease& release, Context& ctx) {
   const auto start = std::chrono::steady_clock::now();
   check_params(pipeline.params);
   if (input_particles.positions.empty()) throw InvalidInput("no particles to reconstruct");
@@ -69,6 +82,12 @@ Reconstruction reconstruct_surface(const ParticleView& input_particles, const Pi
   const ParticleView filtered_view = out.filtered_particles ? ParticleView(*out.filtered_particles) : ParticleView();
   const ParticleView& particles = out.filtered_particles ? filtered_view : input_particles;
   stats.particles = particles.size();
+  // Who frees the particles early: nobody if a later step reads them; else the caller at once if
+  // the filter made a copy (only the copy is read), else the level set once it has its own.
+  const bool release_particles =
+      release.particles && !read_after_extraction(pipeline, [](const post::PostStep& s) { return s.uses_particles(); });
+  if (release_particles && out.filtered_particles) release.particles();
+  const bool released_by_level_set = release_particles && !out.filtered_particles;
   if (particles.positions.empty()) {
     stats.warnings.push_back("the particle filter removed all " + std::to_string(input_particles.size()) +
                              " particles; the mesh is empty");
@@ -85,6 +104,7 @@ Reconstruction reconstruct_surface(const ParticleView& input_particles, const Pi
   input.cube_size = p.cube_size;
   input.iso_value = p.iso_value;
   input.budget = &budget;
+  if (released_by_level_set) input.positions_done = release.particles;
   if (pipeline.level_set->needs_neighbor_search()) {
     clock.run("neighbor_search", [&] {
       ctx.begin_stage("neighbor search", 0);
@@ -121,10 +141,17 @@ Reconstruction reconstruct_surface(const ParticleView& input_particles, const Pi
       ctx.begin_stage("level-set samples", 0);
       return std::make_shared<const levelset::SparseGrid>(levelset::materialize(*level.field, ctx));
     });
-  if (level.densities.empty()) level.densities = level.field->particle_densities();
+  const bool densities_read =
+      !release.densities || read_after_extraction(pipeline, [](const post::PostStep& s) { return s.uses_densities(); });
+  if (!densities_read)
+    level.densities.clear();
+  else if (level.densities.empty())
+    level.densities = level.field->particle_densities();
   level.field.reset();  // free the particle copies before post-processing
   out.densities = std::move(level.densities);
-  post::PostInput post_input{&particles, out.densities, &table, p.particle_radius, p.cube_size};
+  // Released particles are gone: a step that reads them anyway finds none (and says so).
+  post::PostInput post_input{released_by_level_set ? nullptr : &particles, out.densities, &table,
+                             p.particle_radius, p.cube_size};
   for (const auto& step : pipeline.post_steps) {
     clock.run(("post:" + step->name()).c_str(), [&] {
       ctx.begin_stage(step->name(), 0);

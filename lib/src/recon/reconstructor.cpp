@@ -13,6 +13,10 @@ Reconstruction Reconstructor::reconstruct(const ParticleView& particles, Context
   return reconstruct_surface(particles, settings_.pipeline, ctx);
 }
 
+Reconstruction Reconstructor::reconstruct(const ParticleView& particles, const EarlyRelease& release, Context& ctx) {
+  return reconstruct_surface(particles, settings_.pipeline, release, ctx);
+}
+
 bool Reconstructor::uses_particle_attributes() const {
   const auto& steps = settings_.pipeline.post_steps;
   // A volume output interpolates the particles' velocity onto the lattice.

@@ -84,9 +84,10 @@ nlohmann::json file_stamp(const std::filesystem::path& input);
 /// \ingroup batch
 struct Frame {
   std::filesystem::path input;
-  ParticleSet particles;                 ///< as read (see reconstruct_frame() for the attributes)
+  ParticleSet particles;                 ///< as read (see reconstruct_frame(): may be freed)
   recon::Reconstruction reconstruction;  ///< mesh, statistics, densities
   double read_seconds = 0;               ///< reading the particle file
+  std::uint64_t particle_bytes = 0;      ///< held by `particles` as read (for the accounted peak)
   /// \brief The particles the mesh was made from: the particle filter's survivors if it removed
   /// any, else `particles`. The densities belong to these.
   const ParticleSet& reconstructed_particles() const {
@@ -99,9 +100,10 @@ struct Frame {
   std::chrono::steady_clock::time_point start;
 };
 
-/// \brief Reads a particle file and reconstructs it with `reconstructor`. The particles' attributes
-/// are kept only if a post step reads them or `keep_attributes` is set (they would only add to the
-/// frame's memory otherwise).
+/// \brief Reads a particle file and reconstructs it with `reconstructor`. Unless `keep_particles`
+/// is set (the caller shows them, as the viewer does), what no step reads is not kept, so as not to
+/// add to the frame's memory: the particles' attributes are not even read, the particles are freed
+/// as soon as the level set has its own copy, and Reconstruction::densities stay empty.
 ///
 /// `peak` chooses how the frame's own peak memory (FrameResult::peak_bytes, also in the sidecar)
 /// is measured: PeakKind::rss resets the process's high-water mark before reading and reports it
@@ -111,7 +113,7 @@ struct Frame {
 /// without resetting it.
 /// \throw whatever reading or reconstruction throws (IoError, InvalidInput, Cancelled …)
 Frame reconstruct_frame(const std::filesystem::path& input, recon::Reconstructor& reconstructor, Context& ctx,
-                        PeakKind peak = PeakKind::process, bool keep_attributes = false);
+                        PeakKind peak = PeakKind::process, bool keep_particles = false);
 
 /// \brief Writes a reconstructed frame's mesh to `mesh` and then its sidecar, both atomically (a
 /// crash never leaves a partial file; a mesh without sidecar counts as not done), in the format of

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <span>
 #include <string>
@@ -19,6 +20,29 @@ namespace surfrec::io {
 /// \brief Reads a whole file into memory.
 /// \throw IoError if it is missing, a directory or unreadable.
 std::vector<std::uint8_t> read_file_bytes(const std::filesystem::path& path);
+
+/// \brief A file read front to back in pieces, for readers that keep only part of it in memory.
+class SequentialFile {
+ public:
+  /// \brief Opens `path` with the checks of read_file_bytes().
+  /// \throw IoError if it is missing, a directory or unreadable.
+  explicit SequentialFile(const std::filesystem::path& path);
+  /// \brief The file's size when it was opened.
+  std::uint64_t size() const { return size_; }
+  /// \brief Bytes read so far.
+  std::uint64_t offset() const { return offset_; }
+  /// \brief Reads the next `n` bytes into `out`.
+  /// \throw IoError if the file ends before them (it shrank after it was opened) or the read fails.
+  void read(char* out, std::size_t n);
+  /// \brief Moves past the next `n` bytes without reading them (they must lie within size()).
+  void skip(std::uint64_t n);
+
+ private:
+  std::filesystem::path path_;
+  std::ifstream in_;
+  std::uint64_t size_ = 0;
+  std::uint64_t offset_ = 0;
+};
 
 /// \brief The first `max_bytes` bytes of a file (fewer if it is shorter).
 std::string read_file_head(const std::filesystem::path& path, std::size_t max_bytes);

@@ -3,6 +3,7 @@
 /// \brief The level-set interface: particles in, a field that yields its samples tile by tile out.
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <span>
 #include <string>
@@ -31,6 +32,9 @@ struct LevelSetInput {
   float cube_size = 0;
   float iso_value = 0.6f;          ///< c of eq. 12 (used by level sets that have one)
   MemoryBudget* budget = nullptr;  ///< the reconstruction's budget (nullptr: unlimited)
+  /// If set, called at most once by a level set that keeps its own copy of the positions, as soon
+  /// as it no longer reads `positions` (nor `search`): the caller may then free them.
+  std::function<void()> positions_done = nullptr;
 };
 
 /// \brief Outputs of a level set: the field, and per-particle densities if it computes them.

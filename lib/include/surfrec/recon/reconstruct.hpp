@@ -3,6 +3,7 @@
 /// \brief The whole pipeline for one frame: particles → densities → level set → mesh.
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -86,6 +87,18 @@ struct Reconstruction {
   std::shared_ptr<const levelset::SparseGrid> level_set;
 };
 
+/// \brief What a caller of reconstruct_surface() will not read afterwards, so that it can be freed
+/// early (it lowers a frame's peak memory by the particles' size).
+struct EarlyRelease {
+  /// If set, called at most once, as soon as nothing reads the particles any more: the level set
+  /// holds its own sorted copy of the positions (or the particle filter made a copy), and no post
+  /// step and no volume output reads them. The caller may then free them; the view given to
+  /// reconstruct_surface() must not be read after that.
+  std::function<void()> particles;
+  /// Leave Reconstruction::densities empty unless a post step or a volume output reads them.
+  bool densities = false;
+};
+
 /// \brief Reconstructs the surface of one frame.
 ///
 /// Stages: the particle filter (if one is on: stage "particle_filter"; particles outside the box
@@ -100,5 +113,8 @@ struct Reconstruction {
 ///        Cancelled if ctx is cancelled.
 /// \ingroup recon
 Reconstruction reconstruct_surface(const ParticleView& particles, const Pipeline& pipeline, Context& ctx = null_context());
+/// \brief reconstruct_surface() that frees what `release` names as soon as it can.
+Reconstruction reconstruct_surface(const ParticleView& particles, const Pipeline& pipeline, const EarlyRelease& release,
+                                   Context& ctx = null_context());
 
 }  // namespace surfrec::recon

@@ -36,6 +36,9 @@ class Reconstructor {
   /// \throw InvalidInput for unusable particles or a grid over the memory budget; Cancelled once
   ///        `ctx` is cancelled
   Reconstruction reconstruct(const ParticleView& particles, Context& ctx = null_context());
+  /// \brief reconstruct() that frees what `release` names as soon as nothing reads it (see
+  /// EarlyRelease): for callers that drop the particles or the densities after the frame anyway.
+  Reconstruction reconstruct(const ParticleView& particles, const EarlyRelease& release, Context& ctx = null_context());
 
   /// \brief The validated settings: the effective configuration (every default filled in), the
   /// pipeline and the output settings.
