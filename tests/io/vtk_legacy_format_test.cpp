@@ -594,6 +594,101 @@ TEST_CASE("vtk_legacy: positions only: the same positions, no attributes, the sa
     }
 }
 
+// A particle file of n particles larger than the reader's 1 MB window: positions, a VECTORS
+// velocity, an int id and a FIELD with a double array and a string array, in ASCII or binary.
+std::string large_particle_file(std::size_t n, bool binary) {
+  std::string out = "# vtk DataFile Version 4.1\nlarge\n" + std::string(binary ? "BINARY" : "ASCII") +
+                    "\nDATASET POLYDATA\nPOINTS " + std::to_string(n) + " float\n";
+  auto be32 = [&](std::uint32_t u) {
+    for (int shift = 24; shift >= 0; shift -= 8) out.push_back(static_cast<char>((u >> shift) & 0xff));
+  };
+  auto put_float = [&](float f) {
+    if (!binary) {
+      out += std::to_string(f) + ((out.size() % 7) ? " " : "\n");
+      return;
+    }
+    std::uint32_t u;
+    std::memcpy(&u, &f, 4);
+    be32(u);
+  };
+  auto put_double = [&](double d) {
+    if (!binary) {
+      out += std::to_string(d) + " ";
+      return;
+    }
+    std::uint64_t u;
+    std::memcpy(&u, &d, 8);
+    be32(static_cast<std::uint32_t>(u >> 32));
+    be32(static_cast<std::uint32_t>(u));
+  };
+  for (std::size_t i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a) put_float(static_cast<float>(i % 97) * 0.125f + static_cast<float>(a) - 0.5f);
+  out += "\nPOINT_DATA " + std::to_string(n) + "\nVECTORS velocity float\n";
+  for (std::size_t i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a) put_float(static_cast<float>(i % 13) - static_cast<float>(a) * 0.25f);
+  out += "\nSCALARS id int 1\nLOOKUP_TABLE default\n";
+  for (std::size_t i = 0; i < n; ++i) {
+    if (binary) {
+      be32(static_cast<std::uint32_t>(i));
+    } else {
+      out += std::to_string(i) + "\n";
+    }
+  }
+  out += "\nFIELD extra 2\npressure 1 " + std::to_string(n) + " double\n";
+  for (std::size_t i = 0; i < n; ++i) put_double(static_cast<double>(i) * 1e-3);
+  out += "\nlabel 1 " + std::to_string(n) + " string\n";
+  for (std::size_t i = 0; i < n; ++i) {
+    std::string label = std::to_string(i % 1000);
+    label.insert(label.begin(), 'p');
+    if (binary) out.push_back(static_cast<char>(0xC0 | label.size()));
+    out += label + (binary ? "" : "\n");
+  }
+  return out + "\n";
+}
+
+TEST_CASE("vtk_legacy: a file read in pieces gives what parsing it whole gives") {
+  // The reader holds a 1 MB window of a file: every value, token and line that crosses a window
+  // boundary, arrays skipped unread and files cut anywhere must come out as from memory.
+  const fs::path dir = surfrec::test::scratch_dir("vtk_legacy_pieces");
+  for (const bool binary : {false, true}) {
+    CAPTURE(binary);
+    const std::string text = large_particle_file(binary ? 150000 : 60000, binary);
+    REQUIRE(text.size() > 3u << 20);
+    const fs::path path = dir / (std::string(binary ? "binary" : "ascii") + ".vtk");
+    write_text(path, text);
+    const ParticleSet whole = parse_particles(text, path);
+    CHECK(whole.attributes.size() == 3);  // velocity, id, pressure (strings are skipped)
+    check_same_particles(particle_format().read(path), whole);
+    const ParticleSet positions = surfrec::io::read_particles(path, {.attributes = false});
+    CHECK(same_bits(positions.positions, whole.positions));
+    CHECK(positions.attributes.empty());
+    // Cut anywhere: the same data or the same message as from memory.
+    for (std::size_t size : {std::size_t{10}, std::size_t{1} << 20, (std::size_t{1} << 20) + 3, text.size() / 3,
+                             text.size() / 2 + 1, text.size() - 9, text.size() - 1}) {
+      CAPTURE(size);
+      const fs::path cut = dir / "cut.vtk";
+      write_text(cut, text.substr(0, size));
+      const auto from_memory = outcome_of<ParticleSet>([&] { return parse_particles(text.substr(0, size), cut); });
+      const auto from_file = outcome_of<ParticleSet>([&] { return particle_format().read(cut); });
+      CHECK(from_file.ok == from_memory.ok);
+      CHECK(from_file.error == from_memory.error);
+      if (from_file.ok && from_memory.ok) check_same_particles(from_file.value, from_memory.value);
+    }
+  }
+  // A mesh too: the shared frames' own meshes are small, so one of 300k triangles.
+  TriangleMesh mesh;
+  for (std::uint32_t i = 0; i < 100000; ++i) {
+    mesh.vertices.push_back({static_cast<float>(i % 311), static_cast<float>(i % 17) * 0.5f, static_cast<float>(i) * 1e-4f});
+    if (i >= 2) mesh.triangles.push_back({i - 2, i - 1, i});
+  }
+  for (const bool binary : {false, true}) {
+    CAPTURE(binary);
+    const fs::path path = dir / (std::string("mesh_") + (binary ? "binary" : "ascii") + ".vtk");
+    mesh_format().write(mesh, path, {binary});
+    check_same_mesh(mesh_format().read(path), parse_mesh(read_bytes(path), path));
+  }
+}
+
 TEST_CASE("vtk_legacy: generated meshes in every layout") {
   const fs::path dir = surfrec::test::scratch_dir("vtk_legacy_meshes");
   for (const bool binary : {false, true})

@@ -16,6 +16,7 @@
 #include "surfrec/io/particle_io.hpp"
 #include "surfrec/post/openmesh_steps.hpp"
 #include "surfrec/recon/reconstruct.hpp"
+#include "surfrec/recon/reconstructor.hpp"
 
 using namespace surfrec;
 using nlohmann::json;
@@ -588,4 +589,21 @@ TEST_CASE("post: shared data: every dataset stays closed and manifold through th
     CHECK(topo.closed_manifold());
     CHECK(rec.mesh.triangle_count() > 0);
   }
+}
+
+TEST_CASE("post: a step that reads the particles keeps them through an early release") {
+  const ParticleSet original = test::jittered_sphere(0.25f, 0.025f, {}, 0.1f, 3);
+  json cfg = config::default_config();
+  cfg["particle_radius"] = 0.025;
+  cfg["postprocess"] =
+      json::array({{{"type", "laplacian"}, {"params", {{"iterations", 3}, {"weighting", "neighbor_count"}}}}});
+  recon::Reconstructor smoothing(cfg);
+  ParticleSet particles = original;
+  int released = 0;
+  const auto smoothed = smoothing.reconstruct(particles, recon::EarlyRelease{[&] { ++released; }, true});
+  CHECK(released == 0);
+  CHECK(particles.size() == original.size());
+  const auto reference = smoothing.reconstruct(original);
+  CHECK(smoothed.mesh.triangles == reference.mesh.triangles);
+  CHECK(smoothed.mesh.vertices == reference.mesh.vertices);
 }

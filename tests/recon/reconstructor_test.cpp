@@ -70,3 +70,31 @@ TEST_CASE("reconstructor: an invalid configuration fails in the constructor, nam
   cfg["iso_value"] = 2;
   CHECK_THROWS_WITH_AS(recon::Reconstructor{cfg}, doctest::Contains("/iso_value"), ConfigError);
 }
+
+TEST_CASE("reconstructor: early release frees the particles once the level set has its copy, same mesh") {
+  const ParticleSet original = test::jittered_sphere(0.25f, 0.025f, {}, 0.1f, 3);
+  json cfg = config::default_config();
+  cfg["particle_radius"] = 0.025;
+  for (const std::string densities : {"blocks", "neighbor_search"}) {
+    CAPTURE(densities);
+    cfg["level_set"] = {{"type", "sph"}, {"params", {{"densities", densities}}}};
+    recon::Reconstructor reconstructor(cfg);
+    const auto kept = reconstructor.reconstruct(original);
+    REQUIRE(kept.densities.size() == original.size());
+
+    ParticleSet particles = original;
+    int released = 0;
+    recon::EarlyRelease release;
+    release.particles = [&] {
+      ++released;
+      particles = ParticleSet{};  // what a caller that drops them does
+    };
+    release.densities = true;
+    const auto lean = reconstructor.reconstruct(particles, release);
+    CHECK(released == 1);
+    CHECK(particles.positions.empty());
+    CHECK(lean.densities.empty());
+    CHECK(lean.stats.particles == original.size());
+    CHECK(same_mesh(lean.mesh, kept.mesh));
+  }
+}

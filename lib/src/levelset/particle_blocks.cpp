@@ -1,7 +1,12 @@
 #include "particle_blocks.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
+#include <array>
 #include <bit>
+#include <climits>
+#include <optional>
 #include <string>
 
 #include "surfrec/core/error.hpp"
@@ -46,6 +51,109 @@ void radix_sort(std::vector<T>& items, Key key) {
   }
 }
 
+// The particles sorted by block, in input order within a block: `order` holds the particle
+// indices, bin b (in ascending key order) is order[starts[b]] … order[starts[b + 1] − 1].
+struct BlockOrder {
+  std::vector<std::uint32_t> order;
+  std::vector<std::uint64_t> keys;
+  std::vector<std::uint32_t> starts;
+};
+
+// The block coordinates of the lattice point below x; false if x is too far out (or not finite).
+inline bool block_of(const Vec3f& x, double cube_size, int block_size, double limit, BlockCoord& b) {
+  bool ok = true;
+  for (int a = 0; a < 3; ++a) {
+    const double lattice = std::floor(x[a] / cube_size);
+    ok = ok && std::abs(lattice) < limit;
+    b[a] = ok ? static_cast<std::int32_t>(floor_div(static_cast<std::int64_t>(lattice), block_size)) : 0;
+  }
+  return ok;
+}
+
+// Sorts by block with a counting sort over the blocks of the particles' bounding box, in x-major
+// order (the order of SparseGrid::key()), when that box has at most half as many blocks as there
+// are particles: no per-particle keys, so it needs the order and the counts only. The chunks of
+// the input are counted and scattered in parallel, each into its own offsets, which keeps the
+// input order within a block. Returns nothing when the box is too sparse.
+std::optional<BlockOrder> counting_sort_by_block(std::span<const Vec3f> positions, float cube_size, int block_size,
+                                                 double limit) {
+  const std::size_t n = positions.size();
+  const double c = cube_size;
+  std::array<std::int32_t, 3> lo{INT32_MAX, INT32_MAX, INT32_MAX}, hi{INT32_MIN, INT32_MIN, INT32_MIN};
+  bool out_of_range = false;
+#pragma omp parallel
+  {
+    std::array<std::int32_t, 3> own_lo = lo, own_hi = hi;
+    bool own_out = false;
+#pragma omp for schedule(static) nowait
+    for (std::int64_t p = 0; p < static_cast<std::int64_t>(n); ++p) {
+      BlockCoord b;
+      own_out |= !block_of(positions[static_cast<std::size_t>(p)], c, block_size, limit, b);
+      for (int a = 0; a < 3; ++a) {
+        own_lo[a] = std::min(own_lo[a], b[a]);
+        own_hi[a] = std::max(own_hi[a], b[a]);
+      }
+    }
+#pragma omp critical
+    {
+      out_of_range |= own_out;
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = std::min(lo[a], own_lo[a]);
+        hi[a] = std::max(hi[a], own_hi[a]);
+      }
+    }
+  }
+  if (out_of_range) return std::nullopt;  // the general path reports it
+  const std::array<std::uint64_t, 3> dims{static_cast<std::uint64_t>(hi[0] - lo[0]) + 1,
+                                          static_cast<std::uint64_t>(hi[1] - lo[1]) + 1,
+                                          static_cast<std::uint64_t>(hi[2] - lo[2]) + 1};
+  const double box = static_cast<double>(dims[0]) * static_cast<double>(dims[1]) * static_cast<double>(dims[2]);
+  if (box > static_cast<double>(n) / 2) return std::nullopt;
+  const auto cells = static_cast<std::size_t>(box);
+  auto dense = [&](std::size_t p) {
+    BlockCoord b;
+    block_of(positions[p], c, block_size, limit, b);
+    return (static_cast<std::size_t>(b[0] - lo[0]) * dims[1] + static_cast<std::size_t>(b[1] - lo[1])) * dims[2] +
+           static_cast<std::size_t>(b[2] - lo[2]);
+  };
+  // Chunks of the input, as many as threads while their counts stay below a quarter of the input.
+  const std::size_t chunks =
+      std::clamp<std::size_t>(n / (4 * std::max<std::size_t>(cells, 1)), 1, static_cast<std::size_t>(omp_get_max_threads()));
+  auto chunk_begin = [&](std::size_t k) { return n * k / chunks; };
+  std::vector<std::uint32_t> offsets(chunks * cells, 0);  // counts, then each chunk's next slot per block
+#pragma omp parallel for schedule(static)
+  for (std::int64_t k = 0; k < static_cast<std::int64_t>(chunks); ++k) {
+    std::uint32_t* count = offsets.data() + static_cast<std::size_t>(k) * cells;
+    for (std::size_t p = chunk_begin(static_cast<std::size_t>(k)); p < chunk_begin(static_cast<std::size_t>(k) + 1); ++p)
+      ++count[dense(p)];
+  }
+  BlockOrder out;
+  std::uint32_t next = 0;
+  for (std::size_t d = 0; d < cells; ++d) {
+    const std::uint32_t first = next;
+    for (std::size_t k = 0; k < chunks; ++k) {
+      const std::uint32_t count = offsets[k * cells + d];
+      offsets[k * cells + d] = next;
+      next += count;
+    }
+    if (next == first) continue;
+    const auto x = static_cast<std::int32_t>(d / (dims[1] * dims[2]));
+    const auto y = static_cast<std::int32_t>(d / dims[2] % dims[1]);
+    const auto z = static_cast<std::int32_t>(d % dims[2]);
+    out.keys.push_back(SparseGrid::key({lo[0] + x, lo[1] + y, lo[2] + z}));
+    out.starts.push_back(first);
+  }
+  out.starts.push_back(next);
+  out.order.resize(n);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t k = 0; k < static_cast<std::int64_t>(chunks); ++k) {
+    std::uint32_t* slot = offsets.data() + static_cast<std::size_t>(k) * cells;
+    for (std::size_t p = chunk_begin(static_cast<std::size_t>(k)); p < chunk_begin(static_cast<std::size_t>(k) + 1); ++p)
+      out.order[slot[dense(p)]++] = static_cast<std::uint32_t>(p);
+  }
+  return out;
+}
+
 // Sorts (block key, particle) pairs; the keys of particles too far out are flagged.
 std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed_by_block(std::span<const Vec3f> positions, float cube_size,
                                                                      int block_size) {
@@ -74,6 +182,26 @@ std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed_by_block(std::span<co
   return keyed;
 }
 
+// The particles sorted by block (see BlockOrder): by counting where the blocks of their bounding
+// box are few, else by a radix sort of (key, particle) pairs (16 bytes a particle).
+BlockOrder sort_by_block(std::span<const Vec3f> positions, float cube_size, int block_size) {
+  const double limit = static_cast<double>(SparseGrid::max_block_coordinate - 2) * block_size;
+  if (std::optional<BlockOrder> counted = counting_sort_by_block(positions, cube_size, block_size, limit))
+    return std::move(*counted);
+  const auto keyed = keyed_by_block(positions, cube_size, block_size);
+  BlockOrder out;
+  out.order.resize(keyed.size());
+  for (std::size_t s = 0; s < keyed.size(); ++s) {
+    out.order[s] = keyed[s].second;
+    if (s == 0 || keyed[s].first != keyed[s - 1].first) {
+      out.keys.push_back(keyed[s].first);
+      out.starts.push_back(static_cast<std::uint32_t>(s));
+    }
+  }
+  out.starts.push_back(static_cast<std::uint32_t>(keyed.size()));
+  return out;
+}
+
 }  // namespace
 
 namespace {
@@ -97,18 +225,15 @@ ParticleBlocks::ParticleBlocks(std::span<const Vec3f> positions, float cube_size
   {
     MemoryBudget::Reservation sorting;
     if (budget) sorting = budget->reserve(n * 16, "sorting the particles into blocks", kHint);
-    auto keyed = keyed_by_block(positions, cube_size, block_size);
+    BlockOrder sorted = sort_by_block(positions, cube_size, block_size);
     ctx.throw_if_cancelled();
+    order_ = std::move(sorted.order);
     std::vector<std::pair<std::uint32_t, std::uint32_t>> ranges;  // per occupied bin
     std::vector<BlockCoord> homes;
-    for (std::size_t s = 0; s < n;) {
-      std::size_t e = s;
-      while (e < n && keyed[e].first == keyed[s].first) ++e;
-      ranges.emplace_back(static_cast<std::uint32_t>(s), static_cast<std::uint32_t>(e));
-      homes.push_back(SparseGrid::coord_from_key(keyed[s].first));
-      s = e;
+    for (std::size_t b = 0; b < sorted.keys.size(); ++b) {
+      ranges.emplace_back(sorted.starts[b], sorted.starts[b + 1]);
+      homes.push_back(SparseGrid::coord_from_key(sorted.keys[b]));
     }
-    order_.resize(n);
     fine_cell_.resize(n);
     fine_order_.resize(n);
     cell_start_.resize(homes.size() * static_cast<std::size_t>(cells + 1));
@@ -125,8 +250,7 @@ ParticleBlocks::ParticleBlocks(std::span<const Vec3f> positions, float cube_size
       std::uint32_t* start = cell_start_.data() + b * static_cast<std::size_t>(cells + 1);
       std::vector<std::uint32_t> count(static_cast<std::size_t>(cells) + 1, 0);
       for (std::uint32_t s = first; s < last; ++s) {
-        order_[s] = keyed[s].second;
-        const Vec3f x = positions[keyed[s].second];
+        const Vec3f x = positions[order_[s]];
         int f[3];
         for (int a = 0; a < 3; ++a) {
           const auto lattice = static_cast<std::int64_t>(std::floor(x[a] / c));

@@ -100,6 +100,8 @@ class ParticleBlocks {
     std::vector<std::uint32_t>().swap(fine_order_);
     std::vector<std::uint32_t>().swap(cell_start_);
   }
+  /// Frees order() (4 bytes a particle), for callers that will not map back to the input order.
+  void release_order() { std::vector<std::uint32_t>().swap(order_); }
   /// Mean number of particles within the support of a particle, estimated from the fine-cell
   /// counts (the fraction of the 27 cells' volume the support sphere covers), cheaply.
   double estimated_mean_neighbors() const;

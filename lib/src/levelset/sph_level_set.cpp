@@ -15,6 +15,7 @@
 #include "../core/parallel.hpp"
 #include "surfrec/config/param_reader.hpp"
 #include "surfrec/core/error.hpp"
+#include "surfrec/core/platform.hpp"
 #include "surfrec/levelset/density.hpp"
 
 namespace surfrec::levelset {
@@ -188,6 +189,7 @@ class SphField final : public Field {
   }
   FieldStats stats() const override { return stats_; }
   std::vector<float> particle_densities() const override {
+    if (blocks_.order().size() != volumes_.size()) return {};  // released: nobody asks
     std::vector<float> rho(volumes_.size());
     for (std::size_t s = 0; s < volumes_.size(); ++s) rho[blocks_.order()[s]] = 1.0f / volumes_[s];
     return rho;
@@ -332,6 +334,8 @@ class SphLevelSet final : public LevelSet {
                          "the simulation's length unit?) and smoothing_length");
     lap("sorting");
     const std::size_t n = input.positions.size();
+    // The densities below read the sorted copy, unless they come from the neighbour search.
+    if (!densities_from_search_ && input.positions_done) input.positions_done();
     MemoryBudget::Reservation held;
     if (input.budget)
       held = input.budget->reserve(n * sizeof(float), "the particle volumes", "raise memory_budget_mb");
@@ -344,9 +348,11 @@ class SphLevelSet final : public LevelSet {
       blocks.densities(*input.kernel, volumes, ctx);
     }
     blocks.release_cell_lists();
-    if (input.positions_done) input.positions_done();  // from here on only the sorted copy is read
+    if (densities_from_search_ && input.positions_done) input.positions_done();  // only the sorted copy is read now
+    if (!input.densities_wanted) blocks.release_order();
     for (float& v : volumes) v = 1.0f / v;
     lap("densities");
+    platform::release_free_memory();  // the sorting's and densities' buffers (and the particles, if released)
     result.field = std::make_unique<SphField>(input, std::move(blocks), std::move(volumes), std::move(held), simd_, skip_, ctx);
     lap("classification");
     return result;

@@ -374,37 +374,48 @@ class StreamedExtraction {
     }
   }
 
-  // The mesh's arrays sized once from the cell blocks that may hold surface: over the shared
-  // datasets and generated pools a cell block holds 0.07 to 0.71 B² vertices, 0.3 B² typically
-  // (a plane through it ~B²·|n|₁/… of its B³ cells). Memory not written is never touched, and
-  // growing later would hold the old and new arrays at once. This also makes a frame whose mesh
-  // cannot fit the budget (a tiny cube size) fail here, before any sample is evaluated.
+  // The mesh's arrays are reserved once, from the cell blocks that may hold surface: over the
+  // shared datasets and generated pools a cell block holds 0.07 to 0.71 B² vertices, 0.3 B²
+  // typically (a plane through it ~B²·|n|₁/… of its B³ cells). Capacity is reserved for the most
+  // (memory not written is never touched, so it costs address space only), the budget for the
+  // typical count, raised as the mesh grows: growing the arrays themselves would hold the old and
+  // new ones at once. This also makes a frame whose mesh cannot fit the budget (a tiny cube size)
+  // fail here, before any sample is evaluated.
   void reserve_mesh() {
-    const auto vertices = static_cast<std::size_t>(0.45 * static_cast<double>(cells_.size()) * B_ * B_) + 64;
-    grow_mesh(vertices, 2 * vertices);
+    const double cell_blocks = static_cast<double>(cells_.size()) * B_ * B_;
+    const auto typical = static_cast<std::size_t>(0.45 * cell_blocks) + 64;
+    const auto most = static_cast<std::size_t>(0.75 * cell_blocks) + 64;
+    budget_mesh(typical, 2 * typical, false);
+    mesh_.vertices.reserve(most);
+    mesh_.normals.reserve(most);
+    mesh_.triangles.reserve(2 * most);
   }
 
-  // Reserves mesh capacity (in the budget too) before `vertices` and `triangles` more are appended.
+  // Makes room (in the arrays and in the budget) before `vertices` and `triangles` more are appended.
   void grow_mesh(std::size_t vertices, std::size_t triangles) {
     auto grown = [](std::size_t size, std::size_t capacity) { return size <= capacity ? capacity : std::max(size, capacity + capacity / 2); };
-    const std::size_t nv = grown(mesh_.vertices.size() + vertices, mesh_.vertices.capacity());
-    const std::size_t nt = grown(mesh_.triangles.size() + triangles, mesh_.triangles.capacity());
-    if (nv == mesh_.vertices.capacity() && nt == mesh_.triangles.capacity()) return;
-    const std::uint64_t bytes = nv * 2 * sizeof(Vec3f) + nt * sizeof(mesh_.triangles[0]);
-    if (budget_) {
-      // While growing, the old arrays and the new ones exist together: both stay reserved until then.
-      MemoryBudget::Reservation next = budget_->reserve(
-          bytes, "the surface mesh (estimated from " + std::to_string(cells_.size()) + " blocks of cells near the surface)",
-          "use a larger cube_size or raise memory_budget_mb");
-      mesh_.vertices.reserve(nv);
-      mesh_.normals.reserve(nv);
-      mesh_.triangles.reserve(nt);
-      mesh_held_ = std::move(next);
-    } else {
-      mesh_.vertices.reserve(nv);
-      mesh_.normals.reserve(nv);
-      mesh_.triangles.reserve(nt);
-    }
+    const std::size_t nv = mesh_.vertices.size() + vertices, nt = mesh_.triangles.size() + triangles;
+    const bool moves = nv > mesh_.vertices.capacity() || nt > mesh_.triangles.capacity();
+    if (nv > budgeted_vertices_ || nt > budgeted_triangles_ || moves)
+      budget_mesh(grown(nv, budgeted_vertices_), grown(nt, budgeted_triangles_), moves);
+    if (!moves) return;
+    mesh_.vertices.reserve(grown(nv, mesh_.vertices.capacity()));
+    mesh_.normals.reserve(grown(nv, mesh_.normals.capacity()));
+    mesh_.triangles.reserve(grown(nt, mesh_.triangles.capacity()));
+  }
+
+  // Reserves the budget for a mesh of `vertices` and `triangles`; `and_current` adds the arrays
+  // as they are (they exist beside the new ones while the arrays move).
+  void budget_mesh(std::size_t vertices, std::size_t triangles, bool and_current) {
+    budgeted_vertices_ = vertices;
+    budgeted_triangles_ = triangles;
+    if (!budget_) return;
+    std::uint64_t bytes = vertices * 2 * sizeof(Vec3f) + triangles * sizeof(mesh_.triangles[0]);
+    if (and_current) bytes += mesh_.vertices.size() * 2 * sizeof(Vec3f) + mesh_.triangles.size() * sizeof(mesh_.triangles[0]);
+    MemoryBudget::Reservation next = budget_->reserve(
+        bytes, "the surface mesh (estimated from " + std::to_string(cells_.size()) + " blocks of cells near the surface)",
+        "use a larger cube_size or raise memory_budget_mb");
+    mesh_held_ = std::move(next);
   }
 
   // --- make_triangles ------------------------------------------------------------------------
@@ -556,6 +567,7 @@ class StreamedExtraction {
   std::vector<std::vector<float>> spare_;   // released buffers, reused
   std::uint64_t window_bytes_ = 0, peak_window_bytes_ = 0;
   MemoryBudget::Reservation window_held_, mesh_held_;
+  std::size_t budgeted_vertices_ = 0, budgeted_triangles_ = 0;  // the mesh size mesh_held_ covers
   double evaluate_seconds_ = 0, polygonize_seconds_ = 0;
   TriangleMesh mesh_;
 };

@@ -105,6 +105,9 @@ Reconstruction reconstruct_surface(const ParticleView& input_particles, const Pi
   input.iso_value = p.iso_value;
   input.budget = &budget;
   if (released_by_level_set) input.positions_done = release.particles;
+  const bool densities_read =
+      !release.densities || read_after_extraction(pipeline, [](const post::PostStep& s) { return s.uses_densities(); });
+  input.densities_wanted = densities_read;
   if (pipeline.level_set->needs_neighbor_search()) {
     clock.run("neighbor_search", [&] {
       ctx.begin_stage("neighbor search", 0);
@@ -119,6 +122,9 @@ Reconstruction reconstruct_surface(const ParticleView& input_particles, const Pi
   const levelset::FieldStats field_stats = level.field->stats();
   if (level.timings.empty()) stats.stages.push_back({"level_set", level_seconds});
   for (const auto& [name, seconds] : level.timings) stats.stages.push_back({name, seconds});
+  // What the level set's stages freed (sorting buffers, the particles) would otherwise stay
+  // resident beside the mesh the extraction builds.
+  platform::release_free_memory();
   ExtractionStats extraction;
   out.mesh = pipeline.extractor->extract(*level.field, ctx, &budget, &extraction);
   stats.stages.push_back({"splat", extraction.evaluation_seconds});
@@ -141,8 +147,6 @@ Reconstruction reconstruct_surface(const ParticleView& input_particles, const Pi
       ctx.begin_stage("level-set samples", 0);
       return std::make_shared<const levelset::SparseGrid>(levelset::materialize(*level.field, ctx));
     });
-  const bool densities_read =
-      !release.densities || read_after_extraction(pipeline, [](const post::PostStep& s) { return s.uses_densities(); });
   if (!densities_read)
     level.densities.clear();
   else if (level.densities.empty())

@@ -35,6 +35,9 @@ struct LevelSetInput {
   /// If set, called at most once by a level set that keeps its own copy of the positions, as soon
   /// as it no longer reads `positions` (nor `search`): the caller may then free them.
   std::function<void()> positions_done = nullptr;
+  /// False if the caller will not ask for the particles' densities (LevelSetResult::densities,
+  /// Field::particle_densities()): a level set may then drop what only they need.
+  bool densities_wanted = true;
 };
 
 /// \brief Outputs of a level set: the field, and per-particle densities if it computes them.
