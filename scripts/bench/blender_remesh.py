@@ -97,7 +97,7 @@ def in_blender(args, transfer, result_path):
 
 # ---- outside ------------------------------------------------------------------------------------
 
-TUNED_MALLOC = "glibc.malloc.hugetlb=1:glibc.malloc.mmap_threshold=4194304"
+TUNED_MALLOC = "glibc.malloc.hugetlb=1:glibc.malloc.top_pad=2097152:glibc.malloc.mmap_threshold=4194304"
 
 
 def blender_run(args, transfer, workdir, tuned):

@@ -17,7 +17,7 @@ threads=${THREADS:-2}
 # (platform::restart_with_tuned_allocator): the step is measured as those commands run it.
 # SURFREC_MALLOC=default measures with glibc's defaults instead.
 if [[ ${SURFREC_MALLOC:-} != default && -z ${GLIBC_TUNABLES:-} ]]; then
-  export GLIBC_TUNABLES=glibc.malloc.hugetlb=1:glibc.malloc.mmap_threshold=4194304
+  export GLIBC_TUNABLES=glibc.malloc.hugetlb=1:glibc.malloc.top_pad=2097152:glibc.malloc.mmap_threshold=4194304
 fi
 
 mesh() {  # name particles r c

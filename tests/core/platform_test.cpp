@@ -59,7 +59,7 @@ TEST_CASE("restart_with_tuned_allocator restarts once with huge-page malloc and 
   INFO(out);
   CHECK(field(out, "args") == "one|two words");
   CHECK(field(out, "tunables") ==
-        "glibc.malloc.hugetlb=1:glibc.malloc.mmap_threshold=4194304");
+        "glibc.malloc.hugetlb=1:glibc.malloc.top_pad=2097152:glibc.malloc.mmap_threshold=4194304");
   // The kernel backed (part of) the touched 64 MB with 2 MB pages.
   CHECK(std::stol(field(out, "anon_huge_kb")) >= 2048);
 

@@ -16,9 +16,6 @@
 #include <psapi.h>
 #else
 #include <dlfcn.h>
-#if defined(__GLIBC__)
-#include <malloc.h>
-#endif
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -137,12 +134,6 @@ void* library_symbol(void* library, const char* name) {
 #endif
 #endif
 
-void release_free_memory() {
-#if defined(__GLIBC__)
-  malloc_trim(0);
-#endif
-}
-
 void restart_with_tuned_allocator(char** argv) {
 #if defined(__linux__) && defined(__GLIBC__) && !defined(SURFREC_SANITIZED_BUILD)
   if (argv == nullptr || argv[0] == nullptr) return;
@@ -159,7 +150,10 @@ void restart_with_tuned_allocator(char** argv) {
     if (!std::getline(thp, modes) || modes.find("[never]") != std::string::npos) return;
   }
   tunables += std::string(tunables.empty() ? "" : ":") + "glibc.malloc.hugetlb=1";
-  for (const char* setting : {"glibc.malloc.mmap_threshold=4194304"}) {
+  // The heap pad stays below the mmap threshold: a request that fits the heap's free top is served
+  // from it, so with a larger pad arrays of several MB would come from the heap and stay resident
+  // after they are freed, instead of being mappings of their own that go back at once.
+  for (const char* setting : {"glibc.malloc.top_pad=2097152", "glibc.malloc.mmap_threshold=4194304"}) {
     const std::string_view key(setting, std::string_view(setting).find('='));
     if (tunables.find(key) == std::string::npos) tunables += std::string(":") + setting;  // else the user's value wins
   }

@@ -15,7 +15,6 @@
 #include "../core/parallel.hpp"
 #include "surfrec/config/param_reader.hpp"
 #include "surfrec/core/error.hpp"
-#include "surfrec/core/platform.hpp"
 #include "surfrec/levelset/density.hpp"
 
 namespace surfrec::levelset {
@@ -352,7 +351,6 @@ class SphLevelSet final : public LevelSet {
     if (!input.densities_wanted) blocks.release_order();
     for (float& v : volumes) v = 1.0f / v;
     lap("densities");
-    platform::release_free_memory();  // the sorting's and densities' buffers (and the particles, if released)
     result.field = std::make_unique<SphField>(input, std::move(blocks), std::move(volumes), std::move(held), simd_, skip_, ctx);
     lap("classification");
     return result;

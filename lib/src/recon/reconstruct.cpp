@@ -122,9 +122,6 @@ Reconstruction reconstruct_surface(const ParticleView& input_particles, const Pi
   const levelset::FieldStats field_stats = level.field->stats();
   if (level.timings.empty()) stats.stages.push_back({"level_set", level_seconds});
   for (const auto& [name, seconds] : level.timings) stats.stages.push_back({name, seconds});
-  // What the level set's stages freed (sorting buffers, the particles) would otherwise stay
-  // resident beside the mesh the extraction builds.
-  platform::release_free_memory();
   ExtractionStats extraction;
   out.mesh = pipeline.extractor->extract(*level.field, ctx, &budget, &extraction);
   stats.stages.push_back({"splat", extraction.evaluation_seconds});

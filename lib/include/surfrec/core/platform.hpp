@@ -40,21 +40,15 @@ void* library_symbol(void* library, const char* name);
 ///
 /// On Linux with glibc, a frame's memory is mostly touched once: with 4 KB pages every page costs a
 /// fault (a third of a small frame's time in a virtual machine). The restarted process runs with
-/// `GLIBC_TUNABLES` asking malloc for transparent huge pages (`glibc.malloc.hugetlb=1`) and a 4 MB
-/// mmap threshold (arrays from 4 MB up, such as the particles freed once the level set has its own
-/// copy, go back to the system when freed instead of staying in the heap; see docs/benchmarks.md).
-/// There is no extra heap pad: a large one lets such arrays come from the heap's slack instead of
-/// their own mappings, and they then stay resident after they are freed. Settings the user already gave in `GLIBC_TUNABLES` are
+/// `GLIBC_TUNABLES` asking malloc for transparent huge pages (`glibc.malloc.hugetlb=1`), a 2 MB
+/// heap pad and a 4 MB mmap threshold: arrays from 4 MB up, such as the particles freed once the
+/// level set has its own copy, are mappings of their own and go back to the system when freed
+/// (see docs/benchmarks.md). The pad must stay below the threshold: a request that fits the
+/// heap's free top is served from it, and such an array would then stay resident after it is freed. Settings the user already gave in `GLIBC_TUNABLES` are
 /// kept; nothing happens if they name `glibc.malloc.hugetlb`, if `SURFREC_MALLOC=default` is set,
 /// if transparent huge pages are off, in sanitizer builds and on other systems. Call it first in
 /// `main`, before any thread starts or anything is printed; `argv` is passed on unchanged.
 void restart_with_tuned_allocator(char** argv);
-
-/// \brief Hands memory the C allocator holds free back to the system (glibc: malloc_trim, which
-/// also releases free pages inside the heap and the threads' arenas; elsewhere nothing). A
-/// reconstruction calls it between stages, so that the many small buffers one stage freed do not
-/// stay resident beside what the next one builds.
-void release_free_memory();
 
 /// \brief Resets the process's resident-memory high-water mark to its current resident memory, so
 /// that peak_rss_bytes() afterwards is the peak since this call.
