@@ -1,5 +1,6 @@
 // surfrec: command-line front end. Parses arguments, calls the library, prints results.
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <map>
 
@@ -7,6 +8,19 @@
 #include "surfrec/components.hpp"
 #include "surfrec/core/error.hpp"
 #include "surfrec/core/platform.hpp"
+
+namespace {
+// Huge pages make a frame's first touch of its memory cheaper (a quarter of a small frame's time)
+// but round each allocator arena up to 2 MB pages: for a single frame read from a file under
+// 4 MB (the shared datasets: up to 50k particles) that is 2 to 5 MB, a fifth of its peak memory.
+bool small_frame_input(const CLI::App& frame) {
+  const CLI::Option* input = frame.get_option("--input");
+  if (input->count() == 0) return false;
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(input->as<std::string>(), ec);
+  return !ec && size < (std::uintmax_t{4} << 20);
+}
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"surfrec: surface meshes from SPH particle simulations"};
@@ -27,9 +41,12 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
-  // Reconstructions touch most of their memory once: restart with huge-page malloc (see platform.hpp).
+  // Reconstructions touch most of their memory once: restart with huge-page malloc (see platform.hpp),
+  // except for one small frame, whose memory is then mostly the allocator's huge pages themselves.
   for (auto* sub : app.get_subcommands())
-    if (sub->get_name() == "frame" || sub->get_name() == "batch" || sub->get_name() == "post") surfrec::platform::restart_with_tuned_allocator(argv);
+    if ((sub->get_name() == "frame" && !small_frame_input(*sub)) || sub->get_name() == "batch" ||
+        sub->get_name() == "post")
+      surfrec::platform::restart_with_tuned_allocator(argv);
   try {
     surfrec::register_optional_components();
     for (auto* sub : app.get_subcommands()) return runs.at(sub->get_name())();
