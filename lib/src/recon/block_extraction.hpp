@@ -298,24 +298,37 @@ class StreamedExtraction {
       const auto row = static_cast<std::size_t>(z * R + y);
       return (rows.low[row] >> 1) | (rows.high[row] << (B - 1));
     };
-    w.positions.reserve(static_cast<std::size_t>(4 * B * B));
-    w.normals.reserve(static_cast<std::size_t>(4 * B * B));
-    w.edge_ids.reserve(static_cast<std::size_t>(4 * B * B));
+    auto crossings_of_row = [&](int y, int z, std::uint64_t* crossing) {
+      const std::uint64_t here = low_at(y, z);
+      std::uint64_t any = 0;
+      for (int d = 0; d < D; ++d) {
+        const auto& o = Polygonizer::kOffsets[static_cast<std::size_t>(d)];
+        crossing[d] = here ^ (o[0] ? next_at(y + o[1], z + o[2]) : low_at(y + o[1], z + o[2]));
+        any |= crossing[d];
+      }
+      return any;
+    };
+    // Counted first, so that the block's vertex arrays are allocated once at their size (these
+    // arrays of a whole slab are alive at once: a guess large enough for most blocks was 13 times
+    // what a typical one needs).
+    std::size_t count = 0;
+    std::uint64_t crossing[D];
+    for (int z = 0; z < B; ++z)
+      for (int y = 0; y < B; ++y) {
+        crossings_of_row(y, z, crossing);
+        for (int d = 0; d < D; ++d) count += static_cast<std::size_t>(std::popcount(crossing[d]));
+      }
+    w.positions.reserve(count);
+    w.normals.reserve(count);
+    w.edge_ids.reserve(count);
     auto gradient = [&](int x, int y, int z) {
       const auto inv = static_cast<float>(0.5 / c);
       return Vec3f{(sample(x + 1, y, z) - sample(x - 1, y, z)) * inv, (sample(x, y + 1, z) - sample(x, y - 1, z)) * inv,
                    (sample(x, y, z + 1) - sample(x, y, z - 1)) * inv};
     };
-    std::uint64_t crossing[D];
     for (int z = 0; z < B; ++z)
       for (int y = 0; y < B; ++y) {
-        const std::uint64_t here = low_at(y, z);
-        std::uint64_t any = 0;
-        for (int d = 0; d < D; ++d) {
-          const auto& o = Polygonizer::kOffsets[static_cast<std::size_t>(d)];
-          crossing[d] = here ^ (o[0] ? next_at(y + o[1], z + o[2]) : low_at(y + o[1], z + o[2]));
-          any |= crossing[d];
-        }
+        const std::uint64_t any = crossings_of_row(y, z, crossing);
         // Ascending x, then direction: the order of the edge ids make_triangles searches.
         for (std::uint64_t bits = any; bits; bits &= bits - 1) {
           const int x = std::countr_zero(bits);
