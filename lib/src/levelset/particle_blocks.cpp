@@ -72,60 +72,66 @@ inline bool block_of(const Vec3f& x, double cube_size, int block_size, double li
 
 // Sorts by block with a counting sort over the blocks of the particles' bounding box, in x-major
 // order (the order of SparseGrid::key()), when that box has at most half as many blocks as there
-// are particles: no per-particle keys, so it needs the order and the counts only. The chunks of
-// the input are counted and scattered in parallel, each into its own offsets, which keeps the
-// input order within a block. Returns nothing when the box is too sparse.
+// are particles: no 16-byte keys, only each particle's block index in the box (4 bytes, so that the
+// divisions that find it run once). The chunks of the input are counted and scattered in parallel,
+// each into its own offsets, which keeps the input order within a block. Returns nothing when the
+// box is too sparse, or when some coordinate is not finite or too far out (the general path then
+// reports it).
 std::optional<BlockOrder> counting_sort_by_block(std::span<const Vec3f> positions, float cube_size, int block_size,
                                                  double limit) {
   const std::size_t n = positions.size();
   const double c = cube_size;
-  std::array<std::int32_t, 3> lo{INT32_MAX, INT32_MAX, INT32_MAX}, hi{INT32_MIN, INT32_MIN, INT32_MIN};
-  bool out_of_range = false;
+  // The box of blocks from the coordinates' extremes: block_of() is monotone in each coordinate.
+  Vec3f lo_x = positions[0], hi_x = positions[0];
+  bool finite = true;
 #pragma omp parallel
   {
-    std::array<std::int32_t, 3> own_lo = lo, own_hi = hi;
-    bool own_out = false;
+    Vec3f own_lo = lo_x, own_hi = hi_x;
+    bool own_finite = true;
 #pragma omp for schedule(static) nowait
     for (std::int64_t p = 0; p < static_cast<std::int64_t>(n); ++p) {
-      BlockCoord b;
-      own_out |= !block_of(positions[static_cast<std::size_t>(p)], c, block_size, limit, b);
+      const Vec3f& x = positions[static_cast<std::size_t>(p)];
       for (int a = 0; a < 3; ++a) {
-        own_lo[a] = std::min(own_lo[a], b[a]);
-        own_hi[a] = std::max(own_hi[a], b[a]);
+        own_finite = own_finite && std::isfinite(x[a]);
+        own_lo[a] = std::min(own_lo[a], x[a]);
+        own_hi[a] = std::max(own_hi[a], x[a]);
       }
     }
 #pragma omp critical
     {
-      out_of_range |= own_out;
+      finite = finite && own_finite;
       for (int a = 0; a < 3; ++a) {
-        lo[a] = std::min(lo[a], own_lo[a]);
-        hi[a] = std::max(hi[a], own_hi[a]);
+        lo_x[a] = std::min(lo_x[a], own_lo[a]);
+        hi_x[a] = std::max(hi_x[a], own_hi[a]);
       }
     }
   }
-  if (out_of_range) return std::nullopt;  // the general path reports it
+  BlockCoord lo{}, hi{};
+  if (!finite || !block_of(lo_x, c, block_size, limit, lo) || !block_of(hi_x, c, block_size, limit, hi))
+    return std::nullopt;
   const std::array<std::uint64_t, 3> dims{static_cast<std::uint64_t>(hi[0] - lo[0]) + 1,
                                           static_cast<std::uint64_t>(hi[1] - lo[1]) + 1,
                                           static_cast<std::uint64_t>(hi[2] - lo[2]) + 1};
   const double box = static_cast<double>(dims[0]) * static_cast<double>(dims[1]) * static_cast<double>(dims[2]);
   if (box > static_cast<double>(n) / 2) return std::nullopt;
   const auto cells = static_cast<std::size_t>(box);
-  auto dense = [&](std::size_t p) {
-    BlockCoord b;
-    block_of(positions[p], c, block_size, limit, b);
-    return (static_cast<std::size_t>(b[0] - lo[0]) * dims[1] + static_cast<std::size_t>(b[1] - lo[1])) * dims[2] +
-           static_cast<std::size_t>(b[2] - lo[2]);
-  };
   // Chunks of the input, as many as threads while their counts stay below a quarter of the input.
   const std::size_t chunks =
       std::clamp<std::size_t>(n / (4 * std::max<std::size_t>(cells, 1)), 1, static_cast<std::size_t>(omp_get_max_threads()));
   auto chunk_begin = [&](std::size_t k) { return n * k / chunks; };
+  std::vector<std::uint32_t> dense(n);                    // each particle's block in the box
   std::vector<std::uint32_t> offsets(chunks * cells, 0);  // counts, then each chunk's next slot per block
 #pragma omp parallel for schedule(static)
   for (std::int64_t k = 0; k < static_cast<std::int64_t>(chunks); ++k) {
     std::uint32_t* count = offsets.data() + static_cast<std::size_t>(k) * cells;
-    for (std::size_t p = chunk_begin(static_cast<std::size_t>(k)); p < chunk_begin(static_cast<std::size_t>(k) + 1); ++p)
-      ++count[dense(p)];
+    for (std::size_t p = chunk_begin(static_cast<std::size_t>(k)); p < chunk_begin(static_cast<std::size_t>(k) + 1); ++p) {
+      BlockCoord b;
+      block_of(positions[p], c, block_size, limit, b);
+      dense[p] = static_cast<std::uint32_t>(
+          (static_cast<std::size_t>(b[0] - lo[0]) * dims[1] + static_cast<std::size_t>(b[1] - lo[1])) * dims[2] +
+          static_cast<std::size_t>(b[2] - lo[2]));
+      ++count[dense[p]];
+    }
   }
   BlockOrder out;
   std::uint32_t next = 0;
@@ -149,7 +155,7 @@ std::optional<BlockOrder> counting_sort_by_block(std::span<const Vec3f> position
   for (std::int64_t k = 0; k < static_cast<std::int64_t>(chunks); ++k) {
     std::uint32_t* slot = offsets.data() + static_cast<std::size_t>(k) * cells;
     for (std::size_t p = chunk_begin(static_cast<std::size_t>(k)); p < chunk_begin(static_cast<std::size_t>(k) + 1); ++p)
-      out.order[slot[dense(p)]++] = static_cast<std::uint32_t>(p);
+      out.order[slot[dense[p]]++] = static_cast<std::uint32_t>(p);
   }
   return out;
 }
