@@ -17,8 +17,8 @@ load on the machine hits both alike), best and median of --repeat runs:
   part that fills the Blender mesh.
 The add-on's configuration is saved and given to `surfrec frame`, so both make the same mesh.
 Blender runs twice per configuration: as it starts, and with the glibc malloc tunables that
-`surfrec frame` restarts itself with on Linux (transparent huge pages, 64 MB top pad and mmap
-threshold; docs/user_guide.md), given in GLIBC_TUNABLES.
+`surfrec frame` restarts itself with on Linux (transparent huge pages, 2 MB top pad, 4 MB mmap
+threshold; docs/user_guide.md), given in GLIBC_TUNABLES. `surfrec frame` always runs with them.
 """
 import argparse
 import json
@@ -77,10 +77,14 @@ def in_blender(args, transfer, result_path):
     frame_path = addon.frames.path_of(settings.folder, "", args.frame)
     cli_command = [args.surfrec, "frame", config_path, "--input", frame_path,
                    "--output", result_path + ".vtk", "--threads", str(args.threads)]
+    # `surfrec frame` runs with the huge-page allocator even on this small input (where it would
+    # skip its restart to save memory): the reference is its fastest configuration.
+    cli_env = dict(os.environ)
+    cli_env.setdefault("GLIBC_TUNABLES", TUNED_MALLOC)
     totals, cli = [], []
     for _ in range(args.repeat + 1):  # the first runs (building the Reconstructor) are not counted
         start = time.perf_counter()
-        subprocess.run(cli_command, check=True, stdout=subprocess.DEVNULL)
+        subprocess.run(cli_command, check=True, stdout=subprocess.DEVNULL, env=cli_env)
         cli.append(time.perf_counter() - start)
         addon.cache.clear()
         start = time.perf_counter()

@@ -370,7 +370,7 @@ TEST_CASE("batch: each frame reports its own peak, not the process's running max
     CHECK(r.accounted_bytes >= r.stats.working_peak_bytes);
   }
   const std::uint64_t large = results[0].peak_bytes;
-  CHECK(results[0].accounted_bytes > 40 * MB);
+  CHECK(results[0].accounted_bytes > 32 * MB);  // a sphere of 2.4 m at r = 0.025: ~40 MB accounted
   for (std::size_t i = 1; i < results.size(); ++i) {
     CAPTURE(results[i].number);
     CAPTURE(large);

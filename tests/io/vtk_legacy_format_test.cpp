@@ -678,7 +678,8 @@ TEST_CASE("vtk_legacy: a file read in pieces gives what parsing it whole gives")
   // A mesh too: the shared frames' own meshes are small, so one of 300k triangles.
   TriangleMesh mesh;
   for (std::uint32_t i = 0; i < 100000; ++i) {
-    mesh.vertices.push_back({static_cast<float>(i % 311), static_cast<float>(i % 17) * 0.5f, static_cast<float>(i) * 1e-4f});
+    const auto f = static_cast<float>(i);
+    mesh.vertices.push_back({static_cast<float>(i % 311), static_cast<float>(i % 17) * 0.5f, f * 1e-4f});
     if (i >= 2) mesh.triangles.push_back({i - 2, i - 1, i});
   }
   for (const bool binary : {false, true}) {

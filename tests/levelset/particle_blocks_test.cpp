@@ -42,7 +42,8 @@ void check_sorted(const std::vector<Vec3f>& x, float c, float support) {
     covered += bin.last - bin.first;
     for (std::uint32_t s = bin.first; s < bin.last; ++s)
       for (int a = 0; a < 3; ++a) {
-        const auto lattice = static_cast<std::int64_t>(std::floor(blocks.sorted_positions()[s][a] / static_cast<double>(c)));
+        const double x = blocks.sorted_positions()[s][a];
+        const auto lattice = static_cast<std::int64_t>(std::floor(x / static_cast<double>(c)));
         CHECK(surfrec::levelset::floor_div(lattice, B) == bin.coord[a]);
       }
   }

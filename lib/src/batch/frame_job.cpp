@@ -168,7 +168,8 @@ Frame reconstruct_frame(const fs::path& input, recon::Reconstructor& reconstruct
   frame.start = std::chrono::steady_clock::now();
   ctx.begin_stage("read", 0);
   // Attributes no step reads are not kept, not even while reading (the read is often the peak).
-  frame.particles = io::read_particles(input, {.attributes = keep_particles || reconstructor.uses_particle_attributes()});
+  frame.particles =
+      io::read_particles(input, {.attributes = keep_particles || reconstructor.uses_particle_attributes()});
   frame.read_seconds = seconds_since(frame.start);
   frame.particle_bytes = accounted_peak_bytes(0, frame.particles, TriangleMesh{});
   recon::EarlyRelease release;

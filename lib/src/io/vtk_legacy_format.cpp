@@ -1,9 +1,10 @@
 // Legacy VTK reader (.vtk): POLYDATA and UNSTRUCTURED_GRID, ASCII and big-endian BINARY, both cell
 // layouts. Parses from memory, or from a file read in pieces: only a window of it is held, from the
 // start of the values being decoded on, and arrays that are not kept are skipped unread in binary
-// files, so a reader that keeps only the positions needs little more than them. Every count in the file is checked against the bytes that follow
-// before a vector is sized from it, multiplications are overflow-checked, and every read is bounded
-// by the buffer, so arbitrary bytes give an IoError, never a crash or a huge allocation.
+// files, so a reader that keeps only the positions needs little more than them. Every count in the
+// file is checked against the bytes that follow before a vector is sized from it, multiplications
+// are overflow-checked, and every read is bounded by the data, so arbitrary bytes give an IoError,
+// never a crash or a huge allocation.
 //
 // The grammar follows the file format documentation; where it is silent, the behaviour was taken
 // from what VTK 9.1's readers do with test files (keywords and types are case-insensitive, names
@@ -308,9 +309,11 @@ class Parser {
   std::size_t remaining() const { return size_ - pos_; }
 
   // --- the window -------------------------------------------------------------------------------
-  // Offsets are the file's. The window holds bytes [base_, end_); reading past end_ loads more and
-  // drops what lies before keep_from_. keep_from_ only moves forward where no view into the window
-  // is held any more (mark_consumed()), so views the parser holds stay valid.
+  // Offsets are the file's. The window holds bytes [base_, end_); reading past end_ loads more,
+  // drops what lies before keep_from_ and moves the rest to the buffer's start. So a view into the
+  // window (word(), rest_of_line()) is valid until the next read: the parser uses or copies each
+  // one before it reads on. keep_from_ only moves forward at mark_consumed(), where nothing before
+  // pos_ is needed again (next_word_is() goes back to a position after it).
 
   /// True if byte p exists, loading it if needed.
   bool available(std::size_t p) { return p < end_ || load_through(p); }
@@ -329,11 +332,12 @@ class Parser {
     }
     const std::size_t kept = end_ - keep_from_;
     const std::size_t more = std::min(size_ - end_, std::max(kChunk, p + 1 - end_));
-    if (kept + more > capacity_) {
-      std::unique_ptr<char[]> bigger(new char[kept + more]);
+    if (kept + more > capacity_) {  // a long line or token: grow geometrically
+      const std::size_t capacity = std::max(kept + more, 2 * capacity_);
+      std::unique_ptr<char[]> bigger(new char[capacity]);
       if (kept > 0) std::memcpy(bigger.get(), pointer(keep_from_), kept);
       buffer_ = std::move(bigger);
-      capacity_ = kept + more;
+      capacity_ = capacity;
     } else if (kept > 0 && keep_from_ > base_) {
       std::memmove(buffer_.get(), pointer(keep_from_), kept);
     }
@@ -365,6 +369,7 @@ class Parser {
     token_line_ = line_;
     const std::size_t start = pos_;
     while (available(pos_) && !is_space(at(pos_))) ++pos_;
+    if (pos_ == start) return {};  // at the end (possibly past the window, after skipped bytes)
     return {pointer(start), pos_ - start};
   }
 
@@ -660,6 +665,7 @@ class Parser {
                      pos_);
       pos_ += static_cast<std::size_t>(header) + static_cast<std::size_t>(length);
     }
+    mark_consumed();  // the last string too: skipped unread
   }
 
   // --- header ---------------------------------------------------------------------------------

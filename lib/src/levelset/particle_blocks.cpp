@@ -80,13 +80,14 @@ inline bool block_of(const Vec3f& x, double cube_size, int block_size, double li
 std::optional<BlockOrder> counting_sort_by_block(std::span<const Vec3f> positions, float cube_size, int block_size,
                                                  double limit) {
   const std::size_t n = positions.size();
+  if (n == 0) return std::nullopt;
   const double c = cube_size;
   // The box of blocks from the coordinates' extremes: block_of() is monotone in each coordinate.
   Vec3f lo_x = positions[0], hi_x = positions[0];
   bool finite = true;
 #pragma omp parallel
   {
-    Vec3f own_lo = lo_x, own_hi = hi_x;
+    Vec3f own_lo = positions[0], own_hi = positions[0];
     bool own_finite = true;
 #pragma omp for schedule(static) nowait
     for (std::int64_t p = 0; p < static_cast<std::int64_t>(n); ++p) {
@@ -116,15 +117,15 @@ std::optional<BlockOrder> counting_sort_by_block(std::span<const Vec3f> position
   if (box > static_cast<double>(n) / 2) return std::nullopt;
   const auto cells = static_cast<std::size_t>(box);
   // Chunks of the input, as many as threads while their counts stay below a quarter of the input.
-  const std::size_t chunks =
-      std::clamp<std::size_t>(n / (4 * std::max<std::size_t>(cells, 1)), 1, static_cast<std::size_t>(omp_get_max_threads()));
-  auto chunk_begin = [&](std::size_t k) { return n * k / chunks; };
+  const auto threads = static_cast<std::size_t>(omp_get_max_threads());
+  const std::size_t chunks = std::clamp<std::size_t>(n / (4 * std::max<std::size_t>(cells, 1)), 1, threads);
+  auto chunk_begin = [&](std::int64_t k) { return n * static_cast<std::size_t>(k) / chunks; };
   std::vector<std::uint32_t> dense(n);                    // each particle's block in the box
   std::vector<std::uint32_t> offsets(chunks * cells, 0);  // counts, then each chunk's next slot per block
 #pragma omp parallel for schedule(static)
   for (std::int64_t k = 0; k < static_cast<std::int64_t>(chunks); ++k) {
     std::uint32_t* count = offsets.data() + static_cast<std::size_t>(k) * cells;
-    for (std::size_t p = chunk_begin(static_cast<std::size_t>(k)); p < chunk_begin(static_cast<std::size_t>(k) + 1); ++p) {
+    for (std::size_t p = chunk_begin(k); p < chunk_begin(k + 1); ++p) {
       BlockCoord b;
       block_of(positions[p], c, block_size, limit, b);
       dense[p] = static_cast<std::uint32_t>(
@@ -154,7 +155,7 @@ std::optional<BlockOrder> counting_sort_by_block(std::span<const Vec3f> position
 #pragma omp parallel for schedule(static)
   for (std::int64_t k = 0; k < static_cast<std::int64_t>(chunks); ++k) {
     std::uint32_t* slot = offsets.data() + static_cast<std::size_t>(k) * cells;
-    for (std::size_t p = chunk_begin(static_cast<std::size_t>(k)); p < chunk_begin(static_cast<std::size_t>(k) + 1); ++p)
+    for (std::size_t p = chunk_begin(k); p < chunk_begin(k + 1); ++p)
       out.order[slot[dense[p]]++] = static_cast<std::uint32_t>(p);
   }
   return out;

@@ -415,19 +415,23 @@ class StreamedExtraction {
     mesh_.vertices.reserve(grown(nv, mesh_.vertices.capacity()));
     mesh_.normals.reserve(grown(nv, mesh_.normals.capacity()));
     mesh_.triangles.reserve(grown(nt, mesh_.triangles.capacity()));
+    budget_mesh(budgeted_vertices_, budgeted_triangles_, false);  // the old arrays are gone
   }
 
-  // Reserves the budget for a mesh of `vertices` and `triangles`; `and_current` adds the arrays
-  // as they are (they exist beside the new ones while the arrays move).
+  // Reserves the budget for a mesh of `vertices` and `triangles` in place of the earlier
+  // reservation; `and_current` adds the arrays as they are (they exist beside the new ones while
+  // the arrays move).
   void budget_mesh(std::size_t vertices, std::size_t triangles, bool and_current) {
     budgeted_vertices_ = vertices;
     budgeted_triangles_ = triangles;
     if (!budget_) return;
+    mesh_held_.release();
     std::uint64_t bytes = vertices * 2 * sizeof(Vec3f) + triangles * sizeof(mesh_.triangles[0]);
-    if (and_current) bytes += mesh_.vertices.size() * 2 * sizeof(Vec3f) + mesh_.triangles.size() * sizeof(mesh_.triangles[0]);
-    MemoryBudget::Reservation next = budget_->reserve(
-        bytes, "the surface mesh (estimated from " + std::to_string(cells_.size()) + " blocks of cells near the surface)",
-        "use a larger cube_size or raise memory_budget_mb");
+    if (and_current)
+      bytes += mesh_.vertices.size() * 2 * sizeof(Vec3f) + mesh_.triangles.size() * sizeof(mesh_.triangles[0]);
+    const std::string what =
+        "the surface mesh (estimated from " + std::to_string(cells_.size()) + " blocks of cells near the surface)";
+    MemoryBudget::Reservation next = budget_->reserve(bytes, what, "use a larger cube_size or raise memory_budget_mb");
     mesh_held_ = std::move(next);
   }
 

@@ -44,10 +44,11 @@ void* library_symbol(void* library, const char* name);
 /// heap pad and a 4 MB mmap threshold: arrays from 4 MB up, such as the particles freed once the
 /// level set has its own copy, are mappings of their own and go back to the system when freed
 /// (see docs/benchmarks.md). The pad must stay below the threshold: a request that fits the
-/// heap's free top is served from it, and such an array would then stay resident after it is freed. Settings the user already gave in `GLIBC_TUNABLES` are
-/// kept; nothing happens if they name `glibc.malloc.hugetlb`, if `SURFREC_MALLOC=default` is set,
-/// if transparent huge pages are off, in sanitizer builds and on other systems. Call it first in
-/// `main`, before any thread starts or anything is printed; `argv` is passed on unchanged.
+/// heap's free top is served from it, and such an array would then stay resident after it is
+/// freed. Settings the user already gave in `GLIBC_TUNABLES` are kept; nothing happens if they
+/// name `glibc.malloc.hugetlb`, if `SURFREC_MALLOC=default` is set, if transparent huge pages are
+/// off, in sanitizer builds and on other systems. Call it first in `main`, before any thread starts
+/// or anything is printed; `argv` is passed on unchanged.
 void restart_with_tuned_allocator(char** argv);
 
 /// \brief Resets the process's resident-memory high-water mark to its current resident memory, so
