@@ -163,23 +163,14 @@ std::optional<BlockOrder> counting_sort_by_block(std::span<const Vec3f> position
 
 // Sorts (block key, particle) pairs; the keys of particles too far out are flagged.
 std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed_by_block(std::span<const Vec3f> positions, float cube_size,
-                                                                     int block_size) {
+                                                                     int block_size, double limit) {
   const std::size_t n = positions.size();
-  const double limit = static_cast<double>(SparseGrid::max_block_coordinate - 2) * block_size;
   std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed(n);
   bool out_of_range = false;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) reduction(|| : out_of_range)
   for (std::int64_t p = 0; p < static_cast<std::int64_t>(n); ++p) {
     BlockCoord b{};
-    for (int a = 0; a < 3; ++a) {
-      const double lattice = std::floor(positions[static_cast<std::size_t>(p)][a] / static_cast<double>(cube_size));
-      if (!(std::abs(lattice) < limit)) {
-        out_of_range = true;
-        b[a] = 0;
-      } else {
-        b[a] = static_cast<std::int32_t>(floor_div(static_cast<std::int64_t>(lattice), block_size));
-      }
-    }
+    out_of_range = !block_of(positions[static_cast<std::size_t>(p)], cube_size, block_size, limit, b) || out_of_range;
     keyed[static_cast<std::size_t>(p)] = {SparseGrid::key(b), static_cast<std::uint32_t>(p)};
   }
   if (out_of_range)
@@ -195,7 +186,7 @@ BlockOrder sort_by_block(std::span<const Vec3f> positions, float cube_size, int 
   const double limit = static_cast<double>(SparseGrid::max_block_coordinate - 2) * block_size;
   if (std::optional<BlockOrder> counted = counting_sort_by_block(positions, cube_size, block_size, limit))
     return std::move(*counted);
-  const auto keyed = keyed_by_block(positions, cube_size, block_size);
+  const auto keyed = keyed_by_block(positions, cube_size, block_size, limit);
   BlockOrder out;
   out.order.resize(keyed.size());
   for (std::size_t s = 0; s < keyed.size(); ++s) {
