@@ -122,6 +122,7 @@ class StreamedExtraction {
   struct Scratch {
     std::vector<float> samples;
     std::vector<std::uint64_t> low, high;
+    std::vector<std::uint64_t> crossing;  // per row (y, z): the crossing edges of each direction
   };
 
   template <class F>
@@ -298,25 +299,20 @@ class StreamedExtraction {
       const auto row = static_cast<std::size_t>(z * R + y);
       return (rows.low[row] >> 1) | (rows.high[row] << (B - 1));
     };
-    auto crossings_of_row = [&](int y, int z, std::uint64_t* crossing) {
-      const std::uint64_t here = low_at(y, z);
-      std::uint64_t any = 0;
-      for (int d = 0; d < D; ++d) {
-        const auto& o = Polygonizer::kOffsets[static_cast<std::size_t>(d)];
-        crossing[d] = here ^ (o[0] ? next_at(y + o[1], z + o[2]) : low_at(y + o[1], z + o[2]));
-        any |= crossing[d];
-      }
-      return any;
-    };
-    // Counted first, so that the block's vertex arrays are allocated once at their size (these
-    // arrays of a whole slab are alive at once: a guess large enough for most blocks was 13 times
-    // what a typical one needs).
+    // The crossing edges of every row, counted first, so that the block's vertex arrays are
+    // allocated once at their size (these arrays of a whole slab are alive at once: a guess large
+    // enough for most blocks was 13 times what a typical one needs).
+    rows.crossing.resize(static_cast<std::size_t>(B) * B * D);
     std::size_t count = 0;
-    std::uint64_t crossing[D];
     for (int z = 0; z < B; ++z)
       for (int y = 0; y < B; ++y) {
-        crossings_of_row(y, z, crossing);
-        for (int d = 0; d < D; ++d) count += static_cast<std::size_t>(std::popcount(crossing[d]));
+        const std::uint64_t here = low_at(y, z);
+        std::uint64_t* crossing = rows.crossing.data() + static_cast<std::size_t>(z * B + y) * D;
+        for (int d = 0; d < D; ++d) {
+          const auto& o = Polygonizer::kOffsets[static_cast<std::size_t>(d)];
+          crossing[d] = here ^ (o[0] ? next_at(y + o[1], z + o[2]) : low_at(y + o[1], z + o[2]));
+          count += static_cast<std::size_t>(std::popcount(crossing[d]));
+        }
       }
     w.positions.reserve(count);
     w.normals.reserve(count);
@@ -328,7 +324,9 @@ class StreamedExtraction {
     };
     for (int z = 0; z < B; ++z)
       for (int y = 0; y < B; ++y) {
-        const std::uint64_t any = crossings_of_row(y, z, crossing);
+        const std::uint64_t* crossing = rows.crossing.data() + static_cast<std::size_t>(z * B + y) * D;
+        std::uint64_t any = 0;
+        for (int d = 0; d < D; ++d) any |= crossing[d];
         // Ascending x, then direction: the order of the edge ids make_triangles searches.
         for (std::uint64_t bits = any; bits; bits &= bits - 1) {
           const int x = std::countr_zero(bits);
