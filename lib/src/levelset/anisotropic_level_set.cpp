@@ -15,6 +15,7 @@
 #include <cmath>
 
 #include "../builtins.hpp"
+#include "../core/cpu.hpp"
 #include "../core/stopwatch.hpp"
 #include "anisotropy.hpp"
 #include "particle_blocks.hpp"
@@ -34,11 +35,83 @@ struct SortedKernel {
   std::array<float, 3> reach;  // half extents of the support box, world units
 };
 
+// The kernel table as the row loops read it.
+struct RowTable {
+  const float* samples;
+  float inverse_step;
+  float last_position;  // the largest sample position below the table's last index
+  float support_squared;
+};
+
+// Adds a kernel (A, weight) to n consecutive points of a row with x offsets dx and fixed dy, dz:
+// q = A·r, the term weight·W(|q|²) where |q|² < H², nothing elsewhere. The same operations for
+// every point (the table position clamped into the table, the term masked), so that the AVX2
+// build of this loop gives the bits of the scalar one.
+[[gnu::always_inline]] inline void add_row(const std::array<float, 6>& A, float weight, float dy, float dz,
+                                           const float* dx, int n, float* row, const RowTable& W) {
+  const float qx0 = A[1] * dy + A[2] * dz, qy0 = A[3] * dy + A[4] * dz, qz0 = A[4] * dy + A[5] * dz;
+  const float a0 = A[0], a1 = A[1], a2 = A[2];
+  for (int i = 0; i < n; ++i) {
+    const float qx = qx0 + a0 * dx[i], qy = qy0 + a1 * dx[i], qz = qz0 + a2 * dx[i];
+    const float q2 = qx * qx + qy * qy + qz * qz;
+    const float position = std::min(q2 * W.inverse_step, W.last_position);
+    const auto j = static_cast<std::int32_t>(position);
+    const float t = position - static_cast<float>(j);
+    const float w = W.samples[j] + t * (W.samples[j + 1] - W.samples[j]);
+    row[i] += q2 < W.support_squared ? weight * w : 0.0f;
+  }
+}
+
+using AddRow = void (*)(const std::array<float, 6>&, float, float, float, const float*, int, float*, const RowTable&);
+
+void add_row_scalar(const std::array<float, 6>& A, float weight, float dy, float dz, const float* dx, int n, float* row,
+                    const RowTable& W) {
+  add_row(A, weight, dy, dz, dx, n, row, W);
+}
+
+#ifdef SURFREC_AVX2
+// add_row() eight points at a time: the same operations in the same order (no fused
+// multiply-add), so the same bits. Reads dx and writes row up to 7 floats past n: dx is padded
+// with offsets far outside every support (those terms are 0) and the block buffers have
+// Field::kPadding floats after their last row.
+__attribute__((target("avx2"))) void add_row_avx2(const std::array<float, 6>& A, float weight, float dy, float dz,
+                                                  const float* dx, int n, float* row, const RowTable& W) {
+  const __m256 qx0 = _mm256_set1_ps(A[1] * dy + A[2] * dz), qy0 = _mm256_set1_ps(A[3] * dy + A[4] * dz),
+               qz0 = _mm256_set1_ps(A[4] * dy + A[5] * dz);
+  const __m256 a0 = _mm256_set1_ps(A[0]), a1 = _mm256_set1_ps(A[1]), a2 = _mm256_set1_ps(A[2]);
+  const __m256 inv = _mm256_set1_ps(W.inverse_step), last = _mm256_set1_ps(W.last_position),
+               h2 = _mm256_set1_ps(W.support_squared), v = _mm256_set1_ps(weight);
+  for (int i = 0; i < n; i += 8) {
+    const __m256 d = _mm256_loadu_ps(dx + i);
+    const __m256 qx = _mm256_add_ps(qx0, _mm256_mul_ps(a0, d)), qy = _mm256_add_ps(qy0, _mm256_mul_ps(a1, d)),
+                 qz = _mm256_add_ps(qz0, _mm256_mul_ps(a2, d));
+    const __m256 q2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(qx, qx), _mm256_mul_ps(qy, qy)), _mm256_mul_ps(qz, qz));
+    const __m256 position = _mm256_min_ps(_mm256_mul_ps(q2, inv), last);
+    const __m256i j = _mm256_cvttps_epi32(position);
+    const __m256 t = _mm256_sub_ps(position, _mm256_cvtepi32_ps(j));
+    const __m256 w0 = _mm256_i32gather_ps(W.samples, j, 4), w1 = _mm256_i32gather_ps(W.samples + 1, j, 4);
+    const __m256 w = _mm256_add_ps(w0, _mm256_mul_ps(t, _mm256_sub_ps(w1, w0)));
+    const __m256 term = _mm256_and_ps(_mm256_mul_ps(v, w), _mm256_cmp_ps(q2, h2, _CMP_LT_OQ));
+    _mm256_storeu_ps(row + i, _mm256_add_ps(_mm256_loadu_ps(row + i), term));
+  }
+}
+#endif
+
+AddRow choose_add_row() {
+#ifdef SURFREC_AVX2
+  if (surfrec::detail::cpu_has_avx2()) return add_row_avx2;
+#endif
+  return add_row_scalar;
+}
+
 class AnisotropicField final : public Field {
  public:
   AnisotropicField(const LevelSetInput& input, const std::vector<detail::ParticleKernel>& kernels,
                    std::vector<float> densities, float reach, Context& ctx)
       : W_(*input.kernel),
+        table_{W_.samples(), W_.inverse_step(), std::nextafter(static_cast<float>(W_.size() - 1), 0.0f),
+               W_.support_squared()},
+        add_row_(choose_add_row()),
         iso_(input.iso_value),
         centres_(centres_of(kernels)),
         blocks_(centres_, input.cube_size, reach, detail::block_size_for(reach, input.cube_size), input.budget, ctx),
@@ -65,10 +138,10 @@ class AnisotropicField final : public Field {
   std::vector<float> particle_densities() const override { return densities_; }
 
   void evaluate(std::size_t index, float* values) const override {
-    const BlockCoord coord = blocks_.candidates()[index];
+    const BlockFrame block(blocks_.candidates()[index], blocks_.block_size(), blocks_.cube_size());
     const int B = blocks_.block_size();
     std::fill(values, values + static_cast<std::size_t>(B) * B * B, -iso_);
-    blocks_.for_each_source_particle(coord, [&](std::uint32_t s) { splat(coord, s, values); });
+    blocks_.for_each_source_particle(block.coord, [&](std::uint32_t s) { splat(block, s, values); });
   }
 
  private:
@@ -78,40 +151,106 @@ class AnisotropicField final : public Field {
     return out;
   }
 
-  // Adds particle s's kernel to the points of block `coord` within its support box.
-  void splat(const BlockCoord& coord, std::uint32_t s, float* values) const {
+  // A block's place on the lattice: its first point's index and the world span of its points.
+  struct BlockFrame {
+    BlockFrame(const BlockCoord& c, int B, double cube) : coord(c), cube_size(cube) {
+      for (int a = 0; a < 3; ++a) {
+        base[a] = static_cast<std::int64_t>(c[a]) * B;
+        from[a] = static_cast<double>(base[a]) * cube;
+        to[a] = static_cast<double>(base[a] + B - 1) * cube;
+      }
+    }
+    BlockCoord coord;
+    double cube_size;
+    std::int64_t base[3];
+    double from[3], to[3];
+  };
+
+  // ⌊v⌋ and ⌈v⌉ of finite doubles within the lattice's range, without a call into libm.
+  static std::int64_t floor_of(double v) {
+    const auto i = static_cast<std::int64_t>(v);
+    return i - (v < static_cast<double>(i));
+  }
+  static std::int64_t ceil_of(double v) {
+    const auto i = static_cast<std::int64_t>(v);
+    return i + (v > static_cast<double>(i));
+  }
+
+  // Adds particle s's kernel to the points of `block` within its support ellipsoid. Rows (y, z)
+  // are cut to the ellipsoid's chord along x (solved in double, one sample wider on each side),
+  // and the test q² < H² stays in the loop: the same samples get the same terms as when every
+  // point of the support box was tested, bit for bit.
+  void splat(const BlockFrame& block, std::uint32_t s, float* values) const {
     const SortedKernel& k = sorted_[s];
-    if (!(k.weight > 0)) return;
     const Vec3f x = blocks_.sorted_positions()[s];
+    for (int a = 0; a < 3; ++a)  // most particles the bins hand over miss the block: rejected first
+      if (x[a] + k.reach[a] < block.from[a] || x[a] - k.reach[a] > block.to[a]) return;
+    if (!(k.weight > 0)) return;
     const int B = blocks_.block_size();
-    const double c = blocks_.cube_size();
+    const double c = block.cube_size;
     int lo[3], hi[3];
     for (int a = 0; a < 3; ++a) {
-      const std::int64_t base = static_cast<std::int64_t>(coord[a]) * B;
-      lo[a] = static_cast<int>(std::max<std::int64_t>(static_cast<std::int64_t>(std::ceil((x[a] - k.reach[a]) / c)) - base, 0));
-      hi[a] = static_cast<int>(std::min<std::int64_t>(static_cast<std::int64_t>(std::floor((x[a] + k.reach[a]) / c)) - base, B - 1));
+      lo[a] = static_cast<int>(std::max<std::int64_t>(ceil_of((x[a] - k.reach[a]) / c) - block.base[a], 0));
+      hi[a] = static_cast<int>(std::min<std::int64_t>(floor_of((x[a] + k.reach[a]) / c) - block.base[a], B - 1));
       if (hi[a] < lo[a]) return;
     }
-    const float H2 = W_.support_squared();
-    const auto& A = k.A;
+    // The x offsets of the block's points from the centre; past the box, offsets beyond every
+    // support (the padding add_row_avx2 reads).
+    float dx[64 + 8];
+    for (int lx = lo[0]; lx <= hi[0]; ++lx) dx[lx] = static_cast<float>((static_cast<double>(block.base[0] + lx)) * c - x.x);
+    std::fill(dx + hi[0] + 1, dx + hi[0] + 9, 1e30f);
+    const Chords chords(k.A, W_.support_squared());
+    const double x0 = block.from[0] - x.x, inverse_c = 1 / c;  // offset of the block's first x
+    float dy[64];
+    for (int ly = lo[1]; ly <= hi[1]; ++ly) dy[ly] = static_cast<float>(static_cast<double>(block.base[1] + ly) * c - x.y);
+    double from[64], to[64];
     for (int lz = lo[2]; lz <= hi[2]; ++lz) {
-      const auto dz = static_cast<float>((static_cast<double>(coord[2]) * B + lz) * c - x.z);
+      const auto dz = static_cast<float>(static_cast<double>(block.base[2] + lz) * c - x.z);
+      chords.of_rows(dy + lo[1], hi[1] - lo[1] + 1, dz, from, to);  // branch-free, all rows at once
       for (int ly = lo[1]; ly <= hi[1]; ++ly) {
-        const auto dy = static_cast<float>((static_cast<double>(coord[1]) * B + ly) * c - x.y);
-        // q = A·r with r = (dx, dy, dz): the y and z parts are fixed along the row.
-        const float qx0 = A[1] * dy + A[2] * dz, qy0 = A[3] * dy + A[4] * dz, qz0 = A[4] * dy + A[5] * dz;
+        const int r = ly - lo[1];
+        if (!(from[r] <= to[r])) continue;  // the row misses the ellipsoid
+        const int first = std::max<int>(lo[0], static_cast<int>(ceil_of((from[r] - x0) * inverse_c)) - 1);
+        const int last = std::min<int>(hi[0], static_cast<int>(floor_of((to[r] - x0) * inverse_c)) + 1);
+        if (last < first) continue;
         float* row = values + (static_cast<std::size_t>(lz) * B + static_cast<std::size_t>(ly)) * B;
-        for (int lx = lo[0]; lx <= hi[0]; ++lx) {
-          const auto dx = static_cast<float>((static_cast<double>(coord[0]) * B + lx) * c - x.x);
-          const float qx = qx0 + A[0] * dx, qy = qy0 + A[1] * dx, qz = qz0 + A[2] * dx;
-          const float q2 = qx * qx + qy * qy + qz * qz;
-          if (q2 < H2) row[lx] += k.weight * W_.value_within_support(q2);
-        }
+        add_row_(k.A, k.weight, dy[ly], dz, dx + first, last - first + 1, row + first, table_);
       }
     }
   }
 
+  // Where a row (dy, dz) meets the ellipsoid |A r| < H: r = (t, dy, dz) with t in [from, to].
+  // With M = AᵀA = A², q²(t) = M₀₀ t² + 2 b t + e; rows whose smallest q² is beyond H² (with a
+  // relative margin far above float rounding) are skipped.
+  struct Chords {
+    Chords(const std::array<float, 6>& A, float support_squared) : H2(support_squared) {
+      const double a00 = A[0], a01 = A[1], a02 = A[2], a11 = A[3], a12 = A[4], a22 = A[5];
+      m00 = a00 * a00 + a01 * a01 + a02 * a02;
+      m01 = a00 * a01 + a01 * a11 + a02 * a12;
+      m02 = a00 * a02 + a01 * a12 + a02 * a22;
+      m11 = a01 * a01 + a11 * a11 + a12 * a12;
+      m12 = a01 * a02 + a11 * a12 + a12 * a22;
+      m22 = a02 * a02 + a12 * a12 + a22 * a22;
+      inverse_m00 = 1 / m00;  // m00 = |A e_x|² > 0: A is not singular
+    }
+    // The chords of n rows (dy[i], dz); a row that misses gets from > to.
+    void of_rows(const float* dy, int n, float dz, double* from, double* to) const {
+      const double z = dz, limit = H2 * (1 + 1e-4);
+      for (int i = 0; i < n; ++i) {
+        const double y = dy[i];
+        const double b = m01 * y + m02 * z, e = m11 * y * y + 2 * m12 * y * z + m22 * z * z;
+        const double root = std::sqrt(std::max(b * b - m00 * (e - H2), 0.0));
+        const bool meets = e - b * b * inverse_m00 <= limit;
+        from[i] = meets ? (-b - root) * inverse_m00 : 1.0;
+        to[i] = meets ? (-b + root) * inverse_m00 : -1.0;
+      }
+    }
+    double H2, m00, m01, m02, m11, m12, m22, inverse_m00;
+  };
+
   const kernels::KernelTable& W_;
+  RowTable table_;
+  AddRow add_row_;
   float iso_;
   std::vector<Vec3f> centres_;
   detail::ParticleBlocks blocks_;

@@ -1,0 +1,77 @@
+// The `anisotropic` level set's samples against a direct sum of its ellipsoidal kernels: the splat
+// cuts every row to the chord of each ellipsoid, which must lose no point of any support.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <random>
+
+#include "helpers/synthetic.hpp"
+#include "levelset/anisotropy.hpp"
+#include "surfrec/config/config.hpp"
+#include "surfrec/levelset/density.hpp"
+#include "surfrec/levelset/sparse_grid.hpp"
+
+using namespace surfrec;
+using nlohmann::json;
+
+TEST_CASE("anisotropic level set: every sample equals the direct sum of the ellipsoidal kernels") {
+  const float r = 0.025f;
+  // A jittered ball with a flat slab on top: spheres inside, flattened and tilted kernels at the
+  // curved surface, flat ones on the slab.
+  ParticleSet particles = test::jittered_sphere(0.12f, r, {0.011f, -0.3f, 0.7f}, 0.25f, 5);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> jitter(-0.3f * r, 0.3f * r);
+  for (int i = -8; i <= 8; ++i)
+    for (int k = -8; k <= 8; ++k)
+      particles.positions.push_back({0.011f + 2 * r * i + jitter(rng), -0.14f + jitter(rng), 0.7f + 2 * r * k + jitter(rng)});
+  json cfg = config::default_config();
+  cfg["particle_radius"] = r;
+  cfg["cube_size"] = 0.5;
+  cfg["level_set"] = {{"type", "anisotropic"}};
+  const config::Settings s = config::build_settings(cfg);
+  const auto& p = s.pipeline;
+  const kernels::KernelTable table = p.kernel->make_table(p.params.smoothing_length);
+  p.neighbor_search->build(particles.positions, table.support(), null_context());
+  levelset::LevelSetInput input{particles.positions, &table, p.neighbor_search.get(), r, p.params.cube_size,
+                                p.params.iso_value};
+  const auto result = p.level_set->evaluate(input, null_context());
+  const levelset::SparseGrid grid = levelset::materialize(*result.field);
+
+  // The level set's defaults: the neighbourhood is the support (l = 2 h).
+  levelset::detail::AnisotropyParams params;
+  params.neighborhood_radius = table.support();
+  const auto kernels = levelset::detail::compute_kernels(particles.positions, *p.neighbor_search, params, null_context());
+  const std::vector<float> rho = levelset::compute_densities(particles.positions, *p.neighbor_search, table, null_context());
+  std::size_t flattened = 0;
+  for (const auto& k : kernels) flattened += !k.spherical && std::abs(k.A[1]) + std::abs(k.A[2]) + std::abs(k.A[4]) > 0.05f;
+  REQUIRE(flattened > 100);  // tilted ellipsoids, not only axis-aligned ones
+
+  const auto phi = [&](Vec3f x) {
+    double sum = 0;
+    for (std::size_t j = 0; j < kernels.size(); ++j) {
+      const auto& k = kernels[j];
+      const Vec3f d = x - k.centre;
+      const float qx = k.A[0] * d.x + k.A[1] * d.y + k.A[2] * d.z, qy = k.A[1] * d.x + k.A[3] * d.y + k.A[4] * d.z,
+                  qz = k.A[2] * d.x + k.A[4] * d.y + k.A[5] * d.z;
+      sum += static_cast<double>(k.det / rho[j]) * table.value(qx * qx + qy * qy + qz * qz);
+    }
+    return sum - p.params.iso_value;
+  };
+  const auto& blocks = grid.stored_blocks();
+  REQUIRE(!blocks.empty());
+  const int B = grid.block_size();
+  double max_error = 0;
+  std::size_t near_surface = 0;
+  for (int n = 0; n < 4000; ++n) {
+    const auto& b = blocks[rng() % blocks.size()];
+    const int lx = static_cast<int>(rng() % B), ly = static_cast<int>(rng() % B), lz = static_cast<int>(rng() % B);
+    const std::int64_t i = std::int64_t{b.coord[0]} * B + lx, j = std::int64_t{b.coord[1]} * B + ly,
+                       k = std::int64_t{b.coord[2]} * B + lz;
+    const double expected = phi(grid.position(i, j, k));
+    near_surface += std::abs(expected) < 0.3;
+    max_error = std::max(max_error, std::abs(grid.value(i, j, k) - expected));
+  }
+  MESSAGE("max |Phi - direct sum| at 4000 grid points: " << max_error << ", " << near_surface << " near the surface");
+  CHECK(near_surface > 100);
+  CHECK(max_error < 1e-4);
+}
