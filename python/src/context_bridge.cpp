@@ -1,9 +1,11 @@
 #include "context_bridge.hpp"
 
 #include <chrono>
+#include <condition_variable>
 #include <exception>
-#include <future>
+#include <mutex>
 #include <thread>
+#include <vector>
 
 #include <omp.h>
 
@@ -80,28 +82,93 @@ void poll_once(PollingContext& ctx, const py::object& progress, PollOutcome& out
 }
 }  // namespace
 
+namespace {
+// Threads that run the work of run_with_progress(), kept from one call to the next. A thread that
+// enters OpenMP gets its own team of OpenMP threads and its own malloc arena; a new thread per
+// call made both anew every time (about a millisecond on a small frame). Each call borrows an
+// idle worker (or starts one when all are busy, so that Python threads still run in parallel).
+// Workers are detached and never destroyed: the process may exit while they wait.
+class Worker {
+ public:
+  Worker() : default_threads_(0) {
+    std::thread([this] { loop(); }).detach();
+  }
+
+  /// Starts job with `threads` OpenMP threads (0: the default); wait_for() says when it is done.
+  void start(const std::function<void()>& job, int threads) {
+    std::lock_guard lock(mutex_);
+    job_ = &job;
+    threads_ = threads;
+    finished_ = false;
+    wake_.notify_one();
+  }
+  bool wait_for(std::chrono::milliseconds time) {
+    std::unique_lock lock(mutex_);
+    return done_.wait_for(lock, time, [&] { return finished_; });
+  }
+
+ private:
+  void loop() {
+    default_threads_ = omp_get_max_threads();  // before any call sets its own count
+    std::unique_lock lock(mutex_);
+    for (;;) {
+      wake_.wait(lock, [&] { return job_ != nullptr; });
+      const std::function<void()>* job = job_;
+      job_ = nullptr;
+      omp_set_num_threads(threads_ > 0 ? threads_ : default_threads_);
+      lock.unlock();
+      (*job)();  // never throws: run_with_progress catches inside
+      lock.lock();
+      finished_ = true;
+      done_.notify_all();
+    }
+  }
+
+  std::mutex mutex_;
+  std::condition_variable wake_, done_;
+  const std::function<void()>* job_ = nullptr;
+  int threads_ = 0;
+  int default_threads_;
+  bool finished_ = false;
+};
+
+std::mutex idle_mutex;
+std::vector<Worker*> idle_workers;
+
+Worker* borrow_worker() {
+  std::lock_guard lock(idle_mutex);
+  if (idle_workers.empty()) return new Worker;  // NOLINT: lives as long as the process
+  Worker* w = idle_workers.back();
+  idle_workers.pop_back();
+  return w;
+}
+
+void return_worker(Worker* w) {
+  std::lock_guard lock(idle_mutex);
+  idle_workers.push_back(w);
+}
+}  // namespace
+
 void run_with_progress(const std::function<void(PollingContext&)>& work, const py::object& progress, int threads) {
   PollingContext ctx;
   std::exception_ptr failure;
-  std::promise<void> finished;
-  std::future<void> done = finished.get_future();
   PollOutcome outcome;
+  const std::function<void()> job = [&] {
+    try {
+      work(ctx);
+    } catch (...) {
+      failure = std::current_exception();
+    }
+  };
   {
     py::gil_scoped_release release;
-    std::thread worker([&] {
-      if (threads > 0) omp_set_num_threads(threads);
-      try {
-        work(ctx);
-      } catch (...) {
-        failure = std::current_exception();
-      }
-      finished.set_value();
-    });
-    while (done.wait_for(std::chrono::milliseconds(50)) != std::future_status::ready) {
+    Worker* worker = borrow_worker();
+    worker->start(job, threads);
+    while (!worker->wait_for(std::chrono::milliseconds(50))) {
       py::gil_scoped_acquire acquire;
       poll_once(ctx, progress, outcome);
     }
-    worker.join();
+    return_worker(worker);
   }
   if (outcome.interrupted) throw py::error_already_set();  // KeyboardInterrupt
   if (outcome.callback_error) std::rethrow_exception(outcome.callback_error);
