@@ -7,7 +7,13 @@
 #include <numbers>
 #include <vector>
 
+#include <algorithm>
+#include <memory>
+#include <random>
+
 #include "levelset/anisotropy.hpp"
+#include "surfrec/config/param_reader.hpp"
+#include "surfrec/neighbors/neighbor_search.hpp"
 
 using namespace surfrec;
 using namespace surfrec::levelset::detail;
@@ -158,4 +164,75 @@ TEST_CASE("anisotropy: the centre moves by λ towards the weighted mean of the n
   // Weights 1 (itself) and 1 − (1/2)³ = 7/8: the mean is (7/8)/(15/8) = 7/15 along x.
   CHECK(k.centre.x == doctest::Approx(p.lambda * 7.0 / 15.0).epsilon(1e-6));
   CHECK(k.centre.y == 0);
+}
+
+namespace {
+std::unique_ptr<surfrec::neighbors::NeighborSearch> sorted_grid_search() {
+  const auto* entry = surfrec::neighbors::neighbor_search_registry().find("sorted_grid");
+  REQUIRE(entry != nullptr);
+  surfrec::config::ParamReader reader(nlohmann::json::object(), "/neighbor_search/params");
+  auto search = entry->factory(reader);
+  reader.finish();
+  return search;
+}
+
+// The angle (radians) between a kernel's short axis (A's largest eigenvalue) and the z axis.
+double normal_tilt(const ParticleKernel& k) {
+  const std::array<double, 6> A{k.A[0], k.A[1], k.A[2], k.A[3], k.A[4], k.A[5]};
+  const SymmetricEigen e = symmetric_eigen(A);
+  return std::acos(std::min(1.0, std::abs(e.vectors[0][2])));
+}
+}  // namespace
+
+TEST_CASE("anisotropy: covariance smoothing steadies a jittered plane's normals and keeps a lattice's kernels") {
+  // Two layers of a jittered lattice (a flat surface with the layer below it), and an unjittered
+  // block of lattice, spacing d; neighbourhoods of radius 2d.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(-0.25f, 0.25f);
+  std::vector<Vec3f> slab, block;
+  for (int i = 0; i < 24; ++i)
+    for (int j = 0; j < 24; ++j)
+      for (int k = 0; k < 2; ++k) slab.push_back({i + u(rng), j + u(rng), k + u(rng)});
+  for (int i = 0; i < 14; ++i)
+    for (int j = 0; j < 14; ++j)
+      for (int k = 0; k < 14; ++k) block.push_back({static_cast<float>(i), static_cast<float>(j), static_cast<float>(k)});
+  auto p = params();
+  const auto mean_tilt = [&](int passes) {
+    p.covariance_smoothing = passes;
+    auto search = sorted_grid_search();
+    search->build(slab, p.neighborhood_radius, null_context());
+    const auto kernels = compute_kernels(slab, *search, p, null_context());
+    double sum = 0;
+    int count = 0;
+    for (std::size_t i = 0; i < slab.size(); ++i) {
+      const Vec3f x = slab[i];
+      if (x.z < 0.5f || x.x < 4 || x.x > 19 || x.y < 4 || x.y > 19) continue;  // the top layer, away from edges
+      REQUIRE_FALSE(kernels[i].spherical);
+      sum += normal_tilt(kernels[i]), ++count;
+    }
+    return sum / count;
+  };
+  const double raw = mean_tilt(0), smoothed = mean_tilt(2);
+  MESSAGE("mean tilt of the top layer's normals: " << raw << " rad raw, " << smoothed << " rad after 2 passes");
+  CHECK(smoothed < 0.6 * raw);
+  CHECK(mean_tilt(0) == raw);  // deterministic
+
+  p.covariance_smoothing = 2;
+  auto search = sorted_grid_search();
+  search->build(block, p.neighborhood_radius, null_context());
+  const auto smoothed_block = compute_kernels(block, *search, p, null_context());
+  p.covariance_smoothing = 0;
+  const auto raw_block = compute_kernels(block, *search, p, null_context());
+  // Six spacings from every face (three neighbourhood radii: the covariance and two passes) all
+  // the covariances averaged are equal, and so is their mean.
+  int deep = 0;
+  for (std::size_t i = 0; i < block.size(); ++i) {
+    const Vec3f x = block[i];
+    if (std::min({x.x, x.y, x.z}) < 6 || std::max({x.x, x.y, x.z}) > 7) continue;
+    ++deep;
+    for (int c = 0; c < 6; ++c)
+      CHECK(smoothed_block[i].A[static_cast<std::size_t>(c)] ==
+            doctest::Approx(raw_block[i].A[static_cast<std::size_t>(c)]).epsilon(1e-5));
+  }
+  CHECK(deep == 8);
 }

@@ -324,6 +324,10 @@ std::unique_ptr<levelset::LevelSet> make_anisotropic_level_set(config::ParamRead
                                       "neighbourhood (\"reference\": kernels grow where neighbours are far apart) or "
                                       "by their geometric mean (\"volume\": every kernel keeps the isotropic volume)") ==
                         "volume";
+  p.covariance_smoothing = static_cast<int>(reader.integer(
+      "covariance_smoothing", 0, 0, 8,
+      "passes that replace each particle's covariance by the weighted mean of its neighbours' before the "
+      "decomposition (not in the paper): steadier kernels on jittered flat surfaces, one more neighbour pass each"));
   p.lambda = reader.number("lambda", 0.9, 0.0, 1.0,
                            "λ of the centre smoothing: x̄ = (1 − λ) x + λ · (weighted mean of the neighbours)");
   return std::make_unique<levelset::AnisotropicLevelSet>(p, radius);

@@ -87,45 +87,55 @@ std::array<double, 3> clamped_axes(const std::array<double, 3>& lambda, double r
 
 }  // namespace
 
-ParticleKernel kernel_of(Vec3f x, std::span<const Vec3f> neighbours, const AnisotropyParams& p) {
+namespace {
+// w = 1 − (d/R)³ within R (eq. 5's weight), 0 beyond.
+double weight_between(Vec3f x, Vec3f y, double R) {
+  const double d = std::sqrt(static_cast<double>(squared_norm(y - x)));
+  return d < R ? 1 - (d / R) * (d / R) * (d / R) : 0.0;
+}
+}  // namespace
+
+Neighbourhood neighbourhood_of(Vec3f x, std::span<const Vec3f> neighbours, const AnisotropyParams& p) {
   const double R = p.neighborhood_radius;
   double weight = 0, mean[3] = {0, 0, 0};
-  int others = 0;
-  // Weighted mean (x̄ʷ of eq. 6) over the neighbours within R, w = 1 − (d/R)³.
-  const auto weight_of = [&](Vec3f y) {
-    const double d = std::sqrt(static_cast<double>(squared_norm(y - x)));
-    return d < R ? 1 - (d / R) * (d / R) * (d / R) : 0.0;
-  };
+  Neighbourhood hood;
+  // Weighted mean (x̄ʷ of eq. 6) over the neighbours within R.
   for (const Vec3f& y : neighbours) {
-    const double w = weight_of(y);
+    const double w = weight_between(x, y, R);
     if (w <= 0) continue;
-    if (!(y == x)) ++others;
+    if (!(y == x)) ++hood.others;
     weight += w;
     for (int a = 0; a < 3; ++a) mean[a] += w * y[a];
   }
-  if (weight <= 0) return sphere(x, p.k_n);
+  hood.centre = x;
+  if (weight <= 0) return hood;
+  hood.empty = false;
   for (double& m : mean) m /= weight;
   // The smoothed centre (eq. 6): (1 − λ) x + λ x̄ʷ.
-  Vec3f centre;
-  for (int a = 0; a < 3; ++a) centre[a] = static_cast<float>((1 - p.lambda) * x[a] + p.lambda * mean[a]);
-  if (others < p.min_neighbors + 1) return sphere(centre, p.k_n);
+  for (int a = 0; a < 3; ++a) hood.centre[a] = static_cast<float>((1 - p.lambda) * x[a] + p.lambda * mean[a]);
   // The weighted covariance (eq. 5) about the weighted mean.
-  std::array<double, 6> C{};
+  auto& C = hood.covariance;
   for (const Vec3f& y : neighbours) {
-    const double w = weight_of(y);
+    const double w = weight_between(x, y, R);
     if (w <= 0) continue;
     const double d[3] = {y.x - mean[0], y.y - mean[1], y.z - mean[2]};
     C[0] += w * d[0] * d[0], C[1] += w * d[0] * d[1], C[2] += w * d[0] * d[2];
     C[3] += w * d[1] * d[1], C[4] += w * d[1] * d[2], C[5] += w * d[2] * d[2];
   }
   for (double& c : C) c /= weight;
-  const SymmetricEigen e = symmetric_eigen(C);
-  if (!(e.values[0] > 1e-12 * R * R)) return sphere(centre, p.k_n);  // all neighbours on one spot
+  return hood;
+}
+
+ParticleKernel kernel_from(const Neighbourhood& hood, const AnisotropyParams& p) {
+  const double R = p.neighborhood_radius;
+  if (hood.empty || hood.others < p.min_neighbors + 1) return sphere(hood.centre, p.k_n);
+  const SymmetricEigen e = symmetric_eigen(hood.covariance);
+  if (!(e.values[0] > 1e-12 * R * R)) return sphere(hood.centre, p.k_n);  // all neighbours on one spot
   const std::array<double, 3> axes = clamped_axes(e.values, reference_variance(R), p);
   // A = R Σ̃⁻¹ Rᵀ (eq. 9 times h), det A = 1 / Π Σ̃; the support box of the ellipsoid |A r| < H
   // has half extents H · sqrt(Σ_k e_k[a]² Σ̃_k²) along axis a.
   ParticleKernel k;
-  k.centre = centre;
+  k.centre = hood.centre;
   k.spherical = false;
   std::array<double, 6> A{};
   double reach2[3] = {0, 0, 0};
@@ -142,16 +152,61 @@ ParticleKernel kernel_of(Vec3f x, std::span<const Vec3f> neighbours, const Aniso
   return k;
 }
 
+ParticleKernel kernel_of(Vec3f x, std::span<const Vec3f> neighbours, const AnisotropyParams& p) {
+  return kernel_from(neighbourhood_of(x, neighbours, p), p);
+}
+
+namespace {
+// Calls f(first, last, list) for the particles in batches of neighbour lists (bounded memory).
+template <class F>
+void for_each_batch(std::size_t n, const neighbors::NeighborSearch& search, Context& ctx, F&& f) {
+  constexpr std::size_t kBatch = 1 << 14;
+  neighbors::NeighborList list;
+  for (std::size_t first = 0; first < n; first += kBatch) {
+    ctx.throw_if_cancelled();
+    const std::size_t last = std::min(n, first + kBatch);
+    search.query(first, last, list);
+    f(first, last, list);
+  }
+}
+
+// One pass of covariance smoothing: each covariance becomes the weighted mean of those of its
+// neighbours (itself included) that have one, under the covariance's weights.
+void smooth_covariances(std::span<const Vec3f> positions, const neighbors::NeighborSearch& search,
+                        const AnisotropyParams& p, std::vector<Neighbourhood>& hoods, Context& ctx) {
+  std::vector<std::array<double, 6>> smoothed(hoods.size());
+  const double R = p.neighborhood_radius;
+  for_each_batch(positions.size(), search, ctx, [&](std::size_t first, std::size_t last, const neighbors::NeighborList& list) {
+    const auto count = static_cast<std::int64_t>(last - first);
+#pragma omp parallel for schedule(dynamic, 256)
+    for (std::int64_t q = 0; q < count; ++q) {
+      const std::size_t i = first + static_cast<std::size_t>(q);
+      std::array<double, 6> sum{};
+      double weight = 0;
+      for (std::uint64_t k = list.offsets[q]; k < list.offsets[q + 1]; ++k) {
+        const std::uint32_t j = list.indices[k];
+        if (hoods[j].empty || hoods[j].others < p.min_neighbors + 1) continue;
+        const double w = weight_between(positions[i], positions[j], R);
+        if (w <= 0) continue;
+        weight += w;
+        for (int c = 0; c < 6; ++c) sum[static_cast<std::size_t>(c)] += w * hoods[j].covariance[static_cast<std::size_t>(c)];
+      }
+      if (weight > 0)
+        for (double& c : sum) c /= weight;
+      smoothed[i] = weight > 0 ? sum : hoods[i].covariance;
+    }
+  });
+  for (std::size_t i = 0; i < hoods.size(); ++i) hoods[i].covariance = smoothed[i];
+}
+}  // namespace
+
 std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, const neighbors::NeighborSearch& search,
                                             const AnisotropyParams& params, Context& ctx) {
   std::vector<ParticleKernel> out(positions.size());
-  constexpr std::size_t kBatch = 1 << 14;  // queries per neighbour list: bounded memory
   ctx.begin_stage("anisotropy", positions.size());
-  neighbors::NeighborList list;
-  for (std::size_t first = 0; first < positions.size(); first += kBatch) {
-    ctx.throw_if_cancelled();
-    const std::size_t last = std::min(positions.size(), first + kBatch);
-    search.query(first, last, list);
+  const bool smoothing = params.covariance_smoothing > 0;
+  std::vector<Neighbourhood> hoods(smoothing ? positions.size() : 0);
+  for_each_batch(positions.size(), search, ctx, [&](std::size_t first, std::size_t last, const neighbors::NeighborList& list) {
     const auto count = static_cast<std::int64_t>(last - first);
 #pragma omp parallel
     {
@@ -160,11 +215,21 @@ std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, co
       for (std::int64_t q = 0; q < count; ++q) {
         near.clear();
         for (std::uint64_t k = list.offsets[q]; k < list.offsets[q + 1]; ++k) near.push_back(positions[list.indices[k]]);
-        out[first + static_cast<std::size_t>(q)] = kernel_of(positions[first + static_cast<std::size_t>(q)], near, params);
+        const std::size_t i = first + static_cast<std::size_t>(q);
+        const Neighbourhood hood = neighbourhood_of(positions[i], near, params);
+        if (smoothing)
+          hoods[i] = hood;
+        else
+          out[i] = kernel_from(hood, params);
       }
     }
     ctx.advance(last - first);
-  }
+  });
+  if (!smoothing) return out;
+  for (int pass = 0; pass < params.covariance_smoothing; ++pass) smooth_covariances(positions, search, params, hoods, ctx);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < static_cast<std::int64_t>(hoods.size()); ++i)
+    out[static_cast<std::size_t>(i)] = kernel_from(hoods[static_cast<std::size_t>(i)], params);
   return out;
 }
 

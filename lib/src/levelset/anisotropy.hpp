@@ -32,6 +32,10 @@ struct AnisotropyParams {
   /// Eigenvalues divided by their geometric mean (every kernel keeps the isotropic volume) rather
   /// than by reference_variance() (kernels grow with the spread of their neighbours).
   bool volume_preserving = false;
+  /// Passes of covariance smoothing before the decomposition: each replaces a particle's
+  /// covariance by the weighted mean (same weights as the covariance) of its neighbours' (an
+  /// addition to the paper; it steadies the kernels of jittered flat surfaces).
+  int covariance_smoothing = 0;
 };
 
 /// \brief Eigenvalues (descending) and unit eigenvectors (`vectors[k]` belongs to `values[k]`) of
@@ -60,8 +64,24 @@ struct ParticleKernel {
 /// `min_neighbors` others, spheres.
 ParticleKernel kernel_of(Vec3f x, std::span<const Vec3f> neighbours, const AnisotropyParams& params);
 
+/// \brief What a particle's neighbourhood gives before the decomposition: the smoothed centre, the
+/// weighted covariance {xx, xy, xz, yy, yz, zz} about the weighted mean, and how many other
+/// particles lie within the radius.
+struct Neighbourhood {
+  Vec3f centre;
+  std::array<double, 6> covariance{};
+  int others = 0;
+  bool empty = true;  ///< no neighbour within the radius (not even the particle itself)
+};
+Neighbourhood neighbourhood_of(Vec3f x, std::span<const Vec3f> neighbours, const AnisotropyParams& params);
+
+/// \brief The kernel of a neighbourhood (its covariance possibly smoothed): kernel_of() is
+/// kernel_from(neighbourhood_of()).
+ParticleKernel kernel_from(const Neighbourhood& hood, const AnisotropyParams& params);
+
 /// \brief kernel_of() for every particle, neighbours from `search` (built over `positions` with a
-/// radius ≥ params.neighborhood_radius), in parallel.
+/// radius ≥ params.neighborhood_radius), in parallel; with covariance smoothing, the covariances
+/// of all particles are kept (48 bytes each) and smoothed before the decompositions.
 std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, const neighbors::NeighborSearch& search,
                                             const AnisotropyParams& params, Context& ctx);
 
