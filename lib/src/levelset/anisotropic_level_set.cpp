@@ -273,14 +273,14 @@ class AnisotropicLevelSet final : public LevelSet {
     p.neighborhood_radius = static_cast<float>(radius_in_h_ * H / 2);
     LevelSetResult result;
     auto t = std::chrono::steady_clock::now();
-    ctx.begin_stage("densities", 0);
-    std::vector<float> densities = compute_densities(input.positions, *input.search, *input.kernel, ctx, input.budget);
-    result.timings.emplace_back("densities", seconds_since(t));
-    t = std::chrono::steady_clock::now();
-    const std::vector<detail::ParticleKernel> kernels = detail::compute_kernels(input.positions, *input.search, p, ctx);
+    check_mean_neighbors(input.positions.size(), *input.search, *input.kernel);
+    // The densities come from the anisotropy's neighbour lists (the search's radius is the support).
+    std::vector<float> densities;
+    const std::vector<detail::ParticleKernel> kernels =
+        detail::compute_kernels(input.positions, *input.search, p, ctx, input.kernel, &densities);
     float reach = 0;
     for (const auto& k : kernels) reach = std::max({reach, k.reach[0], k.reach[1], k.reach[2]});
-    result.timings.emplace_back("anisotropy", seconds_since(t));
+    result.timings.emplace_back("densities and anisotropy", seconds_since(t));
     t = std::chrono::steady_clock::now();
     result.field = std::make_unique<AnisotropicField>(input, kernels, std::move(densities), std::max(reach, 1e-3f) * H, ctx);
     result.timings.emplace_back("sorting", seconds_since(t));

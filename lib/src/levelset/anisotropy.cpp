@@ -201,8 +201,10 @@ void smooth_covariances(std::span<const Vec3f> positions, const neighbors::Neigh
 }  // namespace
 
 std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, const neighbors::NeighborSearch& search,
-                                            const AnisotropyParams& params, Context& ctx) {
+                                            const AnisotropyParams& params, Context& ctx,
+                                            const kernels::KernelTable* density_kernel, std::vector<float>* densities) {
   std::vector<ParticleKernel> out(positions.size());
+  if (densities) densities->assign(positions.size(), 0.0f);
   ctx.begin_stage("anisotropy", positions.size());
   const bool smoothing = params.covariance_smoothing > 0;
   std::vector<Neighbourhood> hoods(smoothing ? positions.size() : 0);
@@ -216,6 +218,11 @@ std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, co
         near.clear();
         for (std::uint64_t k = list.offsets[q]; k < list.offsets[q + 1]; ++k) near.push_back(positions[list.indices[k]]);
         const std::size_t i = first + static_cast<std::size_t>(q);
+        if (densities) {  // as compute_densities() sums them: in double, in list order
+          double rho = 0.0;
+          for (const Vec3f& y : near) rho += density_kernel->value(squared_norm(y - positions[i]));
+          (*densities)[i] = static_cast<float>(rho);
+        }
         const Neighbourhood hood = neighbourhood_of(positions[i], near, params);
         if (smoothing)
           hoods[i] = hood;

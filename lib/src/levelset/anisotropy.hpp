@@ -16,6 +16,7 @@
 
 #include "surfrec/core/context.hpp"
 #include "surfrec/core/types.hpp"
+#include "surfrec/kernels/kernel.hpp"
 #include "surfrec/neighbors/neighbor_search.hpp"
 
 namespace surfrec::levelset::detail {
@@ -81,9 +82,14 @@ ParticleKernel kernel_from(const Neighbourhood& hood, const AnisotropyParams& pa
 
 /// \brief kernel_of() for every particle, neighbours from `search` (built over `positions` with a
 /// radius ≥ params.neighborhood_radius), in parallel; with covariance smoothing, the covariances
-/// of all particles are kept (48 bytes each) and smoothed before the decompositions.
+/// of all particles are kept (48 bytes each) and smoothed before the decompositions. If
+/// `densities` is given, the same neighbour lists also give every particle's SPH density
+/// Σ_j W(|x_i − x_j|) under `density_kernel` (the search's radius must then be its support), the
+/// values compute_densities() gives.
 std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, const neighbors::NeighborSearch& search,
-                                            const AnisotropyParams& params, Context& ctx);
+                                            const AnisotropyParams& params, Context& ctx,
+                                            const kernels::KernelTable* density_kernel = nullptr,
+                                            std::vector<float>* densities = nullptr);
 
 /// \brief The per-axis variance of neighbours spread uniformly over a ball of radius R under the
 /// weights w = 1 − (d/R)³: 0.15 R². A full neighbourhood's covariance divided by it is about the

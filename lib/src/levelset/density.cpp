@@ -32,6 +32,16 @@ double probe_mean_neighbors(std::size_t n, const neighbors::NeighborSearch& sear
 
 }  // namespace
 
+double check_mean_neighbors(std::size_t n, const neighbors::NeighborSearch& search, const kernels::KernelTable& kernel) {
+  const double mean = probe_mean_neighbors(n, search);
+  if (mean > kMaxMeanNeighbors)
+    throw InvalidInput("the kernel support (radius " + std::to_string(kernel.support()) + ") holds about " +
+                       std::to_string(static_cast<long long>(mean)) +
+                       " particles on average, where an SPH fluid has 30 to 60: check particle_radius (is it in "
+                       "the simulation's length unit?) and smoothing_length");
+  return mean;
+}
+
 std::vector<float> compute_densities(std::span<const Vec3f> positions, const neighbors::NeighborSearch& search,
                                      const kernels::KernelTable& kernel, Context& ctx, MemoryBudget* budget) {
   const std::size_t n = positions.size();
@@ -39,12 +49,7 @@ std::vector<float> compute_densities(std::span<const Vec3f> positions, const nei
     throw InvalidInput("densities: the kernel table is empty (support radius " + std::to_string(kernel.support()) +
                        ")");
   ctx.begin_stage("densities", n);
-  const double mean = probe_mean_neighbors(n, search);
-  if (mean > kMaxMeanNeighbors)
-    throw InvalidInput("the kernel support (radius " + std::to_string(kernel.support()) + ") holds about " +
-                       std::to_string(static_cast<long long>(mean)) +
-                       " particles on average, where an SPH fluid has 30 to 60: check particle_radius (is it in "
-                       "the simulation's length unit?) and smoothing_length");
+  const double mean = check_mean_neighbors(n, search, kernel);
   // Lists of a batch: about `mean` indices a query, with room for local clusters of twice that.
   const auto per_query = static_cast<std::uint64_t>(2 * mean + 64) * sizeof(std::uint32_t) + sizeof(std::uint64_t);
   std::uint64_t list_bytes = kBatchListBytes;

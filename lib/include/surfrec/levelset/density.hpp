@@ -30,6 +30,11 @@ namespace surfrec::levelset {
 std::vector<float> compute_densities(std::span<const Vec3f> positions, const neighbors::NeighborSearch& search,
                                      const kernels::KernelTable& kernel, Context& ctx, MemoryBudget* budget = nullptr);
 
+/// \brief The mean neighbour count of `search` (built over n particles with the kernel's support)
+/// from a probe of a few particles.
+/// \throw InvalidInput if it is above kMaxMeanNeighbors, with the message compute_densities() gives
+double check_mean_neighbors(std::size_t n, const neighbors::NeighborSearch& search, const kernels::KernelTable& kernel);
+
 /// \brief Mean neighbour count above which compute_densities() refuses (an SPH fluid has 30–60;
 /// a particle radius ten times too large gives about 30,000).
 inline constexpr double kMaxMeanNeighbors = 5000;
