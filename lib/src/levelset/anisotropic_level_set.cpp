@@ -177,9 +177,10 @@ class AnisotropicField final : public Field {
   }
 
   // Adds particle s's kernel to the points of `block` within its support ellipsoid. Rows (y, z)
-  // are cut to the ellipsoid's chord along x (solved in double, one sample wider on each side),
-  // and the test q² < H² stays in the loop: the same samples get the same terms as when every
-  // point of the support box was tested, bit for bit.
+  // are cut to the ellipsoid's chord along x (solved in double for a support whose square is
+  // 10⁻⁴ wider than H², far more than float rounding moves q²), and the test q² < H² stays in the
+  // loop: the same samples get the same terms as when every point of the support box was tested,
+  // bit for bit.
   void splat(const BlockFrame& block, std::uint32_t s, float* values) const {
     const SortedKernel& k = sorted_[s];
     const Vec3f x = blocks_.sorted_positions()[s];
@@ -210,8 +211,8 @@ class AnisotropicField final : public Field {
       for (int ly = lo[1]; ly <= hi[1]; ++ly) {
         const int r = ly - lo[1];
         if (!(from[r] <= to[r])) continue;  // the row misses the ellipsoid
-        const int first = std::max<int>(lo[0], static_cast<int>(ceil_of((from[r] - x0) * inverse_c)) - 1);
-        const int last = std::min<int>(hi[0], static_cast<int>(floor_of((to[r] - x0) * inverse_c)) + 1);
+        const int first = std::max<int>(lo[0], static_cast<int>(ceil_of((from[r] - x0) * inverse_c)));
+        const int last = std::min<int>(hi[0], static_cast<int>(floor_of((to[r] - x0) * inverse_c)));
         if (last < first) continue;
         float* row = values + (static_cast<std::size_t>(lz) * B + static_cast<std::size_t>(ly)) * B;
         add_row_(k.A, k.weight, dy[ly], dz, dx + first, last - first + 1, row + first, table_);
@@ -220,10 +221,9 @@ class AnisotropicField final : public Field {
   }
 
   // Where a row (dy, dz) meets the ellipsoid |A r| < H: r = (t, dy, dz) with t in [from, to].
-  // With M = AᵀA = A², q²(t) = M₀₀ t² + 2 b t + e; rows whose smallest q² is beyond H² (with a
-  // relative margin far above float rounding) are skipped.
+  // With M = AᵀA = A², q²(t) = M₀₀ t² + 2 b t + e. H2 here is the widened H² of splat().
   struct Chords {
-    Chords(const std::array<float, 6>& A, float support_squared) : H2(support_squared) {
+    Chords(const std::array<float, 6>& A, float support_squared) : H2(support_squared * (1 + 1e-4)) {
       const double a00 = A[0], a01 = A[1], a02 = A[2], a11 = A[3], a12 = A[4], a22 = A[5];
       m00 = a00 * a00 + a01 * a01 + a02 * a02;
       m01 = a00 * a01 + a01 * a11 + a02 * a12;
@@ -235,12 +235,12 @@ class AnisotropicField final : public Field {
     }
     // The chords of n rows (dy[i], dz); a row that misses gets from > to.
     void of_rows(const float* dy, int n, float dz, double* from, double* to) const {
-      const double z = dz, limit = H2 * (1 + 1e-4);
+      const double z = dz;
       for (int i = 0; i < n; ++i) {
         const double y = dy[i];
         const double b = m01 * y + m02 * z, e = m11 * y * y + 2 * m12 * y * z + m22 * z * z;
         const double root = std::sqrt(std::max(b * b - m00 * (e - H2), 0.0));
-        const bool meets = e - b * b * inverse_m00 <= limit;
+        const bool meets = e - b * b * inverse_m00 <= H2;
         from[i] = meets ? (-b - root) * inverse_m00 : 1.0;
         to[i] = meets ? (-b + root) * inverse_m00 : -1.0;
       }
@@ -325,9 +325,10 @@ std::unique_ptr<levelset::LevelSet> make_anisotropic_level_set(config::ParamRead
                                       "by their geometric mean (\"volume\": every kernel keeps the isotropic volume)") ==
                         "volume";
   p.covariance_smoothing = static_cast<int>(reader.integer(
-      "covariance_smoothing", 0, 0, 8,
+      "covariance_smoothing", 2, 0, 8,
       "passes that replace each particle's covariance by the weighted mean of its neighbours' before the "
-      "decomposition (not in the paper): steadier kernels on jittered flat surfaces, one more neighbour pass each"));
+      "decomposition (not in the paper): steadier kernels, flatter jittered flat surfaces (2, the default: "
+      "0.54 of the isotropic height spread of a resting pool against 0.75 without), one neighbour pass each"));
   p.lambda = reader.number("lambda", 0.9, 0.0, 1.0,
                            "λ of the centre smoothing: x̄ = (1 − λ) x + λ · (weighted mean of the neighbours)");
   return std::make_unique<levelset::AnisotropicLevelSet>(p, radius);

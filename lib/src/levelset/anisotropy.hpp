@@ -36,7 +36,7 @@ struct AnisotropyParams {
   /// Passes of covariance smoothing before the decomposition: each replaces a particle's
   /// covariance by the weighted mean (same weights as the covariance) of its neighbours' (an
   /// addition to the paper; it steadies the kernels of jittered flat surfaces).
-  int covariance_smoothing = 0;
+  int covariance_smoothing = 2;
 };
 
 /// \brief Eigenvalues (descending) and unit eigenvectors (`vectors[k]` belongs to `values[k]`) of
