@@ -36,12 +36,16 @@ def topology(mesh):
     keys, counts = np.unique(e[:, 0] * n + e[:, 1], return_counts=True)
     a, b = keys // n, keys % n
     label = np.arange(n)
-    while True:  # label propagation until every edge joins equal labels
+    while True:  # every edge hooks the root of one end under the smaller root, then full pointer jumping
         low = np.minimum(label[a], label[b])
         new = label.copy()
-        np.minimum.at(new, a, low)
-        np.minimum.at(new, b, low)
-        new = new[new]
+        np.minimum.at(new, label[a], low)
+        np.minimum.at(new, label[b], low)
+        while True:
+            jumped = new[new]
+            if np.array_equal(jumped, new):
+                break
+            new = jumped
         if np.array_equal(new, label):
             break
         label = new

@@ -83,32 +83,44 @@ class EdgeCounter {
 }  // namespace
 
 EdgeTable edge_table(const TriangleMesh& mesh) {
-  // Loop k of every cell runs from corner k to corner k + 1.
-  std::vector<std::array<std::uint32_t, 2>> sides;
-  sides.reserve(3 * mesh.triangles.size() + 4 * mesh.quads.size());
-  auto add_cell = [&](const auto& cell) {
-    for (std::size_t k = 0; k < cell.size(); ++k) sides.push_back({cell[k], cell[(k + 1) % cell.size()]});
-  };
-  for (const auto& t : mesh.triangles) add_cell(t);
-  for (const auto& q : mesh.quads) add_cell(q);
-  // Bucket the sides by their lower vertex (a counting sort), then number the distinct higher
-  // vertices of each bucket: a bucket holds a vertex's few edges, so the search in it is short.
+  // Loop k of every cell runs from corner k to corner k + 1. The loops are bucketed by their lower
+  // vertex (a counting sort; each entry keeps its higher vertex next to its loop index, so the
+  // pass below reads the buckets in order), then the distinct higher vertices of each bucket are
+  // numbered: a bucket holds a vertex's few edges, so the search in it is short.
   const std::size_t n = mesh.vertices.size();
+  const std::size_t loops = 3 * mesh.triangles.size() + 4 * mesh.quads.size();
+  auto for_each_side = [&](auto&& f) {
+    std::uint32_t loop = 0;
+    for (const auto& t : mesh.triangles)
+      for (std::size_t k = 0; k < 3; ++k) f(loop++, t[k], t[(k + 1) % 3]);
+    for (const auto& q : mesh.quads)
+      for (std::size_t k = 0; k < 4; ++k) f(loop++, q[k], q[(k + 1) % 4]);
+  };
   std::vector<std::uint32_t> start(n + 1, 0);
-  for (const auto& [a, b] : sides) ++start[std::min(a, b) + 1];
+  for_each_side([&](std::uint32_t, std::uint32_t a, std::uint32_t b) { ++start[std::min(a, b) + 1]; });
   for (std::size_t v = 0; v < n; ++v) start[v + 1] += start[v];
-  std::vector<std::uint32_t> bucket(sides.size()), fill(start.begin(), start.end() - 1);
-  for (std::uint32_t loop = 0; loop < sides.size(); ++loop) bucket[fill[std::min(sides[loop][0], sides[loop][1])]++] = loop;
+  struct Entry {
+    std::uint32_t other, loop;
+  };
+  std::vector<Entry> bucket(loops);
+  {
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for_each_side([&](std::uint32_t loop, std::uint32_t a, std::uint32_t b) {
+      bucket[fill[std::min(a, b)]++] = {std::max(a, b), loop};
+    });
+  }
   EdgeTable table;
-  table.loop_edges.resize(sides.size());
+  table.loop_edges.resize(loops);
+  table.edges.reserve(loops / 2 + 16);  // each edge of a closed surface has two loops
   for (std::uint32_t v = 0; v < n; ++v) {
-    const std::size_t first_edge = table.edges.size();
+    const auto first_edge = static_cast<std::uint32_t>(table.edges.size());
     for (std::uint32_t s = start[v]; s < start[v + 1]; ++s) {
-      const std::uint32_t loop = bucket[s], other = std::max(sides[loop][0], sides[loop][1]);
-      std::size_t e = first_edge;
-      while (e < table.edges.size() && table.edges[e][1] != other) ++e;
-      if (e == table.edges.size()) table.edges.push_back({v, other});
-      table.loop_edges[loop] = static_cast<std::uint32_t>(e);
+      const Entry entry = bucket[s];
+      auto e = first_edge;
+      const auto end = static_cast<std::uint32_t>(table.edges.size());
+      while (e < end && table.edges[e][1] != entry.other) ++e;
+      if (e == end) table.edges.push_back({v, entry.other});
+      table.loop_edges[entry.loop] = e;
     }
   }
   return table;

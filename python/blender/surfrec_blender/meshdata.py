@@ -21,9 +21,13 @@ def surface_object(scene, settings):
 def _faces(mesh):
     """Loop vertex indices, loop starts and loop counts of the polygons. uint32, the type Blender
     stores them in: foreach_set then copies the array as it is (with int32 it converts item by
-    item, some forty times slower on a 170,000-triangle frame)."""
+    item, some forty times slower on a 170,000-triangle frame). A mesh of triangles only hands
+    over its own triangle array (a view, no copy)."""
     triangles = np.asarray(mesh.triangles, dtype=np.uint32).reshape(-1, 3)
     quads = np.asarray(mesh.quads, dtype=np.uint32).reshape(-1, 4)
+    if len(quads) == 0:
+        count = len(triangles)
+        return triangles.ravel(), np.arange(0, 3 * count, 3, dtype=np.uint32), np.full(count, 3, np.uint32)
     loops = np.concatenate([triangles.ravel(), quads.ravel()])
     totals = np.concatenate([np.full(len(triangles), 3, np.uint32), np.full(len(quads), 4, np.uint32)])
     starts = np.zeros(len(totals), np.uint32)
