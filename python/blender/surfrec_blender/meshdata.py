@@ -1,5 +1,7 @@
 """Putting a surfrec mesh into a Blender mesh: vertices, triangles and quads, smooth shading, and
 every per-vertex attribute (velocity as a FLOAT_VECTOR point attribute) through foreach_set."""
+import threading
+
 import bpy
 import numpy as np
 
@@ -69,9 +71,36 @@ def _add_attributes(data, mesh):
     return added
 
 
+class _EdgeTable(threading.Thread):
+    """mesh.edge_table() on its own thread: it runs in C++ without the GIL, so it overlaps with
+    Blender copying the vertices, loops and polygons on the calling thread."""
+
+    def __init__(self, mesh):
+        super().__init__(daemon=True)
+        self._mesh = mesh
+        self._result = None
+        self._error = None
+        self.start()
+
+    def run(self):
+        try:
+            self._result = self._mesh.edge_table()
+        except BaseException as error:  # handed to the caller by result()
+            self._error = error
+
+    def result(self):
+        self.join()
+        if self._error is not None:
+            raise self._error
+        return self._result
+
+
 def apply(obj, mesh, smooth=True, custom_normals=False):
     """Replaces the geometry of obj's mesh data with `mesh` (a surfrec.Mesh); the mesh datablock,
     its materials and the object's modifiers stay. Returns the attribute names added."""
+    # The edge table from surfrec (linear time, in C++) rather than Blender's calc_edges, which
+    # took as long as the whole reconstruction of a frame.
+    edge_table = _EdgeTable(mesh)
     data = obj.data
     data.clear_geometry()
     vertices = np.ascontiguousarray(mesh.vertices, dtype=np.float32)
@@ -85,9 +114,7 @@ def apply(obj, mesh, smooth=True, custom_normals=False):
     data.polygons.foreach_set("loop_total", totals)
     if smooth and len(totals):
         data.polygons.foreach_set("use_smooth", np.ones(len(totals), dtype=bool))
-    # The edge table from surfrec (linear time, in C++) rather than Blender's calc_edges, which
-    # took as long as the whole reconstruction of a frame.
-    edges, loop_edges = mesh.edge_table()
+    edges, loop_edges = edge_table.result()
     data.edges.add(len(edges))
     data.edges.foreach_set("vertices", edges.ravel())
     data.loops.foreach_set("edge_index", loop_edges)
