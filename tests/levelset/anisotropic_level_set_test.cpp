@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 
+#include "helpers/level_set_grid.hpp"
 #include "helpers/synthetic.hpp"
 #include "levelset/anisotropy.hpp"
 #include "surfrec/config/config.hpp"
@@ -28,14 +29,10 @@ TEST_CASE("anisotropic level set: every sample equals the direct sum of the elli
   cfg["particle_radius"] = r;
   cfg["cube_size"] = 0.5;
   cfg["level_set"] = {{"type", "anisotropic"}};
-  const config::Settings s = config::build_settings(cfg);
-  const auto& p = s.pipeline;
-  const kernels::KernelTable table = p.kernel->make_table(p.params.smoothing_length);
-  p.neighbor_search->build(particles.positions, table.support(), null_context());
-  levelset::LevelSetInput input{particles.positions, &table, p.neighbor_search.get(), r, p.params.cube_size,
-                                p.params.iso_value};
-  const auto result = p.level_set->evaluate(input, null_context());
-  const levelset::SparseGrid grid = levelset::materialize(*result.field);
+  const auto evaluated = test::evaluate_level_set(particles.positions, cfg);
+  const auto& p = evaluated->settings.pipeline;
+  const kernels::KernelTable& table = evaluated->table;
+  const levelset::SparseGrid& grid = evaluated->grid;
 
   // The level set's defaults: the neighbourhood is the support (l = 2 h).
   levelset::detail::AnisotropyParams params;

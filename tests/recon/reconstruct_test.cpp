@@ -5,6 +5,7 @@
 #include <random>
 
 #include "helpers/brute_force.hpp"
+#include "helpers/level_set_grid.hpp"
 #include "helpers/synthetic.hpp"
 #include "surfrec/config/config.hpp"
 #include "surfrec/config/param_reader.hpp"
@@ -26,14 +27,13 @@ config::Settings settings(json overrides = json::object()) {
 TEST_CASE("level set: grid values equal a brute-force evaluation of eq. 12") {
   const float r = 0.025f;
   const ParticleSet particles = test::jittered_sphere(0.2f, r, {0.013f, -0.4f, 1.1f}, 0.2f, 3);
-  auto s = settings({{"particle_radius", r}, {"cube_size", 0.8}});
-  const auto& p = s.pipeline;
-  const kernels::KernelTable table = p.kernel->make_table(p.params.smoothing_length);
-  p.neighbor_search->build(particles.positions, table.support(), null_context());
-  levelset::LevelSetInput input{particles.positions, &table, p.neighbor_search.get(), r, p.params.cube_size,
-                                p.params.iso_value};
-  const auto result = p.level_set->evaluate(input, null_context());
-  const levelset::SparseGrid grid = levelset::materialize(*result.field);
+  json cfg = config::default_config();
+  cfg["particle_radius"] = r;
+  cfg["cube_size"] = 0.8;
+  const auto evaluated = test::evaluate_level_set(particles.positions, cfg);
+  const auto& p = evaluated->settings.pipeline;
+  const auto& result = evaluated->result;
+  const levelset::SparseGrid& grid = evaluated->grid;
   const std::vector<float> densities = result.field->particle_densities();
   REQUIRE(densities.size() == particles.size());
   const auto rho = test::brute_densities(particles.positions, *p.kernel, p.params.smoothing_length);
@@ -68,14 +68,11 @@ TEST_CASE("level set: the SIMD splat gives the scalar splat's values bit for bit
     CAPTURE(cube);
     levelset::SparseGrid grids[2];
     for (int simd = 0; simd < 2; ++simd) {
-      auto s = settings({{"particle_radius", r}, {"cube_size", cube},
-                         {"level_set", {{"type", "sph"}, {"params", {{"simd", simd == 1}}}}}});
-      const auto& p = s.pipeline;
-      const kernels::KernelTable table = p.kernel->make_table(p.params.smoothing_length);
-      p.neighbor_search->build(particles.positions, table.support(), null_context());
-      levelset::LevelSetInput input{particles.positions, &table, p.neighbor_search.get(), r, p.params.cube_size,
-                                    p.params.iso_value};
-      grids[simd] = levelset::materialize(*p.level_set->evaluate(input, null_context()).field);
+      json cfg = config::default_config();
+      cfg["particle_radius"] = r;
+      cfg["cube_size"] = cube;
+      cfg["level_set"] = {{"type", "sph"}, {"params", {{"simd", simd == 1}}}};
+      grids[simd] = std::move(test::evaluate_level_set(particles.positions, cfg)->grid);
     }
     REQUIRE(grids[0].stored_blocks().size() == grids[1].stored_blocks().size());
     REQUIRE(grids[0].stored_blocks().size() > 0);
