@@ -3,7 +3,10 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <string>
+#include <vector>
 
+#include "cli_common.hpp"
 #include "commands.hpp"
 #include "surfrec/components.hpp"
 #include "surfrec/core/error.hpp"
@@ -19,6 +22,23 @@ bool small_frame_input(const CLI::App& frame) {
   std::error_code ec;
   const auto size = std::filesystem::file_size(input->as<std::string>(), ec);
   return !ec && size < (std::uintmax_t{4} << 20);
+}
+
+// True if the frame's configuration has post steps: their passes over the mesh gain more from huge
+// pages than the restart and the pages cost, small frame or not (damsmall 12 with
+// configs/splashsurf_post.json: 0.22-0.24 s without, 0.18-0.21 s with them). A configuration
+// that does not load counts as none; the command reports it after.
+bool frame_post_processes(const CLI::App& frame) {
+  try {
+    surfrec::register_optional_components();  // the post steps' registry
+    const CLI::Option* config = frame.get_option("config");
+    const CLI::Option* sets = frame.get_option("--set");
+    const std::string path = config->count() > 0 ? config->as<std::string>() : std::string();
+    const auto overrides = sets->count() > 0 ? sets->as<std::vector<std::string>>() : std::vector<std::string>();
+    return !surfrec::cli::load_settings(path, overrides).pipeline.post_steps.empty();
+  } catch (...) {
+    return false;
+  }
 }
 }  // namespace
 
@@ -42,9 +62,11 @@ int main(int argc, char** argv) {
     return app.exit(e);
   }
   // Reconstructions touch most of their memory once: restart with huge-page malloc (see platform.hpp),
-  // except for one small frame, whose memory is then mostly the allocator's huge pages themselves.
+  // except for one small frame without post steps, whose memory is then mostly the allocator's huge
+  // pages themselves.
   for (auto* sub : app.get_subcommands())
-    if ((sub->get_name() == "frame" && !small_frame_input(*sub)) || sub->get_name() == "batch" ||
+    if ((sub->get_name() == "frame" && (!small_frame_input(*sub) || frame_post_processes(*sub))) ||
+        sub->get_name() == "batch" ||
         sub->get_name() == "post")
       surfrec::platform::restart_with_tuned_allocator(argv);
   try {
