@@ -202,12 +202,12 @@ class AnisotropicField final : public Field {
     std::fill(dx + hi[0] + 1, dx + hi[0] + 9, 1e30f);
     const Chords chords(k.A, W_.support_squared());
     const double x0 = block.from[0] - x.x, inverse_c = 1 / c;  // offset of the block's first x
-    float dy[64];
+    float dy[64 + 4];  // padded for the four-row loads of of_rows_avx2
     for (int ly = lo[1]; ly <= hi[1]; ++ly) dy[ly] = static_cast<float>(static_cast<double>(block.base[1] + ly) * c - x.y);
-    double from[64], to[64];
+    double from[64 + 4], to[64 + 4];
     for (int lz = lo[2]; lz <= hi[2]; ++lz) {
       const auto dz = static_cast<float>(static_cast<double>(block.base[2] + lz) * c - x.z);
-      chords.of_rows(dy + lo[1], hi[1] - lo[1] + 1, dz, from, to);  // branch-free, all rows at once
+      chords_(chords, dy + lo[1], hi[1] - lo[1] + 1, dz, from, to);  // branch-free, all rows at once
       for (int ly = lo[1]; ly <= hi[1]; ++ly) {
         const int r = ly - lo[1];
         if (!(from[r] <= to[r])) continue;  // the row misses the ellipsoid
@@ -247,10 +247,45 @@ class AnisotropicField final : public Field {
     }
     double H2, m00, m01, m02, m11, m12, m22, inverse_m00;
   };
+  using RowChords = void (*)(const Chords&, const float* dy, int n, float dz, double* from, double* to);
+  static void of_rows_scalar(const Chords& c, const float* dy, int n, float dz, double* from, double* to) {
+    c.of_rows(dy, n, dz, from, to);
+  }
+#ifdef SURFREC_AVX2
+  // of_rows() four rows at a time. Reads dy and writes from/to up to 3 entries past n (the arrays
+  // are padded). The chords may differ from the scalar ones in the last bits, which the widened
+  // support covers: the samples splatted are the same.
+  __attribute__((target("avx2"))) static void of_rows_avx2(const Chords& c, const float* dy, int n, float dz,
+                                                          double* from, double* to) {
+    const __m256d z = _mm256_set1_pd(dz), m00 = _mm256_set1_pd(c.m00), m01 = _mm256_set1_pd(c.m01),
+                  m02z = _mm256_set1_pd(c.m02 * dz), m11 = _mm256_set1_pd(c.m11), m12z2 = _mm256_set1_pd(2 * c.m12 * dz),
+                  m22zz = _mm256_set1_pd(c.m22 * dz * dz), H2 = _mm256_set1_pd(c.H2), inv = _mm256_set1_pd(c.inverse_m00),
+                  zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), minus_one = _mm256_set1_pd(-1.0);
+    (void)z;
+    for (int i = 0; i < n; i += 4) {
+      const __m256d y = _mm256_cvtps_pd(_mm_loadu_ps(dy + i));
+      const __m256d b = _mm256_add_pd(_mm256_mul_pd(m01, y), m02z);
+      const __m256d e = _mm256_add_pd(_mm256_mul_pd(_mm256_add_pd(_mm256_mul_pd(m11, y), m12z2), y), m22zz);
+      const __m256d bb = _mm256_mul_pd(b, b);
+      const __m256d root = _mm256_sqrt_pd(_mm256_max_pd(_mm256_sub_pd(bb, _mm256_mul_pd(m00, _mm256_sub_pd(e, H2))), zero));
+      const __m256d meets = _mm256_cmp_pd(_mm256_sub_pd(e, _mm256_mul_pd(bb, inv)), H2, _CMP_LE_OQ);
+      const __m256d nb = _mm256_sub_pd(zero, b);
+      _mm256_storeu_pd(from + i, _mm256_blendv_pd(one, _mm256_mul_pd(_mm256_sub_pd(nb, root), inv), meets));
+      _mm256_storeu_pd(to + i, _mm256_blendv_pd(minus_one, _mm256_mul_pd(_mm256_add_pd(nb, root), inv), meets));
+    }
+  }
+#endif
+  static RowChords choose_row_chords() {
+#ifdef SURFREC_AVX2
+    if (surfrec::detail::cpu_has_avx2()) return of_rows_avx2;
+#endif
+    return of_rows_scalar;
+  }
 
   const kernels::KernelTable& W_;
   RowTable table_;
   AddRow add_row_;
+  RowChords chords_ = choose_row_chords();
   float iso_;
   std::vector<Vec3f> centres_;
   detail::ParticleBlocks blocks_;
