@@ -257,11 +257,10 @@ class AnisotropicField final : public Field {
   // support covers: the samples splatted are the same.
   __attribute__((target("avx2"))) static void of_rows_avx2(const Chords& c, const float* dy, int n, float dz,
                                                           double* from, double* to) {
-    const __m256d z = _mm256_set1_pd(dz), m00 = _mm256_set1_pd(c.m00), m01 = _mm256_set1_pd(c.m01),
+    const __m256d m00 = _mm256_set1_pd(c.m00), m01 = _mm256_set1_pd(c.m01),
                   m02z = _mm256_set1_pd(c.m02 * dz), m11 = _mm256_set1_pd(c.m11), m12z2 = _mm256_set1_pd(2 * c.m12 * dz),
                   m22zz = _mm256_set1_pd(c.m22 * dz * dz), H2 = _mm256_set1_pd(c.H2), inv = _mm256_set1_pd(c.inverse_m00),
                   zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), minus_one = _mm256_set1_pd(-1.0);
-    (void)z;
     for (int i = 0; i < n; i += 4) {
       const __m256d y = _mm256_cvtps_pd(_mm_loadu_ps(dy + i));
       const __m256d b = _mm256_add_pd(_mm256_mul_pd(m01, y), m02z);
