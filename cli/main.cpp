@@ -30,10 +30,13 @@ bool small_frame_input(const CLI::App& frame) {
 // that does not load counts as none; the command reports it after.
 bool frame_post_processes(const CLI::App& frame) {
   try {
-    surfrec::register_optional_components();  // the post steps' registry
     const CLI::Option* config = frame.get_option("config");
     const CLI::Option* sets = frame.get_option("--set");
     const std::string path = config->count() > 0 ? config->as<std::string>() : std::string();
+    // Read only a plain file here: a pipe or /dev/stdin would be empty when the command reads it.
+    std::error_code ec;
+    if (!path.empty() && !std::filesystem::is_regular_file(path, ec)) return false;
+    surfrec::register_optional_components();  // the post steps' registry
     const auto overrides = sets->count() > 0 ? sets->as<std::vector<std::string>>() : std::vector<std::string>();
     return !surfrec::cli::load_settings(path, overrides).pipeline.post_steps.empty();
   } catch (...) {
@@ -64,10 +67,12 @@ int main(int argc, char** argv) {
   // Reconstructions touch most of their memory once: restart with huge-page malloc (see platform.hpp),
   // except for one small frame without post steps, whose memory is then mostly the allocator's huge
   // pages themselves.
+  // (The frame's configuration is only read for this when a restart is due: not in the restarted
+  // process.)
   for (auto* sub : app.get_subcommands())
-    if ((sub->get_name() == "frame" && (!small_frame_input(*sub) || frame_post_processes(*sub))) ||
-        sub->get_name() == "batch" ||
-        sub->get_name() == "post")
+    if (surfrec::platform::tuned_allocator_restart_due() &&
+        ((sub->get_name() == "frame" && (!small_frame_input(*sub) || frame_post_processes(*sub))) ||
+         sub->get_name() == "batch" || sub->get_name() == "post"))
       surfrec::platform::restart_with_tuned_allocator(argv);
   try {
     surfrec::register_optional_components();

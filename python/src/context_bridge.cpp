@@ -10,6 +10,7 @@
 #include <omp.h>
 
 #include "surfrec/core/error.hpp"
+#include "surfrec/core/platform.hpp"
 
 namespace py = pybind11;
 
@@ -68,8 +69,8 @@ void poll_once(PollingContext& ctx, const py::object& progress, PollOutcome& out
     return;  // the KeyboardInterrupt stays set and is raised after the work stopped
   }
   if (progress.is_none() || outcome.cancelled_by_callback) return;
-  const auto [stage, fraction] = ctx.snapshot();
-  try {
+  try {  // nothing may leave here while the worker runs (see run_with_progress)
+    const auto [stage, fraction] = ctx.snapshot();
     const py::object answer = progress(stage, fraction);
     if (answer.ptr() == Py_False) {
       outcome.cancelled_by_callback = true;
@@ -90,9 +91,12 @@ namespace {
 // Workers are detached and never destroyed: the process may exit while they wait.
 class Worker {
  public:
-  Worker() : default_threads_(0) {
+  Worker() : default_threads_(0), process_(platform::process_id()) {
     std::thread([this] { loop(); }).detach();
   }
+
+  /// False in a child forked from the process that started this worker: its thread is not there.
+  bool in_this_process() const { return process_ == platform::process_id(); }
 
   /// Starts job with `threads` OpenMP threads (0: the default); wait_for() says when it is done.
   void start(const std::function<void()>& job, int threads) {
@@ -129,6 +133,7 @@ class Worker {
   const std::function<void()>* job_ = nullptr;
   int threads_ = 0;
   int default_threads_;
+  long long process_;
   bool finished_ = false;
 };
 
@@ -137,10 +142,12 @@ std::vector<Worker*> idle_workers;
 
 Worker* borrow_worker() {
   std::lock_guard lock(idle_mutex);
-  if (idle_workers.empty()) return new Worker;  // NOLINT: lives as long as the process
-  Worker* w = idle_workers.back();
-  idle_workers.pop_back();
-  return w;
+  while (!idle_workers.empty()) {
+    Worker* w = idle_workers.back();
+    idle_workers.pop_back();
+    if (w->in_this_process()) return w;  // else inherited through fork() without its thread: dropped
+  }
+  return new Worker;  // NOLINT: lives as long as the process
 }
 
 void return_worker(Worker* w) {
@@ -162,13 +169,28 @@ void run_with_progress(const std::function<void(PollingContext&)>& work, const p
   };
   {
     py::gil_scoped_release release;
-    Worker* worker = borrow_worker();
-    worker->start(job, threads);
-    while (!worker->wait_for(std::chrono::milliseconds(50))) {
+    // The job, ctx and failure live on this stack: whatever happens here, the worker has finished
+    // with them before this scope ends (cancelled first if the wait did not end normally).
+    struct Borrowed {
+      Worker* worker;
+      PollingContext& ctx;
+      bool running = false;
+      ~Borrowed() {
+        if (running) {
+          ctx.request_cancel();
+          while (!worker->wait_for(std::chrono::milliseconds(50))) {
+          }
+        }
+        return_worker(worker);
+      }
+    } borrowed{borrow_worker(), ctx};
+    borrowed.worker->start(job, threads);
+    borrowed.running = true;
+    while (!borrowed.worker->wait_for(std::chrono::milliseconds(50))) {
       py::gil_scoped_acquire acquire;
       poll_once(ctx, progress, outcome);
     }
-    return_worker(worker);
+    borrowed.running = false;
   }
   if (outcome.interrupted) throw py::error_already_set();  // KeyboardInterrupt
   if (outcome.callback_error) std::rethrow_exception(outcome.callback_error);

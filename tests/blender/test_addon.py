@@ -229,20 +229,6 @@ def test_slurm(settings, bake_dir):
           "it writes the job array and the summary job and shows the sbatch command")
 
 
-def test_allocator(module):
-    prefs = bpy.context.preferences.addons["surfrec_blender"].preferences
-    check(prefs.tune_allocator, "the add-on tunes Blender's malloc by default")
-    allocator = module.allocator
-    check(allocator.apply(True), "glibc's mallopt takes the tuned heap pad and mmap threshold")
-    check(allocator.apply(False), "and glibc's initial values back")
-    os.environ["SURFREC_MALLOC"] = "default"
-    check(not allocator.apply(True), "SURFREC_MALLOC=default leaves malloc alone, as for the CLI")
-    del os.environ["SURFREC_MALLOC"]
-    prefs.tune_allocator = False
-    prefs.tune_allocator = True  # the update callback sets them again
-    check(allocator.apply(True), "tuned again")
-
-
 # .vdb volumes are checked in Blender by tests/blender/import_vdb.py, which tests/python/test_vdb.py
 # runs on a .vdb written by `surfrec frame` (Volume object, grids, Volume to Mesh of `surface` and
 # `density` against surfrec's mesh).
@@ -278,7 +264,6 @@ def main():
     test_obj_round_trip(args, settings, scene, module, workdir, folder)
     bake_dir = test_bake(settings, scene, workdir)
     test_slurm(settings, bake_dir)
-    test_allocator(module)
     bpy.ops.preferences.addon_disable(module="surfrec_blender")
     check(not hasattr(bpy.types.Scene, "surfrec"), "the add-on disables cleanly")
     if not args.workdir:

@@ -4,6 +4,7 @@ import os
 import signal
 import subprocess
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -206,6 +207,28 @@ def test_threads_give_the_same_mesh():
     one = surfrec.reconstruct(x, particle_radius=0.025, threads=1)
     two = surfrec.reconstruct(x, particle_radius=0.025, threads=2)
     assert np.array_equal(one.vertices, two.vertices) and np.array_equal(one.triangles, two.triangles)
+
+
+def test_a_forked_child_reconstructs_without_the_parents_worker_threads():
+    x = block(10)
+    parent = surfrec.reconstruct(x, particle_radius=0.025, threads=2)  # leaves an idle worker thread
+    pid = os.fork()
+    if pid == 0:  # the child: the worker object was copied, its thread was not
+        try:
+            child = surfrec.reconstruct(x, particle_radius=0.025, threads=2)
+            os._exit(0 if np.array_equal(child.triangles, parent.triangles) else 1)
+        except BaseException:
+            os._exit(2)
+    for _ in range(600):
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            break
+        time.sleep(0.05)
+    else:
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+        pytest.fail("the forked child's reconstruction did not finish within 30 s")
+    assert os.waitstatus_to_exitcode(status) == 0
 
 
 # --- many frames, batches, attributes, meshio --------------------------------------------------

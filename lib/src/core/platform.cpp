@@ -134,21 +134,28 @@ void* library_symbol(void* library, const char* name) {
 #endif
 #endif
 
+bool tuned_allocator_restart_due() {
+#if defined(__linux__) && defined(__GLIBC__) && !defined(SURFREC_SANITIZED_BUILD)
+  if (const char* choice = std::getenv("SURFREC_MALLOC"); choice && std::string(choice) == "default") return false;
+  // Present once we have restarted (or if the user chose): never restart twice.
+  if (const char* given = std::getenv("GLIBC_TUNABLES");
+      given && std::string_view(given).find("glibc.malloc.hugetlb") != std::string_view::npos)
+    return false;
+  std::ifstream thp("/sys/kernel/mm/transparent_hugepage/enabled");
+  std::string modes;
+  return std::getline(thp, modes) && modes.find("[never]") == std::string::npos;
+#else
+  return false;
+#endif
+}
+
 void restart_with_tuned_allocator(char** argv) {
 #if defined(__linux__) && defined(__GLIBC__) && !defined(SURFREC_SANITIZED_BUILD)
-  if (argv == nullptr || argv[0] == nullptr) return;
-  if (const char* choice = std::getenv("SURFREC_MALLOC"); choice && std::string(choice) == "default") return;
+  if (argv == nullptr || argv[0] == nullptr || !tuned_allocator_restart_due()) return;
   const char* given = std::getenv("GLIBC_TUNABLES");
   const bool had_tunables = given != nullptr;
   const std::string original = given ? given : "";
   std::string tunables = original;
-  // Present once we have restarted (or if the user chose): never restart twice.
-  if (tunables.find("glibc.malloc.hugetlb") != std::string::npos) return;
-  {
-    std::ifstream thp("/sys/kernel/mm/transparent_hugepage/enabled");
-    std::string modes;
-    if (!std::getline(thp, modes) || modes.find("[never]") != std::string::npos) return;
-  }
   tunables += std::string(tunables.empty() ? "" : ":") + "glibc.malloc.hugetlb=1";
   // The heap pad stays below the mmap threshold: a request that fits the heap's free top is served
   // from it, so with a larger pad arrays of several MB would come from the heap and stay resident
@@ -199,6 +206,14 @@ bool reset_peak_rss() {
   return static_cast<bool>(clear);
 #else
   return false;
+#endif
+}
+
+long long process_id() {
+#if defined(_WIN32)
+  return static_cast<long long>(GetCurrentProcessId());
+#else
+  return static_cast<long long>(getpid());
 #endif
 }
 

@@ -14,7 +14,7 @@ bl_info = {
 
 import bpy
 
-from . import allocator, handlers, loader, operators, panel, properties, schema
+from . import handlers, loader, operators, panel, properties, schema
 
 _registered = []   # the registry-built classes and the settings class, in registration order
 
@@ -48,8 +48,6 @@ def register_schema():
 
 def register():
     bpy.utils.register_class(properties.SURFREC_AddonPreferences)
-    prefs = properties.preferences()
-    allocator.apply(prefs.tune_allocator if prefs else True)
     register_schema()
     for cls in operators.classes + panel.classes:
         bpy.utils.register_class(cls)

@@ -17,11 +17,6 @@ def preferences():
     return addon.preferences if addon else None
 
 
-def _allocator_changed(prefs, _context):
-    from . import allocator
-    allocator.apply(prefs.tune_allocator)
-
-
 def _reload_module(prefs, _context):
     from . import register_schema
     register_schema()
@@ -38,17 +33,11 @@ class SURFREC_AddonPreferences(bpy.types.AddonPreferences):
         name="surfrec program", subtype="FILE_PATH",
         description="the surfrec command line tool for Bake sequence and Write Slurm script "
                     "(empty: $SURFREC_CLI, then surfrec on PATH)")
-    tune_allocator: bpy.props.BoolProperty(
-        name="Reuse freed memory (Linux)", default=True, update=_allocator_changed,
-        description="set glibc's malloc in Blender as the surfrec CLI sets its own (2 MB heap pad, 4 MB "
-                    "mmap threshold): re-meshing reuses the previous frame's memory, about 10-15 % faster; "
-                    "off restores glibc's initial values")
 
     def draw(self, context):
         layout = self.layout
         layout.prop(self, "module_path")
         layout.prop(self, "cli_path")
-        layout.prop(self, "tune_allocator")
         module = loader.module()
         if module is None:
             layout.label(text=loader.error()[:200], icon="ERROR")

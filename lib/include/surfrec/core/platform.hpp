@@ -51,6 +51,15 @@ void* library_symbol(void* library, const char* name);
 /// or anything is printed; `argv` is passed on unchanged.
 void restart_with_tuned_allocator(char** argv);
 
+/// \brief True if restart_with_tuned_allocator() would restart now (false in the restarted
+/// process, with `SURFREC_MALLOC=default`, with `glibc.malloc.hugetlb` given, without transparent
+/// huge pages, in sanitizer builds and on other systems): lets a caller skip work that only
+/// decides whether to restart.
+bool tuned_allocator_restart_due();
+
+/// \brief The calling process's id (to tell a forked child from its parent).
+long long process_id();
+
 /// \brief Resets the process's resident-memory high-water mark to its current resident memory, so
 /// that peak_rss_bytes() afterwards is the peak since this call.
 ///
