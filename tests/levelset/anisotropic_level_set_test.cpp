@@ -3,7 +3,9 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstring>
 #include <random>
+#include <vector>
 
 #include "helpers/level_set_grid.hpp"
 #include "helpers/synthetic.hpp"
@@ -71,4 +73,28 @@ TEST_CASE("anisotropic level set: every sample equals the direct sum of the elli
   MESSAGE("max |Phi - direct sum| at 4000 grid points: " << max_error << ", " << near_surface << " near the surface");
   CHECK(near_surface > 100);
   CHECK(max_error < 1e-4);
+}
+
+TEST_CASE("anisotropic level set: the AVX2 splat gives the scalar one's samples bit for bit") {
+  const float r = 0.025f;
+  const ParticleSet particles = test::jittered_sphere(0.1f, r, {0.3f, 0.01f, -0.2f}, 0.3f, 9);
+  std::vector<float> grids[2];  // every stored sample, block by block
+  for (int simd = 0; simd < 2; ++simd) {
+    json cfg = config::default_config();
+    cfg["particle_radius"] = r;
+    cfg["cube_size"] = 0.45;
+    cfg["level_set"] = {{"type", "anisotropic"}, {"params", {{"simd", simd == 1}}}};
+    const auto evaluated = test::evaluate_level_set(particles.positions, cfg);
+    const levelset::SparseGrid& grid = evaluated->grid;
+    const int B = grid.block_size();
+    for (const auto& b : grid.stored_blocks())
+      for (int k = 0; k < B * B * B; ++k) {
+        const std::int64_t i = std::int64_t{b.coord[0]} * B + k % B, j = std::int64_t{b.coord[1]} * B + (k / B) % B,
+                           l = std::int64_t{b.coord[2]} * B + k / (B * B);
+        grids[simd].push_back(grid.value(i, j, l));
+      }
+  }
+  REQUIRE(grids[0].size() > 10000);
+  REQUIRE(grids[0].size() == grids[1].size());
+  CHECK(std::memcmp(grids[0].data(), grids[1].data(), grids[0].size() * sizeof(float)) == 0);
 }

@@ -97,9 +97,11 @@ __attribute__((target("avx2"))) void add_row_avx2(const std::array<float, 6>& A,
 }
 #endif
 
-AddRow choose_add_row() {
+AddRow choose_add_row(bool simd) {
 #ifdef SURFREC_AVX2
-  if (surfrec::detail::cpu_has_avx2()) return add_row_avx2;
+  if (simd && surfrec::detail::cpu_has_avx2()) return add_row_avx2;
+#else
+  (void)simd;
 #endif
   return add_row_scalar;
 }
@@ -107,11 +109,12 @@ AddRow choose_add_row() {
 class AnisotropicField final : public Field {
  public:
   AnisotropicField(const LevelSetInput& input, const std::vector<detail::ParticleKernel>& kernels,
-                   std::vector<float> densities, float reach, Context& ctx)
+                   std::vector<float> densities, float reach, bool simd, Context& ctx)
       : W_(*input.kernel),
         table_{W_.samples(), W_.inverse_step(), std::nextafter(static_cast<float>(W_.size() - 1), 0.0f),
                W_.support_squared()},
-        add_row_(choose_add_row()),
+        add_row_(choose_add_row(simd)),
+        chords_(choose_row_chords(simd)),
         iso_(input.iso_value),
         centres_(centres_of(kernels)),
         blocks_(centres_, input.cube_size, reach, detail::block_size_for(reach, input.cube_size), input.budget, ctx),
@@ -202,8 +205,9 @@ class AnisotropicField final : public Field {
     std::fill(dx + hi[0] + 1, dx + hi[0] + 9, 1e30f);
     const Chords chords(k.A, W_.support_squared());
     const double x0 = block.from[0] - x.x, inverse_c = 1 / c;  // offset of the block's first x
-    float dy[64 + 4];  // padded for the four-row loads of of_rows_avx2
+    float dy[64 + 4];  // padded for the four-row loads of of_rows_avx2 (their chords go unused)
     for (int ly = lo[1]; ly <= hi[1]; ++ly) dy[ly] = static_cast<float>(static_cast<double>(block.base[1] + ly) * c - x.y);
+    std::fill(dy + hi[1] + 1, dy + hi[1] + 4, 0.0f);
     double from[64 + 4], to[64 + 4];
     for (int lz = lo[2]; lz <= hi[2]; ++lz) {
       const auto dz = static_cast<float>(static_cast<double>(block.base[2] + lz) * c - x.z);
@@ -274,9 +278,11 @@ class AnisotropicField final : public Field {
     }
   }
 #endif
-  static RowChords choose_row_chords() {
+  static RowChords choose_row_chords(bool simd) {
 #ifdef SURFREC_AVX2
-    if (surfrec::detail::cpu_has_avx2()) return of_rows_avx2;
+    if (simd && surfrec::detail::cpu_has_avx2()) return of_rows_avx2;
+#else
+    (void)simd;
 #endif
     return of_rows_scalar;
   }
@@ -284,7 +290,7 @@ class AnisotropicField final : public Field {
   const kernels::KernelTable& W_;
   RowTable table_;
   AddRow add_row_;
-  RowChords chords_ = choose_row_chords();
+  RowChords chords_;
   float iso_;
   std::vector<Vec3f> centres_;
   detail::ParticleBlocks blocks_;
@@ -294,8 +300,8 @@ class AnisotropicField final : public Field {
 
 class AnisotropicLevelSet final : public LevelSet {
  public:
-  AnisotropicLevelSet(detail::AnisotropyParams params, double radius_in_h)
-      : params_(params), radius_in_h_(radius_in_h) {}
+  AnisotropicLevelSet(detail::AnisotropyParams params, double radius_in_h, bool simd)
+      : params_(params), radius_in_h_(radius_in_h), simd_(simd) {}
   std::string name() const override { return "anisotropic"; }
   bool needs_neighbor_search() const override { return true; }
 
@@ -310,13 +316,18 @@ class AnisotropicLevelSet final : public LevelSet {
     check_mean_neighbors(input.positions.size(), *input.search, *input.kernel);
     // The densities come from the anisotropy's neighbour lists (the search's radius is the support).
     std::vector<float> densities;
+    MemoryBudget::Reservation held;
+    if (input.budget)
+      held = input.budget->reserve(detail::kernel_bytes_per_particle(p) * input.positions.size(),
+                                   "the anisotropic kernels", "raise memory_budget_mb");
     const std::vector<detail::ParticleKernel> kernels =
         detail::compute_kernels(input.positions, *input.search, p, ctx, input.kernel, &densities);
     float reach = 0;
     for (const auto& k : kernels) reach = std::max({reach, k.reach[0], k.reach[1], k.reach[2]});
     result.timings.emplace_back("densities and anisotropy", seconds_since(t));
     t = std::chrono::steady_clock::now();
-    result.field = std::make_unique<AnisotropicField>(input, kernels, std::move(densities), std::max(reach, 1e-3f) * H, ctx);
+    result.field =
+        std::make_unique<AnisotropicField>(input, kernels, std::move(densities), std::max(reach, 1e-3f) * H, simd_, ctx);
     result.timings.emplace_back("sorting", seconds_since(t));
     return result;
   }
@@ -324,6 +335,7 @@ class AnisotropicLevelSet final : public LevelSet {
  private:
   detail::AnisotropyParams params_;
   double radius_in_h_;
+  bool simd_;
 };
 
 }  // namespace
@@ -365,6 +377,10 @@ std::unique_ptr<levelset::LevelSet> make_anisotropic_level_set(config::ParamRead
       "0.54 of the isotropic height spread of a resting pool against 0.75 without), one neighbour pass each"));
   p.lambda = reader.number("lambda", 0.9, 0.0, 1.0,
                            "λ of the centre smoothing: x̄ = (1 − λ) x + λ · (weighted mean of the neighbours)");
-  return std::make_unique<levelset::AnisotropicLevelSet>(p, radius);
+  const bool simd = reader.boolean("simd", true,
+                                   "splat eight grid points (and solve four rows' chords) at a time with AVX2 where "
+                                   "the processor has it; the values are the same bit for bit either way");
+  reader.mark_output_neutral("simd");
+  return std::make_unique<levelset::AnisotropicLevelSet>(p, radius, simd);
 }
 }  // namespace surfrec::detail

@@ -200,13 +200,20 @@ void smooth_covariances(std::span<const Vec3f> positions, const neighbors::Neigh
 }
 }  // namespace
 
+std::size_t kernel_bytes_per_particle(const AnisotropyParams& params) {
+  if (params.covariance_smoothing <= 0) return sizeof(ParticleKernel);
+  // The neighbourhoods, plus the larger of a pass's smoothed covariances and the kernels made after.
+  return sizeof(Neighbourhood) + std::max(sizeof(std::array<double, 6>), sizeof(ParticleKernel));
+}
+
 std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, const neighbors::NeighborSearch& search,
                                             const AnisotropyParams& params, Context& ctx,
                                             const kernels::KernelTable* density_kernel, std::vector<float>* densities) {
-  std::vector<ParticleKernel> out(positions.size());
+  const bool smoothing = params.covariance_smoothing > 0;
+  // With smoothing the kernels are made after the passes, when the smoothed copies are gone.
+  std::vector<ParticleKernel> out(smoothing ? 0 : positions.size());
   if (densities) densities->assign(positions.size(), 0.0f);
   ctx.begin_stage("anisotropy", positions.size());
-  const bool smoothing = params.covariance_smoothing > 0;
   std::vector<Neighbourhood> hoods(smoothing ? positions.size() : 0);
   for_each_batch(positions.size(), search, ctx, [&](std::size_t first, std::size_t last, const neighbors::NeighborList& list) {
     const auto count = static_cast<std::int64_t>(last - first);
@@ -234,6 +241,7 @@ std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, co
   });
   if (!smoothing) return out;
   for (int pass = 0; pass < params.covariance_smoothing; ++pass) smooth_covariances(positions, search, params, hoods, ctx);
+  out.resize(positions.size());
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = 0; i < static_cast<std::int64_t>(hoods.size()); ++i)
     out[static_cast<std::size_t>(i)] = kernel_from(hoods[static_cast<std::size_t>(i)], params);

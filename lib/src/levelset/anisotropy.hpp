@@ -81,8 +81,8 @@ Neighbourhood neighbourhood_of(Vec3f x, std::span<const Vec3f> neighbours, const
 ParticleKernel kernel_from(const Neighbourhood& hood, const AnisotropyParams& params);
 
 /// \brief kernel_of() for every particle, neighbours from `search` (built over `positions` with a
-/// radius ≥ params.neighborhood_radius), in parallel; with covariance smoothing, the covariances
-/// of all particles are kept (48 bytes each) and smoothed before the decompositions. If
+/// radius ≥ params.neighborhood_radius), in parallel; with covariance smoothing, every particle's
+/// neighbourhood is kept and smoothed before the decompositions (kernel_bytes_per_particle()). If
 /// `densities` is given, the same neighbour lists also give every particle's SPH density
 /// Σ_j W(|x_i − x_j|) under `density_kernel` (the search's radius must then be its support), the
 /// values compute_densities() gives.
@@ -90,6 +90,10 @@ std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, co
                                             const AnisotropyParams& params, Context& ctx,
                                             const kernels::KernelTable* density_kernel = nullptr,
                                             std::vector<float>* densities = nullptr);
+
+/// \brief The most compute_kernels() holds per particle at once: the kernels, and with covariance
+/// smoothing the neighbourhoods and a pass's smoothed covariances.
+std::size_t kernel_bytes_per_particle(const AnisotropyParams& params);
 
 /// \brief The per-axis variance of neighbours spread uniformly over a ball of radius R under the
 /// weights w = 1 − (d/R)³: 0.15 R². A full neighbourhood's covariance divided by it is about the
