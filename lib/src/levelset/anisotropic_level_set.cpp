@@ -97,13 +97,74 @@ __attribute__((target("avx2"))) void add_row_avx2(const std::array<float, 6>& A,
 }
 #endif
 
-AddRow choose_add_row(bool simd) {
+// Where a row (dy, dz) meets the ellipsoid |A r| < H: r = (t, dy, dz) with t in [from, to].
+// With M = AᵀA = A², q²(t) = M₀₀ t² + 2 b t + e. H2 here is the widened H² of splat().
+struct Chords {
+  Chords(const std::array<float, 6>& A, float support_squared) : H2(support_squared * (1 + 1e-4)) {
+    const double a00 = A[0], a01 = A[1], a02 = A[2], a11 = A[3], a12 = A[4], a22 = A[5];
+    m00 = a00 * a00 + a01 * a01 + a02 * a02;
+    m01 = a00 * a01 + a01 * a11 + a02 * a12;
+    m02 = a00 * a02 + a01 * a12 + a02 * a22;
+    m11 = a01 * a01 + a11 * a11 + a12 * a12;
+    m12 = a01 * a02 + a11 * a12 + a12 * a22;
+    m22 = a02 * a02 + a12 * a12 + a22 * a22;
+    inverse_m00 = 1 / m00;  // m00 = |A e_x|² > 0: A is not singular
+  }
+  double H2, m00, m01, m02, m11, m12, m22, inverse_m00;
+};
+
+// The chords of n rows (dy[i], dz); a row that misses gets from > to.
+void row_chords_scalar(const Chords& c, const float* dy, int n, float dz, double* from, double* to) {
+  const double z = dz;
+  for (int i = 0; i < n; ++i) {
+    const double y = dy[i];
+    const double b = c.m01 * y + c.m02 * z, e = c.m11 * y * y + 2 * c.m12 * y * z + c.m22 * z * z;
+    const double root = std::sqrt(std::max(b * b - c.m00 * (e - c.H2), 0.0));
+    const bool meets = e - b * b * c.inverse_m00 <= c.H2;
+    from[i] = meets ? (-b - root) * c.inverse_m00 : 1.0;
+    to[i] = meets ? (-b + root) * c.inverse_m00 : -1.0;
+  }
+}
+
 #ifdef SURFREC_AVX2
-  if (simd && surfrec::detail::cpu_has_avx2()) return add_row_avx2;
+// row_chords_scalar() four rows at a time. Reads dy and writes from/to up to 3 entries past n
+// (the arrays are padded). The chords may differ from the scalar ones in the last bits, which the
+// widened support covers: the samples splatted are the same.
+__attribute__((target("avx2"))) void row_chords_avx2(const Chords& c, const float* dy, int n, float dz, double* from,
+                                                     double* to) {
+  const __m256d m00 = _mm256_set1_pd(c.m00), m01 = _mm256_set1_pd(c.m01), m02z = _mm256_set1_pd(c.m02 * dz),
+                m11 = _mm256_set1_pd(c.m11), m12z2 = _mm256_set1_pd(2 * c.m12 * dz),
+                m22zz = _mm256_set1_pd(c.m22 * dz * dz), H2 = _mm256_set1_pd(c.H2),
+                inv = _mm256_set1_pd(c.inverse_m00), zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0),
+                minus_one = _mm256_set1_pd(-1.0);
+  for (int i = 0; i < n; i += 4) {
+    const __m256d y = _mm256_cvtps_pd(_mm_loadu_ps(dy + i));
+    const __m256d b = _mm256_add_pd(_mm256_mul_pd(m01, y), m02z);
+    const __m256d e = _mm256_add_pd(_mm256_mul_pd(_mm256_add_pd(_mm256_mul_pd(m11, y), m12z2), y), m22zz);
+    const __m256d bb = _mm256_mul_pd(b, b);
+    const __m256d disc = _mm256_sub_pd(bb, _mm256_mul_pd(m00, _mm256_sub_pd(e, H2)));
+    const __m256d root = _mm256_sqrt_pd(_mm256_max_pd(disc, zero));
+    const __m256d meets = _mm256_cmp_pd(_mm256_sub_pd(e, _mm256_mul_pd(bb, inv)), H2, _CMP_LE_OQ);
+    const __m256d nb = _mm256_sub_pd(zero, b);
+    _mm256_storeu_pd(from + i, _mm256_blendv_pd(one, _mm256_mul_pd(_mm256_sub_pd(nb, root), inv), meets));
+    _mm256_storeu_pd(to + i, _mm256_blendv_pd(minus_one, _mm256_mul_pd(_mm256_add_pd(nb, root), inv), meets));
+  }
+}
+#endif
+
+// The row loops the splat runs: AVX2 where asked for and the processor has it, else scalar.
+struct RowFunctions {
+  AddRow add;
+  void (*chords)(const Chords&, const float* dy, int n, float dz, double* from, double* to);
+};
+
+RowFunctions choose_row_functions(bool simd) {
+#ifdef SURFREC_AVX2
+  if (simd && surfrec::detail::cpu_has_avx2()) return {add_row_avx2, row_chords_avx2};
 #else
   (void)simd;
 #endif
-  return add_row_scalar;
+  return {add_row_scalar, row_chords_scalar};
 }
 
 class AnisotropicField final : public Field {
@@ -113,8 +174,7 @@ class AnisotropicField final : public Field {
       : W_(*input.kernel),
         table_{W_.samples(), W_.inverse_step(), std::nextafter(static_cast<float>(W_.size() - 1), 0.0f),
                W_.support_squared()},
-        add_row_(choose_add_row(simd)),
-        chords_(choose_row_chords(simd)),
+        rows_(choose_row_functions(simd)),
         iso_(input.iso_value),
         centres_(centres_of(kernels)),
         blocks_(centres_, input.cube_size, reach, detail::block_size_for(reach, input.cube_size), input.budget, ctx),
@@ -205,13 +265,13 @@ class AnisotropicField final : public Field {
     std::fill(dx + hi[0] + 1, dx + hi[0] + 9, 1e30f);
     const Chords chords(k.A, W_.support_squared());
     const double x0 = block.from[0] - x.x, inverse_c = 1 / c;  // offset of the block's first x
-    float dy[64 + 4];  // padded for the four-row loads of of_rows_avx2 (their chords go unused)
+    float dy[64 + 4];  // padded for the four-row loads of row_chords_avx2 (their chords go unused)
     for (int ly = lo[1]; ly <= hi[1]; ++ly) dy[ly] = static_cast<float>(static_cast<double>(block.base[1] + ly) * c - x.y);
     std::fill(dy + hi[1] + 1, dy + hi[1] + 4, 0.0f);
     double from[64 + 4], to[64 + 4];
     for (int lz = lo[2]; lz <= hi[2]; ++lz) {
       const auto dz = static_cast<float>(static_cast<double>(block.base[2] + lz) * c - x.z);
-      chords_(chords, dy + lo[1], hi[1] - lo[1] + 1, dz, from, to);  // branch-free, all rows at once
+      rows_.chords(chords, dy + lo[1], hi[1] - lo[1] + 1, dz, from, to);  // branch-free, all rows at once
       for (int ly = lo[1]; ly <= hi[1]; ++ly) {
         const int r = ly - lo[1];
         if (!(from[r] <= to[r])) continue;  // the row misses the ellipsoid
@@ -219,78 +279,14 @@ class AnisotropicField final : public Field {
         const int last = std::min<int>(hi[0], static_cast<int>(floor_of((to[r] - x0) * inverse_c)));
         if (last < first) continue;
         float* row = values + (static_cast<std::size_t>(lz) * B + static_cast<std::size_t>(ly)) * B;
-        add_row_(k.A, k.weight, dy[ly], dz, dx + first, last - first + 1, row + first, table_);
+        rows_.add(k.A, k.weight, dy[ly], dz, dx + first, last - first + 1, row + first, table_);
       }
     }
-  }
-
-  // Where a row (dy, dz) meets the ellipsoid |A r| < H: r = (t, dy, dz) with t in [from, to].
-  // With M = AᵀA = A², q²(t) = M₀₀ t² + 2 b t + e. H2 here is the widened H² of splat().
-  struct Chords {
-    Chords(const std::array<float, 6>& A, float support_squared) : H2(support_squared * (1 + 1e-4)) {
-      const double a00 = A[0], a01 = A[1], a02 = A[2], a11 = A[3], a12 = A[4], a22 = A[5];
-      m00 = a00 * a00 + a01 * a01 + a02 * a02;
-      m01 = a00 * a01 + a01 * a11 + a02 * a12;
-      m02 = a00 * a02 + a01 * a12 + a02 * a22;
-      m11 = a01 * a01 + a11 * a11 + a12 * a12;
-      m12 = a01 * a02 + a11 * a12 + a12 * a22;
-      m22 = a02 * a02 + a12 * a12 + a22 * a22;
-      inverse_m00 = 1 / m00;  // m00 = |A e_x|² > 0: A is not singular
-    }
-    // The chords of n rows (dy[i], dz); a row that misses gets from > to.
-    void of_rows(const float* dy, int n, float dz, double* from, double* to) const {
-      const double z = dz;
-      for (int i = 0; i < n; ++i) {
-        const double y = dy[i];
-        const double b = m01 * y + m02 * z, e = m11 * y * y + 2 * m12 * y * z + m22 * z * z;
-        const double root = std::sqrt(std::max(b * b - m00 * (e - H2), 0.0));
-        const bool meets = e - b * b * inverse_m00 <= H2;
-        from[i] = meets ? (-b - root) * inverse_m00 : 1.0;
-        to[i] = meets ? (-b + root) * inverse_m00 : -1.0;
-      }
-    }
-    double H2, m00, m01, m02, m11, m12, m22, inverse_m00;
-  };
-  using RowChords = void (*)(const Chords&, const float* dy, int n, float dz, double* from, double* to);
-  static void of_rows_scalar(const Chords& c, const float* dy, int n, float dz, double* from, double* to) {
-    c.of_rows(dy, n, dz, from, to);
-  }
-#ifdef SURFREC_AVX2
-  // of_rows() four rows at a time. Reads dy and writes from/to up to 3 entries past n (the arrays
-  // are padded). The chords may differ from the scalar ones in the last bits, which the widened
-  // support covers: the samples splatted are the same.
-  __attribute__((target("avx2"))) static void of_rows_avx2(const Chords& c, const float* dy, int n, float dz,
-                                                          double* from, double* to) {
-    const __m256d m00 = _mm256_set1_pd(c.m00), m01 = _mm256_set1_pd(c.m01),
-                  m02z = _mm256_set1_pd(c.m02 * dz), m11 = _mm256_set1_pd(c.m11), m12z2 = _mm256_set1_pd(2 * c.m12 * dz),
-                  m22zz = _mm256_set1_pd(c.m22 * dz * dz), H2 = _mm256_set1_pd(c.H2), inv = _mm256_set1_pd(c.inverse_m00),
-                  zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), minus_one = _mm256_set1_pd(-1.0);
-    for (int i = 0; i < n; i += 4) {
-      const __m256d y = _mm256_cvtps_pd(_mm_loadu_ps(dy + i));
-      const __m256d b = _mm256_add_pd(_mm256_mul_pd(m01, y), m02z);
-      const __m256d e = _mm256_add_pd(_mm256_mul_pd(_mm256_add_pd(_mm256_mul_pd(m11, y), m12z2), y), m22zz);
-      const __m256d bb = _mm256_mul_pd(b, b);
-      const __m256d root = _mm256_sqrt_pd(_mm256_max_pd(_mm256_sub_pd(bb, _mm256_mul_pd(m00, _mm256_sub_pd(e, H2))), zero));
-      const __m256d meets = _mm256_cmp_pd(_mm256_sub_pd(e, _mm256_mul_pd(bb, inv)), H2, _CMP_LE_OQ);
-      const __m256d nb = _mm256_sub_pd(zero, b);
-      _mm256_storeu_pd(from + i, _mm256_blendv_pd(one, _mm256_mul_pd(_mm256_sub_pd(nb, root), inv), meets));
-      _mm256_storeu_pd(to + i, _mm256_blendv_pd(minus_one, _mm256_mul_pd(_mm256_add_pd(nb, root), inv), meets));
-    }
-  }
-#endif
-  static RowChords choose_row_chords(bool simd) {
-#ifdef SURFREC_AVX2
-    if (simd && surfrec::detail::cpu_has_avx2()) return of_rows_avx2;
-#else
-    (void)simd;
-#endif
-    return of_rows_scalar;
   }
 
   const kernels::KernelTable& W_;
   RowTable table_;
-  AddRow add_row_;
-  RowChords chords_;
+  RowFunctions rows_;
   float iso_;
   std::vector<Vec3f> centres_;
   detail::ParticleBlocks blocks_;
