@@ -214,7 +214,15 @@ PlyData parse_ply(std::span<const std::uint8_t> bytes, const std::filesystem::pa
     e.columns.assign(e.properties.size(), {});
     for (std::size_t k = 0; k < e.properties.size(); ++k)
       if (!e.properties[k].is_list) e.columns[k].resize(e.count);
-    if (e.list_property >= 0) e.list_offsets.assign(1, 0);
+    if (e.list_property >= 0) {
+      e.list_offsets.assign(1, 0);
+      e.list_offsets.reserve(e.count + 1);
+      // Triangles, most likely: three values a list, but never more than the bytes left can hold.
+      const auto& p = e.properties[static_cast<std::size_t>(e.list_property)];
+      const std::size_t left = bytes.size() - std::min(pos, bytes.size());
+      const std::size_t per_value = data.encoding == PlyEncoding::Ascii ? 2 : type_size(p.type);
+      e.list_values.reserve(std::min(3 * e.count, left / per_value));
+    }
 
     for (std::size_t i = 0; i < e.count; ++i) {
       for (std::size_t k = 0; k < e.properties.size(); ++k) {
@@ -362,6 +370,7 @@ class PlyMeshFormat final : public MeshFormat {
     PlyElement* f = data.find("face");
     if (!f) return mesh;
     if (f->list_property < 0) throw IoError(path, "face element has no vertex index list");
+    mesh.triangles.reserve(f->count);
     for (std::size_t i = 0; i < f->count; ++i) {
       const std::uint32_t begin = f->list_offsets[i], end = f->list_offsets[i + 1];
       for (std::uint32_t j = begin; j < end; ++j)

@@ -891,9 +891,16 @@ class Parser {
       begin_block(second, kInt32, what + " claims " + std::to_string(second) + " integers");
       std::uint64_t cells = 0, left_in_cell = 0;
       bool in_cell = false;
+      // Sized for what the header claims (begin_block checked that many values can follow; each
+      // cell takes at least its count), filled by index, trimmed to what was read.
+      std::size_t n_ids = 0, n_offsets = 1;
+      if (keep) {
+        keep->ids.resize(static_cast<std::size_t>(second));
+        keep->offsets.resize(static_cast<std::size_t>(std::min(first, second)) + 1);
+      }
       read_cell_integers(kInt32, second, what, nullptr, [&](std::uint64_t k, std::int64_t v, std::size_t start) {
         if (in_cell) {
-          if (keep) keep->ids.push_back(v);
+          if (keep) keep->ids[n_ids++] = v;
           if (--left_in_cell == 0) in_cell = false;
           return;
         }
@@ -904,13 +911,20 @@ class Parser {
         if (cells >= first)
           cell_fail(what + " holds more than its " + std::to_string(first) + " cells", start, k, kInt32);
         ++cells;
-        if (keep) keep->offsets.push_back(keep->offsets.back() + v);
+        if (keep) {
+          keep->offsets[n_offsets] = keep->offsets[n_offsets - 1] + v;
+          ++n_offsets;
+        }
         left_in_cell = static_cast<std::uint64_t>(v);
         in_cell = left_in_cell > 0;
       });
       if (cells != first)
         fail(what + " holds " + std::to_string(cells) + " cells in its " + std::to_string(second) + " integers, not " +
              std::to_string(first));
+      if (keep) {
+        keep->ids.resize(n_ids);
+        keep->offsets.resize(n_offsets);
+      }
       cells_read_ += first;
     }
     if (keep) keep->present = true;
