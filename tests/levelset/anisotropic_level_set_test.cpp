@@ -41,9 +41,11 @@ TEST_CASE("anisotropic level set: every sample equals the direct sum of the elli
   params.neighborhood_radius = table.support();
   const auto kernels = levelset::detail::compute_kernels(particles.positions, *p.neighbor_search, params, null_context());
   const std::vector<float> rho = levelset::compute_densities(particles.positions, *p.neighbor_search, table, null_context());
-  std::size_t flattened = 0;
-  for (const auto& k : kernels) flattened += !k.spherical && std::abs(k.A[1]) + std::abs(k.A[2]) + std::abs(k.A[4]) > 0.05f;
-  REQUIRE(flattened > 100);  // tilted ellipsoids, not only axis-aligned ones
+  std::size_t tilted = 0;  // ellipsoids whose axes are not the lattice's
+  for (const auto& k : kernels)
+    tilted += !k.spherical && std::max({std::abs(k.A[1]), std::abs(k.A[2]), std::abs(k.A[4])}) >
+                                     0.05f * std::max({k.A[0], k.A[3], k.A[5]});
+  REQUIRE(tilted >= 10);  // the ball's surface: tilted ellipsoids, not only axis-aligned ones
 
   const auto phi = [&](Vec3f x) {
     double sum = 0;

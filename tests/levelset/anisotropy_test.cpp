@@ -23,7 +23,9 @@ constexpr double d = 1.0;  // lattice spacing
 AnisotropyParams params() {
   AnisotropyParams p;
   p.neighborhood_radius = static_cast<float>(2 * d);
-  p.k_s = 1;  // the hand-derived values below are for unscaled axes (the level set's default is 1.6)
+  p.k_s = 1;  // the hand-derived values below are for unscaled axes (see the flatness test for the others)
+  p.k_s_flat = 1;
+  p.flat_stretch = 1;
   p.min_neighbors = 4;
   return p;
 }
@@ -105,6 +107,40 @@ TEST_CASE("anisotropy: a plane flattens the kernel along its normal by k_r") {
   check_diagonal(k, 1 / axis, 1 / axis, p.k_r / axis);
   CHECK(k.reach[2] == doctest::Approx(axis / p.k_r).epsilon(1e-5));
   CHECK(k.reach[0] == doctest::Approx(axis).epsilon(1e-5));
+}
+
+TEST_CASE("anisotropy: flat neighbourhoods get k_s_flat and their long axes flat_stretch; isotropic ones k_s") {
+  AnisotropyParams p = params();
+  p.k_s = 1.2;
+  p.k_s_flat = 1.5;
+  p.flat_stretch = 1.8;
+  p.max_stretch = 4;  // no axis reaches the cap here
+  const auto interior = lattice(true, true);
+  const double interior_axis = p.k_s * variance_x(interior, 2 * d) / reference_variance(2 * d);
+  check_diagonal(kernel_of({0, 0, 0}, interior, p), 1 / interior_axis, 1 / interior_axis, 1 / interior_axis);
+  // A plane: the third eigenvalue at the clamp, so flatness 1: the in-plane axes get
+  // k_s_flat·flat_stretch, the normal k_s_flat alone.
+  const auto plane = lattice(true, false);
+  const double lambda = variance_x(plane, 2 * d) / reference_variance(2 * d);
+  const double along = p.k_s_flat * p.flat_stretch * lambda, across = p.k_s_flat * lambda / p.k_r;
+  check_diagonal(kernel_of({0, 0, 0}, plane, p), 1 / along, 1 / along, 1 / across);
+  // In between (a slab two layers thick, seen from its middle layer): scale and stretch in between.
+  std::vector<Vec3f> slab = plane;
+  for (const Vec3f& q : plane)
+    if (squared_norm(q + Vec3f{0, 0, 1}) < 4 * d * d) slab.push_back(q + Vec3f{0, 0, 1});
+  // The axes are x, y, z (the slab's symmetry); the unscaled ones are the clamped eigenvalues.
+  AnisotropyParams plain = params();
+  plain.max_stretch = 4;
+  const ParticleKernel mid = kernel_of({0, 0, 0}, slab, p), unscaled = kernel_of({0, 0, 0}, slab, plain);
+  const double a = unscaled.reach[0], c = unscaled.reach[2];
+  REQUIRE(c < a);
+  REQUIRE(c > a / p.k_r);
+  const double position = (c / a - 1 / p.k_r) / (1 - 1 / p.k_r), flatness = 1 - position;
+  const double scale = p.k_s + (p.k_s_flat - p.k_s) * flatness;
+  CHECK(mid.reach[0] / a == doctest::Approx(scale * (1 + (p.flat_stretch - 1) * flatness)).epsilon(1e-5));
+  CHECK(mid.reach[2] / c == doctest::Approx(scale * (1 + (p.flat_stretch - 1) * flatness * position)).epsilon(1e-5));
+  CHECK(mid.reach[2] / c > p.k_s);
+  CHECK(mid.reach[0] / a > mid.reach[2] / c);  // the long axes stretched more than the normal
 }
 
 TEST_CASE("anisotropy: a line stretches along itself") {

@@ -8,6 +8,10 @@
 //  - the covariance's eigenvalues are divided by the variance of a full neighbourhood (0.15 R²), so
 //    that k_s is dimensionless and k_s = 1 gives an interior particle the isotropic kernel (the
 //    paper's k_s = 1400 absorbs its scene's units);
+//  - the scale k_s grows with a neighbourhood's flatness to k_s_flat, and a flat kernel's long
+//    axes are stretched by up to flat_stretch: interior kernels keep the isotropic size (their
+//    samples are most of the splat's work), surface kernels reach the layer below and average
+//    flat water over more particles;
 //  - semi-axes are capped at max_stretch times the isotropic support, which bounds every
 //    particle's reach and so the blocks a particle can touch.
 #include <algorithm>
@@ -113,30 +117,56 @@ struct Chords {
   double H2, m00, m01, m02, m11, m12, m22, inverse_m00;
 };
 
-// The chords of n rows (dy[i], dz); a row that misses gets from > to.
-void row_chords_scalar(const Chords& c, const float* dy, int n, float dz, double* from, double* to) {
+// Which samples of a block's row an x interval [from, to] (offsets from the particle) covers:
+// local x indices ⌈(from − x0)/c⌉ … ⌊(to − x0)/c⌋ within lo … hi, x0 the offset of the block's
+// first sample.
+struct RowWindow {
+  double x0, inverse_c;
+  int lo, hi;
+};
+
+// ⌊v⌋ and ⌈v⌉ of finite doubles within the lattice's range, without a call into libm.
+std::int64_t floor_of(double v) {
+  const auto i = static_cast<std::int64_t>(v);
+  return i - (v < static_cast<double>(i));
+}
+std::int64_t ceil_of(double v) {
+  const auto i = static_cast<std::int64_t>(v);
+  return i + (v > static_cast<double>(i));
+}
+
+// The samples of n rows (dy[i], dz) within the ellipsoid: first[i] … last[i] (last < first: none).
+void row_spans_scalar(const Chords& c, const float* dy, int n, float dz, const RowWindow& w, int* first, int* last) {
   const double z = dz;
   for (int i = 0; i < n; ++i) {
     const double y = dy[i];
     const double b = c.m01 * y + c.m02 * z, e = c.m11 * y * y + 2 * c.m12 * y * z + c.m22 * z * z;
     const double root = std::sqrt(std::max(b * b - c.m00 * (e - c.H2), 0.0));
     const bool meets = e - b * b * c.inverse_m00 <= c.H2;
-    from[i] = meets ? (-b - root) * c.inverse_m00 : 1.0;
-    to[i] = meets ? (-b + root) * c.inverse_m00 : -1.0;
+    const double from = (-b - root) * c.inverse_m00, to = (-b + root) * c.inverse_m00;
+    // Clamped in double first: the quotients of a row far outside the block stay far from overflow.
+    const double lo = w.lo, hi = w.hi;
+    first[i] = meets ? static_cast<int>(ceil_of(std::clamp((from - w.x0) * w.inverse_c, lo - 1, hi + 1))) : w.hi + 1;
+    last[i] = meets ? static_cast<int>(floor_of(std::clamp((to - w.x0) * w.inverse_c, lo - 1, hi + 1))) : w.lo - 1;
+    first[i] = std::max(first[i], w.lo);
+    last[i] = std::min(last[i], w.hi);
   }
 }
 
 #ifdef SURFREC_AVX2
-// row_chords_scalar() four rows at a time. Reads dy and writes from/to up to 3 entries past n
+// row_spans_scalar() four rows at a time. Reads dy and writes first/last up to 3 entries past n
 // (the arrays are padded). The chords may differ from the scalar ones in the last bits, which the
 // widened support covers: the samples splatted are the same.
-__attribute__((target("avx2"))) void row_chords_avx2(const Chords& c, const float* dy, int n, float dz, double* from,
-                                                     double* to) {
+__attribute__((target("avx2"))) void row_spans_avx2(const Chords& c, const float* dy, int n, float dz,
+                                                    const RowWindow& w, int* first, int* last) {
   const __m256d m00 = _mm256_set1_pd(c.m00), m01 = _mm256_set1_pd(c.m01), m02z = _mm256_set1_pd(c.m02 * dz),
                 m11 = _mm256_set1_pd(c.m11), m12z2 = _mm256_set1_pd(2 * c.m12 * dz),
                 m22zz = _mm256_set1_pd(c.m22 * dz * dz), H2 = _mm256_set1_pd(c.H2),
-                inv = _mm256_set1_pd(c.inverse_m00), zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0),
-                minus_one = _mm256_set1_pd(-1.0);
+                inv = _mm256_set1_pd(c.inverse_m00), zero = _mm256_setzero_pd(), x0 = _mm256_set1_pd(w.x0),
+                inverse_c = _mm256_set1_pd(w.inverse_c), below = _mm256_set1_pd(w.lo - 1.0),
+                above = _mm256_set1_pd(w.hi + 1.0);
+  const __m128i lo = _mm_set1_epi32(w.lo), hi = _mm_set1_epi32(w.hi), none_first = _mm_set1_epi32(w.hi + 1),
+                none_last = _mm_set1_epi32(w.lo - 1);
   for (int i = 0; i < n; i += 4) {
     const __m256d y = _mm256_cvtps_pd(_mm_loadu_ps(dy + i));
     const __m256d b = _mm256_add_pd(_mm256_mul_pd(m01, y), m02z);
@@ -146,8 +176,16 @@ __attribute__((target("avx2"))) void row_chords_avx2(const Chords& c, const floa
     const __m256d root = _mm256_sqrt_pd(_mm256_max_pd(disc, zero));
     const __m256d meets = _mm256_cmp_pd(_mm256_sub_pd(e, _mm256_mul_pd(bb, inv)), H2, _CMP_LE_OQ);
     const __m256d nb = _mm256_sub_pd(zero, b);
-    _mm256_storeu_pd(from + i, _mm256_blendv_pd(one, _mm256_mul_pd(_mm256_sub_pd(nb, root), inv), meets));
-    _mm256_storeu_pd(to + i, _mm256_blendv_pd(minus_one, _mm256_mul_pd(_mm256_add_pd(nb, root), inv), meets));
+    const __m256d from = _mm256_mul_pd(_mm256_sub_pd(nb, root), inv), to = _mm256_mul_pd(_mm256_add_pd(nb, root), inv);
+    const __m256d from_c = _mm256_min_pd(_mm256_max_pd(_mm256_mul_pd(_mm256_sub_pd(from, x0), inverse_c), below), above);
+    const __m256d to_c = _mm256_min_pd(_mm256_max_pd(_mm256_mul_pd(_mm256_sub_pd(to, x0), inverse_c), below), above);
+    const __m128i f = _mm256_cvtpd_epi32(_mm256_ceil_pd(from_c));
+    const __m128i l = _mm256_cvtpd_epi32(_mm256_floor_pd(to_c));
+    // The four lanes' "meets" as 32-bit masks.
+    const __m128i hit = _mm256_castsi256_si128(
+        _mm256_permutevar8x32_epi32(_mm256_castpd_si256(meets), _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7)));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(first + i), _mm_blendv_epi8(none_first, _mm_max_epi32(f, lo), hit));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(last + i), _mm_blendv_epi8(none_last, _mm_min_epi32(l, hi), hit));
   }
 }
 #endif
@@ -155,16 +193,16 @@ __attribute__((target("avx2"))) void row_chords_avx2(const Chords& c, const floa
 // The row loops the splat runs: AVX2 where asked for and the processor has it, else scalar.
 struct RowFunctions {
   AddRow add;
-  void (*chords)(const Chords&, const float* dy, int n, float dz, double* from, double* to);
+  void (*spans)(const Chords&, const float* dy, int n, float dz, const RowWindow& window, int* first, int* last);
 };
 
 RowFunctions choose_row_functions(bool simd) {
 #ifdef SURFREC_AVX2
-  if (simd && surfrec::detail::cpu_has_avx2()) return {add_row_avx2, row_chords_avx2};
+  if (simd && surfrec::detail::cpu_has_avx2()) return {add_row_avx2, row_spans_avx2};
 #else
   (void)simd;
 #endif
-  return {add_row_scalar, row_chords_scalar};
+  return {add_row_scalar, row_spans_scalar};
 }
 
 class AnisotropicField final : public Field {
@@ -229,16 +267,6 @@ class AnisotropicField final : public Field {
     double from[3], to[3];
   };
 
-  // ⌊v⌋ and ⌈v⌉ of finite doubles within the lattice's range, without a call into libm.
-  static std::int64_t floor_of(double v) {
-    const auto i = static_cast<std::int64_t>(v);
-    return i - (v < static_cast<double>(i));
-  }
-  static std::int64_t ceil_of(double v) {
-    const auto i = static_cast<std::int64_t>(v);
-    return i + (v > static_cast<double>(i));
-  }
-
   // Adds particle s's kernel to the points of `block` within its support ellipsoid. Rows (y, z)
   // are cut to the ellipsoid's chord along x (solved in double for a support whose square is
   // 10⁻⁴ wider than H², far more than float rounding moves q²), and the test q² < H² stays in the
@@ -264,22 +292,19 @@ class AnisotropicField final : public Field {
     for (int lx = lo[0]; lx <= hi[0]; ++lx) dx[lx] = static_cast<float>((static_cast<double>(block.base[0] + lx)) * c - x.x);
     std::fill(dx + hi[0] + 1, dx + hi[0] + 9, 1e30f);
     const Chords chords(k.A, W_.support_squared());
-    const double x0 = block.from[0] - x.x, inverse_c = 1 / c;  // offset of the block's first x
-    float dy[64 + 4];  // padded for the four-row loads of row_chords_avx2 (their chords go unused)
+    const RowWindow window{block.from[0] - x.x, 1 / c, lo[0], hi[0]};  // x0: offset of the block's first x
+    float dy[64 + 4];  // padded for the four-row loads of row_spans_avx2 (their spans go unused)
     for (int ly = lo[1]; ly <= hi[1]; ++ly) dy[ly] = static_cast<float>(static_cast<double>(block.base[1] + ly) * c - x.y);
     std::fill(dy + hi[1] + 1, dy + hi[1] + 4, 0.0f);
-    double from[64 + 4], to[64 + 4];
+    int first[64 + 4], last[64 + 4];
     for (int lz = lo[2]; lz <= hi[2]; ++lz) {
       const auto dz = static_cast<float>(static_cast<double>(block.base[2] + lz) * c - x.z);
-      rows_.chords(chords, dy + lo[1], hi[1] - lo[1] + 1, dz, from, to);  // branch-free, all rows at once
+      rows_.spans(chords, dy + lo[1], hi[1] - lo[1] + 1, dz, window, first, last);  // branch-free, all rows at once
       for (int ly = lo[1]; ly <= hi[1]; ++ly) {
         const int r = ly - lo[1];
-        if (!(from[r] <= to[r])) continue;  // the row misses the ellipsoid
-        const int first = std::max<int>(lo[0], static_cast<int>(ceil_of((from[r] - x0) * inverse_c)));
-        const int last = std::min<int>(hi[0], static_cast<int>(floor_of((to[r] - x0) * inverse_c)));
-        if (last < first) continue;
+        if (last[r] < first[r]) continue;  // the row misses the ellipsoid (or the block)
         float* row = values + (static_cast<std::size_t>(lz) * B + static_cast<std::size_t>(ly)) * B;
-        rows_.add(k.A, k.weight, dy[ly], dz, dx + first, last - first + 1, row + first, table_);
+        rows_.add(k.A, k.weight, dy[ly], dz, dx + first[r], last[r] - first[r] + 1, row + first[r], table_);
       }
     }
   }
@@ -346,11 +371,20 @@ std::unique_ptr<levelset::LevelSet> make_anisotropic_level_set(config::ParamRead
                                       true);
   p.k_r = reader.number("k_r", 4.0, 1.0, 100.0,
                         "largest ratio of a kernel's longest to its shortest axis (the paper's k_r)");
-  p.k_s = reader.number("k_s", 1.6, 0.0, 10.0,
-                        "scale of the clamped axes; 1 gives a particle with a full neighbourhood about the isotropic "
-                        "kernel, 1.6 (default) a wider one that keeps the flattened kernels of surface particles "
-                        "overlapping the layer below (dimensionless: the paper's k_s = 1400 absorbs its units)",
+  p.k_s = reader.number("k_s", 1.0, 0.0, 10.0,
+                        "scale of the clamped axes of a particle whose neighbourhood is isotropic (deep in the fluid); "
+                        "1 gives about the isotropic kernel (dimensionless: the paper's k_s = 1400 absorbs its units)",
                         true);
+  p.k_s_flat = reader.number("k_s_flat", 1.6, 0.0, 10.0,
+                             "scale of the clamped axes of a particle whose neighbourhood is flat (its smallest "
+                             "eigenvalue at the k_r clamp: surface and sheet particles), interpolated by flatness "
+                             "in between; wider than k_s so that flattened surface kernels keep overlapping the layer "
+                             "below (not in the paper, which has one k_s)",
+                             true);
+  p.flat_stretch = reader.number("flat_stretch", 2.0, 1.0, 4.0,
+                                 "further factor on the long axes of a flat particle's kernel (along the surface, "
+                                 "not along its normal), interpolated by flatness: flat water averages over more "
+                                 "particles (not in the paper)");
   p.k_n = reader.number("k_n", 0.5, 0.0, 2.0,
                         "radius of the spherical kernel of particles with few neighbours, relative to the "
                         "isotropic kernel (the paper's k_n)",

@@ -73,15 +73,31 @@ ParticleKernel sphere(Vec3f centre, double scale) {
   return k;
 }
 
+// Where a clamped eigenvalue lies between the clamp (λ₁ / k_r: 0) and the largest (λ₁: 1); with
+// k_r = 1 every clamped eigenvalue is the largest.
+double clamp_position(double clamped, double largest, double k_r) {
+  if (!(k_r > 1)) return 1;
+  if (!(largest > 0)) return 0;
+  return std::clamp((clamped / largest - 1 / k_r) / (1 - 1 / k_r), 0.0, 1.0);
+}
+
 // The clamped, dimensionless semi-axis factors Σ̃ (descending) from the covariance's eigenvalues.
+// The scale goes from k_s for an isotropic neighbourhood to k_s_flat for a flat one (the smallest
+// eigenvalue at the clamp), by its flatness f = 1 − clamp_position(λ₃); a flat kernel's long axes
+// are stretched further by 1 + (flat_stretch − 1)·f·clamp_position(λ_k) (along the surface of a
+// plane, along a filament's line, not along its normal).
 std::array<double, 3> clamped_axes(const std::array<double, 3>& lambda, double reference, const AnisotropyParams& p) {
   const double largest = std::max(lambda[0], 0.0);
   std::array<double, 3> clamped{};
   for (int k = 0; k < 3; ++k) clamped[static_cast<std::size_t>(k)] = std::max(lambda[k], largest / p.k_r);
   const double scale = p.volume_preserving ? std::cbrt(clamped[0] * clamped[1] * clamped[2]) : reference;
+  const double flatness = 1 - clamp_position(clamped[2], largest, p.k_r);
+  const double k_s = p.k_s + (p.k_s_flat - p.k_s) * flatness;
   std::array<double, 3> axes{};
-  for (int k = 0; k < 3; ++k)
-    axes[static_cast<std::size_t>(k)] = std::clamp(p.k_s * clamped[static_cast<std::size_t>(k)] / scale, 1e-6, p.max_stretch);
+  for (std::size_t k = 0; k < 3; ++k) {
+    const double stretch = 1 + (p.flat_stretch - 1) * flatness * clamp_position(clamped[k], largest, p.k_r);
+    axes[k] = std::clamp(k_s * stretch * clamped[k] / scale, 1e-6, p.max_stretch);
+  }
   return axes;
 }
 
