@@ -20,6 +20,7 @@
 
 #include "../builtins.hpp"
 #include "../core/cpu.hpp"
+#include "../kernels/value_pairs.hpp"
 #include "../core/stopwatch.hpp"
 #include "anisotropy.hpp"
 #include "particle_blocks.hpp"
@@ -42,6 +43,7 @@ struct SortedKernel {
 // The kernel table as the row loops read it.
 struct RowTable {
   const float* samples;
+  const float* pairs;  // kernels::detail::value_pairs(): one 64-bit gather per point
   float inverse_step;
   float last_position;  // the largest sample position below the table's last index
   float support_squared;
@@ -85,6 +87,9 @@ __attribute__((target("avx2"))) void add_row_avx2(const std::array<float, 6>& A,
   const __m256 a0 = _mm256_set1_ps(A[0]), a1 = _mm256_set1_ps(A[1]), a2 = _mm256_set1_ps(A[2]);
   const __m256 inv = _mm256_set1_ps(W.inverse_step), last = _mm256_set1_ps(W.last_position),
                h2 = _mm256_set1_ps(W.support_squared), v = _mm256_set1_ps(weight);
+  const __m256i pair_order = _mm256_setr_epi32(0, 1, 4, 5, 2, 3, 6, 7);
+  const auto* const pairs = reinterpret_cast<const double*>(W.pairs);
+  const __m256d zero = _mm256_setzero_pd(), all = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
   for (int i = 0; i < n; i += 8) {
     const __m256 d = _mm256_loadu_ps(dx + i);
     const __m256 qx = _mm256_add_ps(qx0, _mm256_mul_ps(a0, d)), qy = _mm256_add_ps(qy0, _mm256_mul_ps(a1, d)),
@@ -93,8 +98,13 @@ __attribute__((target("avx2"))) void add_row_avx2(const std::array<float, 6>& A,
     const __m256 position = _mm256_min_ps(_mm256_mul_ps(q2, inv), last);
     const __m256i j = _mm256_cvttps_epi32(position);
     const __m256 t = _mm256_sub_ps(position, _mm256_cvtepi32_ps(j));
-    const __m256 w0 = _mm256_i32gather_ps(W.samples, j, 4), w1 = _mm256_i32gather_ps(W.samples + 1, j, 4);
-    const __m256 w = _mm256_add_ps(w0, _mm256_mul_ps(t, _mm256_sub_ps(w1, w0)));
+    // Points (0, 1, 4, 5) and (2, 3, 6, 7) gathered as (value, difference) pairs, so that the
+    // shuffles give them in point order: the differences are those the scalar loop computes.
+    const __m256i jp = _mm256_permutevar8x32_epi32(j, pair_order);
+    const __m256 lo = _mm256_castpd_ps(_mm256_mask_i32gather_pd(zero, pairs, _mm256_castsi256_si128(jp), all, 8));
+    const __m256 hi = _mm256_castpd_ps(_mm256_mask_i32gather_pd(zero, pairs, _mm256_extracti128_si256(jp, 1), all, 8));
+    const __m256 w0 = _mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(2, 0, 2, 0)), dw = _mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(3, 1, 3, 1));
+    const __m256 w = _mm256_add_ps(w0, _mm256_mul_ps(t, dw));
     const __m256 term = _mm256_and_ps(_mm256_mul_ps(v, w), _mm256_cmp_ps(q2, h2, _CMP_LT_OQ));
     _mm256_storeu_ps(row + i, _mm256_add_ps(_mm256_loadu_ps(row + i), term));
   }
@@ -210,7 +220,8 @@ class AnisotropicField final : public Field {
   AnisotropicField(const LevelSetInput& input, const std::vector<detail::ParticleKernel>& kernels,
                    std::vector<float> densities, float reach, bool simd, Context& ctx)
       : W_(*input.kernel),
-        table_{W_.samples(), W_.inverse_step(), std::nextafter(static_cast<float>(W_.size() - 1), 0.0f),
+        pairs_(kernels::detail::value_pairs(W_)),
+        table_{W_.samples(), pairs_.data(), W_.inverse_step(), std::nextafter(static_cast<float>(W_.size() - 1), 0.0f),
                W_.support_squared()},
         rows_(choose_row_functions(simd)),
         iso_(input.iso_value),
@@ -310,6 +321,7 @@ class AnisotropicField final : public Field {
   }
 
   const kernels::KernelTable& W_;
+  std::vector<float> pairs_;
   RowTable table_;
   RowFunctions rows_;
   float iso_;

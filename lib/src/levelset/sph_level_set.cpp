@@ -10,6 +10,7 @@
 
 #include "../builtins.hpp"
 #include "../core/cpu.hpp"
+#include "../kernels/value_pairs.hpp"
 #include "particle_blocks.hpp"
 #include "interior_bound.hpp"
 #include "../core/parallel.hpp"
@@ -98,17 +99,6 @@ bool exact_rows(int B, std::uint32_t exact, std::uint64_t* rows) {
   return std::all_of(rows, rows + B, [&](std::uint64_t r) { return r == all; });
 }
 
-// (T[j], T[j + 1] − T[j]) for j < n − 1: the same differences the scalar loop computes.
-std::vector<float> value_pairs(const kernels::KernelTable& kernel) {
-  const float* t = kernel.samples();
-  std::vector<float> pairs(2 * kernel.size(), 0.0f);
-  for (std::size_t j = 0; j + 1 < kernel.size(); ++j) {
-    pairs[2 * j] = t[j];
-    pairs[2 * j + 1] = t[j + 1] - t[j];
-  }
-  return pairs;
-}
-
 // Fills one block's values (zeroed, with at least 8 floats of padding) from the particles around
 // it; returns false if none reached it.
 // `rows`, if not null, says which rows to fill: bit y of rows[z] (the others are left as they are).
@@ -158,7 +148,7 @@ class SphField final : public Field {
            MemoryBudget::Reservation held, bool simd, bool skip, Context& ctx)
       : blocks_(std::move(blocks)),
         iso_(input.iso_value),
-        table_pairs_(value_pairs(*input.kernel)),
+        table_pairs_(kernels::detail::value_pairs(*input.kernel)),
         row_splat_{input.kernel->samples(), table_pairs_.data(), input.kernel->inverse_step(),
                    std::nextafter(static_cast<float>(input.kernel->size() - 1), 0.0f),
                    input.kernel->support() * input.kernel->support()},
