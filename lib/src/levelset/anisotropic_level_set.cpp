@@ -20,8 +20,8 @@
 
 #include "../builtins.hpp"
 #include "../core/cpu.hpp"
-#include "../kernels/value_pairs.hpp"
 #include "../core/stopwatch.hpp"
+#include "../kernels/value_pairs.hpp"
 #include "anisotropy.hpp"
 #include "particle_blocks.hpp"
 #include "surfrec/config/param_reader.hpp"
