@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """The `anisotropic` level set against `sph` and `zhu_bridson`: flat water, thin sheets, real frames.
 
-    PYTHONPATH=build/python /usr/bin/python3 scripts/bench/anisotropic_quality.py [--cube 0.5] [--markdown]
+    PYTHONPATH=build/python /usr/bin/python3 scripts/bench/anisotropic_quality.py [--cube 0.5] [--repeat 5]
 
 Cases (generated with ../shared/peers/make_particles.py pool, spacing 2·r_gen, jitter in r_gen):
   - pool: 60 x 12 x 60 particles, r = 0.025, jitter 0.3 r: the height spread (std) of the top face's
@@ -10,7 +10,8 @@ Cases (generated with ../shared/peers/make_particles.py pool, spacing 2·r_gen, 
     jitter 0.1: closedness, components, Euler characteristic, area / (2 x footprint);
   - the damsmall frames 1, 10, 20 and the splashsurf datasets: closed and manifold, triangles, the
     level-set stage's time per stage.
-Same r, l = 2, c (--cube), t = 0.6 for every level set; 2 threads.
+Same r, l = 2, c (--cube), t = 0.6 for every level set; 2 threads. Times are the median of
+--repeat reconstructions (the meshes are the same each time).
 """
 import argparse
 import subprocess
@@ -63,8 +64,15 @@ def generate(tmp, name, counts, r_gen, jitter):
     return surfrec.read_particles(str(out) + ".vtk").positions
 
 
+REPEAT = 1
+
+
 def reconstruct(x, r, cube, level_set):
-    return surfrec.reconstruct(x, particle_radius=r, cube_size=cube, config={"level_set": level_set}, threads=2)
+    """The mesh, and the medians of its level-set and total seconds over REPEAT runs."""
+    runs = [surfrec.reconstruct(x, particle_radius=r, cube_size=cube, config={"level_set": level_set}, threads=2)
+            for _ in range(REPEAT)]
+    return (runs[0], float(np.median([level_set_seconds(m) for m in runs])),
+            float(np.median([m.stats["seconds"] for m in runs])))
 
 
 def level_set_seconds(mesh):
@@ -80,7 +88,7 @@ def pool(tmp, cube):
     print("|---|---|---|---|---|---|")
     base = None
     for ls in LEVEL_SETS:
-        m = reconstruct(x, r, cube, ls)
+        m, level_set_time, _ = reconstruct(x, r, cube, ls)
         v = m.vertices
         top = (v[:, 1] > hi[1] - 2 * r) & (v[:, 0] > lo[0] + 8 * r) & (v[:, 0] < hi[0] - 8 * r) & \
               (v[:, 2] > lo[2] + 8 * r) & (v[:, 2] < hi[2] - 8 * r)
@@ -88,7 +96,7 @@ def pool(tmp, cube):
         base = base or std
         t = topology(m)
         print(f"| {ls} | {std:.4f} r | {std / base:.2f} | {t['boundary'] == 0 and t['nonmanifold'] == 0} | "
-              f"{t['components']} | {level_set_seconds(m):.3f} s |", flush=True)
+              f"{t['components']} | {level_set_time:.3f} s |", flush=True)
 
 
 def sheets(tmp, cube):
@@ -99,7 +107,7 @@ def sheets(tmp, cube):
         x = generate(tmp, f"sheet{spacing}", "40,1,40", spacing * r / 2, 0.1)
         footprint = np.prod(x.max(0)[[0, 2]] - x.min(0)[[0, 2]] + spacing * r)
         for ls in LEVEL_SETS:
-            t = topology(reconstruct(x, r, cube, ls))
+            t = topology(reconstruct(x, r, cube, ls)[0])
             print(f"| spacing {spacing} r | {ls} | {t['boundary'] == 0 and t['nonmanifold'] == 0} | {t['components']} | "
                   f"{t['euler']} | {t['area'] / (2 * footprint):.3f} |", flush=True)
 
@@ -113,17 +121,20 @@ def datasets(cube):
     for path, r in cases:
         x = surfrec.read_particles(path).positions
         for ls in ("sph", "anisotropic"):
-            m = reconstruct(x, r, cube, ls)
+            m, level_set_time, total = reconstruct(x, r, cube, ls)
             t = topology(m)
             print(f"| {path.name} | {ls} | {t['boundary'] == 0 and t['nonmanifold'] == 0} | {len(m.triangles):,} | "
-                  f"{level_set_seconds(m):.3f} s | {m.stats['seconds']:.3f} s |", flush=True)
+                  f"{level_set_time:.3f} s | {total:.3f} s |", flush=True)
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cube", type=float, default=0.5)
     ap.add_argument("--skip-datasets", action="store_true")
+    ap.add_argument("--repeat", type=int, default=1, help="reconstructions per case; times are their median")
     a = ap.parse_args()
+    global REPEAT
+    REPEAT = max(1, a.repeat)
     with tempfile.TemporaryDirectory() as tmp:
         pool(tmp, a.cube)
         sheets(tmp, a.cube)
