@@ -393,7 +393,7 @@ std::unique_ptr<levelset::LevelSet> make_anisotropic_level_set(config::ParamRead
                              "in between; wider than k_s so that flattened surface kernels keep overlapping the layer "
                              "below (not in the paper, which has one k_s)",
                              true);
-  p.flat_stretch = reader.number("flat_stretch", 2.0, 1.0, 4.0,
+  p.flat_stretch = reader.number("flat_stretch", 1.5, 1.0, 4.0,
                                  "further factor on the long axes of a flat particle's kernel (along the surface, "
                                  "not along its normal), interpolated by flatness: flat water averages over more "
                                  "particles (not in the paper)");
@@ -416,8 +416,8 @@ std::unique_ptr<levelset::LevelSet> make_anisotropic_level_set(config::ParamRead
       "covariance_smoothing", 2, 0, 8,
       "passes that replace each particle's covariance by the weighted mean of its neighbours' before the "
       "decomposition (not in the paper): steadier kernels, flatter jittered flat surfaces (2, the default: "
-      "0.55 of the isotropic height spread of a resting pool against 0.70 without, and no enclosed bubbles "
-      "where 0 leaves 4), one neighbour pass each"));
+      "0.59 of the isotropic height spread of a resting pool against 0.73 without, and no enclosed bubbles "
+      "where 0 leaves 7), one neighbour pass each"));
   p.lambda = reader.number("lambda", 0.9, 0.0, 1.0,
                            "λ of the centre smoothing: x̄ = (1 − λ) x + λ · (weighted mean of the neighbours)");
   const bool simd = reader.boolean("simd", true,

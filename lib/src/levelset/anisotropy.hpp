@@ -27,7 +27,7 @@ struct AnisotropyParams {
   double k_r = 4;                 ///< largest ratio of the largest to the smallest eigenvalue
   double k_s = 1;                 ///< scale of the clamped eigenvalues of an isotropic neighbourhood (1: about the isotropic kernel)
   double k_s_flat = 1.6;          ///< the scale of a flat neighbourhood's (smallest eigenvalue at the k_r clamp)
-  double flat_stretch = 2;        ///< further factor on a flat kernel's long axes (along the surface)
+  double flat_stretch = 1.5;      ///< further factor on a flat kernel's long axes (along the surface)
   double k_n = 0.5;               ///< the sphere of particles with few neighbours, relative to the isotropic kernel
   int min_neighbors = 2;          ///< N_ε: particles with at most this many other neighbours stay spheres
   double max_stretch = 2;         ///< largest semi-axis, relative to the isotropic support (bounds the reach)
