@@ -272,3 +272,33 @@ TEST_CASE("anisotropy: covariance smoothing steadies a jittered plane's normals 
   }
   CHECK(deep == 8);
 }
+
+TEST_CASE("anisotropy: the smoothing passes give the same kernels over kept lists as over new queries") {
+  // More particles than one batch of queries (16,384), so that the lists are kept over several
+  // batches, dropped part way, or not kept at all.
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<float> u(-0.3f, 0.3f);
+  std::vector<Vec3f> x;
+  for (int i = 0; i < 32; ++i)
+    for (int j = 0; j < 32; ++j)
+      for (int k = 0; k < 24; ++k) x.push_back({i + u(rng), j + u(rng), k + u(rng)});
+  REQUIRE(x.size() > 16384);
+  auto p = params();
+  p.covariance_smoothing = 2;
+  auto search = sorted_grid_search();
+  search->build(x, p.neighborhood_radius, null_context());
+  p.kept_list_bytes = std::size_t{256} << 20;
+  const auto kept = compute_kernels(x, *search, p, null_context(), nullptr, nullptr);
+  neighbors::NeighborList first_batch;
+  search->query(0, 16384, first_batch);
+  for (const std::size_t limit : {std::size_t{0}, first_batch.indices.size() * sizeof(std::uint32_t) + 1000}) {
+    CAPTURE(limit);
+    p.kept_list_bytes = limit;  // none kept; the first batch kept, the second one too many
+    const auto queried = compute_kernels(x, *search, p, null_context(), nullptr, nullptr);
+    REQUIRE(queried.size() == kept.size());
+    bool same = true;
+    for (std::size_t i = 0; i < kept.size(); ++i)
+      same = same && queried[i].A == kept[i].A && queried[i].det == kept[i].det && queried[i].centre == kept[i].centre;
+    CHECK(same);
+  }
+}

@@ -346,12 +346,25 @@ class AnisotropicLevelSet final : public LevelSet {
     p.neighborhood_radius = static_cast<float>(radius_in_h_ * H / 2);
     LevelSetResult result;
     auto t = std::chrono::steady_clock::now();
-    check_mean_neighbors(input.positions.size(), *input.search, *input.kernel);
+    const double mean_neighbors = check_mean_neighbors(input.positions.size(), *input.search, *input.kernel);
     // The densities come from the anisotropy's neighbour lists (the search's radius is the support).
     std::vector<float> densities;
+    // The lists kept for the smoothing passes: at most what the particles are likely to have
+    // (twice the mean, as compute_densities() plans its batches), and a quarter of a budget's rest.
+    const auto likely_lists = static_cast<std::size_t>(static_cast<double>(input.positions.size()) *
+                                                       (2 * mean_neighbors + 64) * sizeof(std::uint32_t));
+    p.kept_list_bytes = std::min(p.kept_list_bytes, likely_lists);
+    if (input.budget && input.budget->limit() != MemoryBudget::unlimited) {
+      const std::uint64_t left =
+          input.budget->limit() > input.budget->in_use() ? input.budget->limit() - input.budget->in_use() : 0;
+      p.kept_list_bytes = std::min<std::size_t>(p.kept_list_bytes, left / 4);
+    }
+    // No attempt where the mean alone would not fit (the lists would be dropped part way).
+    const double expected_lists = static_cast<double>(input.positions.size()) * (mean_neighbors + 1) * sizeof(std::uint32_t);
+    if (p.covariance_smoothing <= 0 || expected_lists > static_cast<double>(p.kept_list_bytes)) p.kept_list_bytes = 0;
     MemoryBudget::Reservation held;
     if (input.budget)
-      held = input.budget->reserve(detail::kernel_bytes_per_particle(p) * input.positions.size(),
+      held = input.budget->reserve(detail::kernel_bytes_per_particle(p) * input.positions.size() + p.kept_list_bytes,
                                    "the anisotropic kernels", "raise memory_budget_mb");
     const std::vector<detail::ParticleKernel> kernels =
         detail::compute_kernels(input.positions, *input.search, p, ctx, input.kernel, &densities);

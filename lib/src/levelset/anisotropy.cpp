@@ -173,26 +173,72 @@ ParticleKernel kernel_of(Vec3f x, std::span<const Vec3f> neighbours, const Aniso
 }
 
 namespace {
-// Calls f(first, last, list) for the particles in batches of neighbour lists (bounded memory).
-template <class F>
-void for_each_batch(std::size_t n, const neighbors::NeighborSearch& search, Context& ctx, F&& f) {
-  constexpr std::size_t kBatch = 1 << 14;
-  neighbors::NeighborList list;
-  for (std::size_t first = 0; first < n; first += kBatch) {
-    ctx.throw_if_cancelled();
-    const std::size_t last = std::min(n, first + kBatch);
-    search.query(first, last, list);
-    f(first, last, list);
+// One batch's neighbour lists: those of particle first + q are indices[offsets[q] … offsets[q + 1]).
+struct ListView {
+  const std::uint64_t* offsets;
+  const std::uint32_t* indices;
+};
+
+// The neighbour passes of compute_kernels(): f(first, last, lists) for the particles in batches.
+// The first pass queries the search; its lists are kept for the later passes while they fit in
+// `keep_bytes` (one query pass instead of one a pass), else dropped, and the later passes query
+// again batch by batch (bounded memory).
+class NeighbourPasses {
+ public:
+  NeighbourPasses(std::size_t n, const neighbors::NeighborSearch& search, std::size_t keep_bytes)
+      : n_(n), search_(search), keep_bytes_(keep_bytes), keeping_(keep_bytes > 0) {}
+
+  template <class F>
+  void run(Context& ctx, F&& f) {
+    const bool reuse = kept_;
+    neighbors::NeighborList list;
+    for (std::size_t first = 0; first < n_; first += kBatch) {
+      ctx.throw_if_cancelled();
+      const std::size_t last = std::min(n_, first + kBatch);
+      if (reuse) {
+        f(first, last, ListView{kept_offsets_.data() + first, kept_indices_.data()});
+        continue;
+      }
+      search_.query(first, last, list);
+      f(first, last, ListView{list.offsets.data(), list.indices.data()});
+      if (keeping_) keep(list);
+    }
+    if (keeping_ && !reuse) kept_ = true;
+    keeping_ = false;
   }
-}
+
+ private:
+  static constexpr std::size_t kBatch = 1 << 14;
+
+  void keep(const neighbors::NeighborList& list) {
+    if ((kept_indices_.size() + list.indices.size()) * sizeof(std::uint32_t) > keep_bytes_) {
+      keeping_ = false;  // too many: every pass queries
+      std::vector<std::uint32_t>().swap(kept_indices_);
+      std::vector<std::uint64_t>().swap(kept_offsets_);
+      return;
+    }
+    if (kept_offsets_.empty()) kept_offsets_.push_back(0);
+    const std::uint64_t base = kept_indices_.size();
+    kept_indices_.insert(kept_indices_.end(), list.indices.begin(), list.indices.end());
+    for (std::size_t q = 1; q < list.offsets.size(); ++q) kept_offsets_.push_back(base + list.offsets[q]);
+  }
+
+  std::size_t n_;
+  const neighbors::NeighborSearch& search_;
+  std::size_t keep_bytes_;
+  bool keeping_;
+  bool kept_ = false;
+  std::vector<std::uint64_t> kept_offsets_;
+  std::vector<std::uint32_t> kept_indices_;
+};
 
 // One pass of covariance smoothing: each covariance becomes the weighted mean of those of its
 // neighbours (itself included) that have one, under the covariance's weights.
-void smooth_covariances(std::span<const Vec3f> positions, const neighbors::NeighborSearch& search,
-                        const AnisotropyParams& p, std::vector<Neighbourhood>& hoods, Context& ctx) {
+void smooth_covariances(std::span<const Vec3f> positions, NeighbourPasses& passes, const AnisotropyParams& p,
+                        std::vector<Neighbourhood>& hoods, Context& ctx) {
   std::vector<std::array<double, 6>> smoothed(hoods.size());
   const double R = p.neighborhood_radius;
-  for_each_batch(positions.size(), search, ctx, [&](std::size_t first, std::size_t last, const neighbors::NeighborList& list) {
+  passes.run(ctx, [&](std::size_t first, std::size_t last, const ListView& list) {
     const auto count = static_cast<std::int64_t>(last - first);
 #pragma omp parallel for schedule(dynamic, 256)
     for (std::int64_t q = 0; q < count; ++q) {
@@ -231,7 +277,8 @@ std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, co
   if (densities) densities->assign(positions.size(), 0.0f);
   ctx.begin_stage("anisotropy", positions.size());
   std::vector<Neighbourhood> hoods(smoothing ? positions.size() : 0);
-  for_each_batch(positions.size(), search, ctx, [&](std::size_t first, std::size_t last, const neighbors::NeighborList& list) {
+  NeighbourPasses passes(positions.size(), search, smoothing ? params.kept_list_bytes : 0);
+  passes.run(ctx, [&](std::size_t first, std::size_t last, const ListView& list) {
     const auto count = static_cast<std::int64_t>(last - first);
 #pragma omp parallel
     {
@@ -256,7 +303,7 @@ std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, co
     ctx.advance(last - first);
   });
   if (!smoothing) return out;
-  for (int pass = 0; pass < params.covariance_smoothing; ++pass) smooth_covariances(positions, search, params, hoods, ctx);
+  for (int pass = 0; pass < params.covariance_smoothing; ++pass) smooth_covariances(positions, passes, params, hoods, ctx);
   out.resize(positions.size());
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = 0; i < static_cast<std::int64_t>(hoods.size()); ++i)

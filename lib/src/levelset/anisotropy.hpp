@@ -39,6 +39,10 @@ struct AnisotropyParams {
   /// covariance by the weighted mean (same weights as the covariance) of its neighbours' (an
   /// addition to the paper; it steadies the kernels of jittered flat surfaces).
   int covariance_smoothing = 2;
+  /// With covariance smoothing: the most bytes of neighbour lists kept from the first pass for the
+  /// smoothing passes (beyond it every pass queries the search again). Not a parameter of the
+  /// kernels: their values are the same either way.
+  std::size_t kept_list_bytes = std::size_t{64} << 20;
 };
 
 /// \brief Eigenvalues (descending) and unit eigenvectors (`vectors[k]` belongs to `values[k]`) of
@@ -84,7 +88,8 @@ ParticleKernel kernel_from(const Neighbourhood& hood, const AnisotropyParams& pa
 
 /// \brief kernel_of() for every particle, neighbours from `search` (built over `positions` with a
 /// radius ≥ params.neighborhood_radius), in parallel; with covariance smoothing, every particle's
-/// neighbourhood is kept and smoothed before the decompositions (kernel_bytes_per_particle()). If
+/// neighbourhood is kept and smoothed before the decompositions (kernel_bytes_per_particle()),
+/// over the first pass's neighbour lists where they fit in params.kept_list_bytes. If
 /// `densities` is given, the same neighbour lists also give every particle's SPH density
 /// Σ_j W(|x_i − x_j|) under `density_kernel` (the search's radius must then be its support), the
 /// values compute_densities() gives.
