@@ -273,6 +273,24 @@ TEST_CASE("anisotropy: covariance smoothing steadies a jittered plane's normals 
   CHECK(deep == 8);
 }
 
+namespace {
+// A search that counts the particles it was queried for.
+class CountingSearch final : public neighbors::NeighborSearch {
+ public:
+  explicit CountingSearch(const neighbors::NeighborSearch& inner) : inner_(inner) {}
+  std::string name() const override { return "counting"; }
+  void build(std::span<const Vec3f>, float, Context&) override {}
+  void query(std::size_t first, std::size_t last, neighbors::NeighborList& out) const override {
+    queried += last - first;
+    inner_.query(first, last, out);
+  }
+  mutable std::size_t queried = 0;
+
+ private:
+  const neighbors::NeighborSearch& inner_;
+};
+}  // namespace
+
 TEST_CASE("anisotropy: the smoothing passes give the same kernels over kept lists as over new queries") {
   // More particles than one batch of queries (16,384), so that the lists are kept over several
   // batches, dropped part way, or not kept at all.
@@ -288,13 +306,19 @@ TEST_CASE("anisotropy: the smoothing passes give the same kernels over kept list
   auto search = sorted_grid_search();
   search->build(x, p.neighborhood_radius, null_context());
   p.kept_list_bytes = std::size_t{256} << 20;
-  const auto kept = compute_kernels(x, *search, p, null_context(), nullptr, nullptr);
+  CountingSearch counting(*search);
+  const auto kept = compute_kernels(x, counting, p, null_context(), nullptr, nullptr);
+  CHECK(counting.queried == x.size());  // one pass of queries, the smoothing passes on the kept lists
   neighbors::NeighborList first_batch;
   search->query(0, 16384, first_batch);
-  for (const std::size_t limit : {std::size_t{0}, first_batch.indices.size() * sizeof(std::uint32_t) + 1000}) {
+  const std::size_t first_batch_bytes =
+      first_batch.indices.size() * sizeof(std::uint32_t) + (x.size() + 1) * sizeof(std::uint64_t);
+  for (const std::size_t limit : {std::size_t{0}, first_batch_bytes + 1000}) {
     CAPTURE(limit);
     p.kept_list_bytes = limit;  // none kept; the first batch kept, the second one too many
-    const auto queried = compute_kernels(x, *search, p, null_context(), nullptr, nullptr);
+    counting.queried = 0;
+    const auto queried = compute_kernels(x, counting, p, null_context(), nullptr, nullptr);
+    CHECK(counting.queried == 3 * x.size());  // every pass queries
     REQUIRE(queried.size() == kept.size());
     bool same = true;
     for (std::size_t i = 0; i < kept.size(); ++i)

@@ -217,11 +217,12 @@ PlyData parse_ply(std::span<const std::uint8_t> bytes, const std::filesystem::pa
     if (e.list_property >= 0) {
       e.list_offsets.assign(1, 0);
       e.list_offsets.reserve(e.count + 1);
-      // Triangles, most likely: three values a list, but never more than the bytes left can hold.
+      // Triangles, most likely: three values a list, but never more than the bytes left can hold
+      // (as 4-byte indices: a reservation, not a limit).
       const auto& p = e.properties[static_cast<std::size_t>(e.list_property)];
       const std::size_t left = bytes.size() - std::min(pos, bytes.size());
       const std::size_t per_value = data.encoding == PlyEncoding::Ascii ? 2 : type_size(p.type);
-      e.list_values.reserve(std::min(3 * e.count, left / per_value));
+      e.list_values.reserve(std::min(3 * e.count, left / std::max<std::size_t>(per_value, 4)));
     }
 
     for (std::size_t i = 0; i < e.count; ++i) {

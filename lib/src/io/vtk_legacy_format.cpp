@@ -891,16 +891,23 @@ class Parser {
       begin_block(second, kInt32, what + " claims " + std::to_string(second) + " integers");
       std::uint64_t cells = 0, left_in_cell = 0;
       bool in_cell = false;
-      // Sized for what the header claims (begin_block checked that many values can follow; each
-      // cell takes at least its count), filled by index, trimmed to what was read.
+      // Filled by index, grown by doubling (so memory follows what was read, not what the header
+      // claims) up to the most the block can hold: fewer than `second` ids, and first + 1 offsets
+      // (a cell past the first-th fails before it is stored; each takes at least its count);
+      // trimmed to what was read.
+      const auto id_limit = static_cast<std::size_t>(second);
+      const auto offset_limit = static_cast<std::size_t>(std::min(first, second)) + 1;
       std::size_t n_ids = 0, n_offsets = 1;
-      if (keep) {
-        keep->ids.resize(static_cast<std::size_t>(second));
-        keep->offsets.resize(static_cast<std::size_t>(std::min(first, second)) + 1);
-      }
+      const auto room_for = [](std::vector<std::int64_t>& values, std::size_t index, std::size_t limit) {
+        if (index < values.size()) return;
+        values.resize(std::min(limit, std::max<std::size_t>(2 * values.size(), std::size_t{1} << 16)));
+      };
       read_cell_integers(kInt32, second, what, nullptr, [&](std::uint64_t k, std::int64_t v, std::size_t start) {
         if (in_cell) {
-          if (keep) keep->ids[n_ids++] = v;
+          if (keep) {
+            room_for(keep->ids, n_ids, id_limit);
+            keep->ids[n_ids++] = v;
+          }
           if (--left_in_cell == 0) in_cell = false;
           return;
         }
@@ -912,6 +919,7 @@ class Parser {
           cell_fail(what + " holds more than its " + std::to_string(first) + " cells", start, k, kInt32);
         ++cells;
         if (keep) {
+          room_for(keep->offsets, n_offsets, offset_limit);
           keep->offsets[n_offsets] = keep->offsets[n_offsets - 1] + v;
           ++n_offsets;
         }

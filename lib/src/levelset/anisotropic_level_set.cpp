@@ -349,25 +349,31 @@ class AnisotropicLevelSet final : public LevelSet {
     const double mean_neighbors = check_mean_neighbors(input.positions.size(), *input.search, *input.kernel);
     // The densities come from the anisotropy's neighbour lists (the search's radius is the support).
     std::vector<float> densities;
-    // The lists kept for the smoothing passes: at most what the particles are likely to have
-    // (twice the mean, as compute_densities() plans its batches), and a quarter of a budget's rest.
-    const auto likely_lists = static_cast<std::size_t>(static_cast<double>(input.positions.size()) *
-                                                       (2 * mean_neighbors + 64) * sizeof(std::uint32_t));
+    // The lists kept for the smoothing passes (with their offsets): at most what the particles
+    // are likely to have (twice the mean, as compute_densities() plans its batches), a quarter of
+    // what a budget has left after the kernels, and none where the mean alone would not fit.
+    const std::size_t n = input.positions.size();
+    const std::uint64_t kernel_bytes = detail::kernel_bytes_per_particle(p) * n;
+    const auto likely_lists = static_cast<std::size_t>(static_cast<double>(n) * (2 * mean_neighbors + 64) *
+                                                       sizeof(std::uint32_t));
     p.kept_list_bytes = std::min(p.kept_list_bytes, likely_lists);
     if (input.budget && input.budget->limit() != MemoryBudget::unlimited) {
       const std::uint64_t left =
           input.budget->limit() > input.budget->in_use() ? input.budget->limit() - input.budget->in_use() : 0;
-      p.kept_list_bytes = std::min<std::size_t>(p.kept_list_bytes, left / 4);
+      p.kept_list_bytes = std::min<std::size_t>(p.kept_list_bytes, left > kernel_bytes ? (left - kernel_bytes) / 4 : 0);
     }
-    // No attempt where the mean alone would not fit (the lists would be dropped part way).
-    const double expected_lists = static_cast<double>(input.positions.size()) * (mean_neighbors + 1) * sizeof(std::uint32_t);
+    const double expected_lists =
+        static_cast<double>(n) * ((mean_neighbors + 1) * sizeof(std::uint32_t) + sizeof(std::uint64_t));
     if (p.covariance_smoothing <= 0 || expected_lists > static_cast<double>(p.kept_list_bytes)) p.kept_list_bytes = 0;
-    MemoryBudget::Reservation held;
-    if (input.budget)
-      held = input.budget->reserve(detail::kernel_bytes_per_particle(p) * input.positions.size() + p.kept_list_bytes,
-                                   "the anisotropic kernels", "raise memory_budget_mb");
+    MemoryBudget::Reservation held, lists;
+    if (input.budget) {
+      held = input.budget->reserve(kernel_bytes, "the anisotropic kernels", "raise memory_budget_mb");
+      lists = input.budget->reserve(p.kept_list_bytes, "the neighbour lists of the covariance smoothing",
+                                    "raise memory_budget_mb or set covariance_smoothing to 0");
+    }
     const std::vector<detail::ParticleKernel> kernels =
         detail::compute_kernels(input.positions, *input.search, p, ctx, input.kernel, &densities);
+    lists.release();  // freed by compute_kernels()
     float reach = 0;
     for (const auto& k : kernels) reach = std::max({reach, k.reach[0], k.reach[1], k.reach[2]});
     result.timings.emplace_back("densities and anisotropy", seconds_since(t));

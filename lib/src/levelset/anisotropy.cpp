@@ -180,9 +180,9 @@ struct ListView {
 };
 
 // The neighbour passes of compute_kernels(): f(first, last, lists) for the particles in batches.
-// The first pass queries the search; its lists are kept for the later passes while they fit in
-// `keep_bytes` (one query pass instead of one a pass), else dropped, and the later passes query
-// again batch by batch (bounded memory).
+// The first pass queries the search; its lists are kept for the later passes while they and their
+// offsets fit in `keep_bytes` (one query pass instead of one a pass), else dropped, and the later
+// passes query again batch by batch (bounded memory).
 class NeighbourPasses {
  public:
   NeighbourPasses(std::size_t n, const neighbors::NeighborSearch& search, std::size_t keep_bytes)
@@ -211,7 +211,12 @@ class NeighbourPasses {
   static constexpr std::size_t kBatch = 1 << 14;
 
   void keep(const neighbors::NeighborList& list) {
-    if ((kept_indices_.size() + list.indices.size()) * sizeof(std::uint32_t) > keep_bytes_) {
+    if (kept_offsets_.empty()) {  // address space for all of it at once: no copies while growing
+      kept_offsets_.reserve(n_ + 1);
+      kept_indices_.reserve(keep_bytes_ / sizeof(std::uint32_t));
+    }
+    const std::size_t indices = kept_indices_.size() + list.indices.size();
+    if (indices * sizeof(std::uint32_t) + (n_ + 1) * sizeof(std::uint64_t) > keep_bytes_) {
       keeping_ = false;  // too many: every pass queries
       std::vector<std::uint32_t>().swap(kept_indices_);
       std::vector<std::uint64_t>().swap(kept_offsets_);

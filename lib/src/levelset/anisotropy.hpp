@@ -39,8 +39,8 @@ struct AnisotropyParams {
   /// covariance by the weighted mean (same weights as the covariance) of its neighbours' (an
   /// addition to the paper; it steadies the kernels of jittered flat surfaces).
   int covariance_smoothing = 2;
-  /// With covariance smoothing: the most bytes of neighbour lists kept from the first pass for the
-  /// smoothing passes (beyond it every pass queries the search again). Not a parameter of the
+  /// With covariance smoothing: the most bytes of neighbour lists (indices and offsets) kept from
+  /// the first pass for the smoothing passes (beyond it every pass queries the search again). Not a parameter of the
   /// kernels: their values are the same either way.
   std::size_t kept_list_bytes = std::size_t{64} << 20;
 };
