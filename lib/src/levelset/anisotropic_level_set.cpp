@@ -154,12 +154,11 @@ void row_spans_scalar(const Chords& c, const float* dy, int n, float dz, const R
     const double root = std::sqrt(std::max(b * b - c.m00 * (e - c.H2), 0.0));
     const bool meets = e - b * b * c.inverse_m00 <= c.H2;
     const double from = (-b - root) * c.inverse_m00, to = (-b + root) * c.inverse_m00;
-    // Clamped in double first: the quotients of a row far outside the block stay far from overflow.
+    // Clamped in double before rounding (first into lo … hi + 1, last into lo − 1 … hi): a row
+    // far outside the block stays far from overflow and still comes out empty.
     const double lo = w.lo, hi = w.hi;
-    first[i] = meets ? static_cast<int>(ceil_of(std::clamp((from - w.x0) * w.inverse_c, lo - 1, hi + 1))) : w.hi + 1;
-    last[i] = meets ? static_cast<int>(floor_of(std::clamp((to - w.x0) * w.inverse_c, lo - 1, hi + 1))) : w.lo - 1;
-    first[i] = std::max(first[i], w.lo);
-    last[i] = std::min(last[i], w.hi);
+    first[i] = meets ? static_cast<int>(ceil_of(std::clamp((from - w.x0) * w.inverse_c, lo, hi + 1))) : w.hi + 1;
+    last[i] = meets ? static_cast<int>(floor_of(std::clamp((to - w.x0) * w.inverse_c, lo - 1, hi))) : w.lo - 1;
   }
 }
 
@@ -173,10 +172,9 @@ __attribute__((target("avx2"))) void row_spans_avx2(const Chords& c, const float
                 m11 = _mm256_set1_pd(c.m11), m12z2 = _mm256_set1_pd(2 * c.m12 * dz),
                 m22zz = _mm256_set1_pd(c.m22 * dz * dz), H2 = _mm256_set1_pd(c.H2),
                 inv = _mm256_set1_pd(c.inverse_m00), zero = _mm256_setzero_pd(), x0 = _mm256_set1_pd(w.x0),
-                inverse_c = _mm256_set1_pd(w.inverse_c), below = _mm256_set1_pd(w.lo - 1.0),
-                above = _mm256_set1_pd(w.hi + 1.0);
-  const __m128i lo = _mm_set1_epi32(w.lo), hi = _mm_set1_epi32(w.hi), none_first = _mm_set1_epi32(w.hi + 1),
-                none_last = _mm_set1_epi32(w.lo - 1);
+                inverse_c = _mm256_set1_pd(w.inverse_c), lo = _mm256_set1_pd(w.lo), hi = _mm256_set1_pd(w.hi),
+                below = _mm256_set1_pd(w.lo - 1.0), above = _mm256_set1_pd(w.hi + 1.0);
+  const __m128i none_first = _mm_set1_epi32(w.hi + 1), none_last = _mm_set1_epi32(w.lo - 1);
   for (int i = 0; i < n; i += 4) {
     const __m256d y = _mm256_cvtps_pd(_mm_loadu_ps(dy + i));
     const __m256d b = _mm256_add_pd(_mm256_mul_pd(m01, y), m02z);
@@ -187,15 +185,15 @@ __attribute__((target("avx2"))) void row_spans_avx2(const Chords& c, const float
     const __m256d meets = _mm256_cmp_pd(_mm256_sub_pd(e, _mm256_mul_pd(bb, inv)), H2, _CMP_LE_OQ);
     const __m256d nb = _mm256_sub_pd(zero, b);
     const __m256d from = _mm256_mul_pd(_mm256_sub_pd(nb, root), inv), to = _mm256_mul_pd(_mm256_add_pd(nb, root), inv);
-    const __m256d from_c = _mm256_min_pd(_mm256_max_pd(_mm256_mul_pd(_mm256_sub_pd(from, x0), inverse_c), below), above);
-    const __m256d to_c = _mm256_min_pd(_mm256_max_pd(_mm256_mul_pd(_mm256_sub_pd(to, x0), inverse_c), below), above);
+    const __m256d from_c = _mm256_min_pd(_mm256_max_pd(_mm256_mul_pd(_mm256_sub_pd(from, x0), inverse_c), lo), above);
+    const __m256d to_c = _mm256_min_pd(_mm256_max_pd(_mm256_mul_pd(_mm256_sub_pd(to, x0), inverse_c), below), hi);
     const __m128i f = _mm256_cvtpd_epi32(_mm256_ceil_pd(from_c));
     const __m128i l = _mm256_cvtpd_epi32(_mm256_floor_pd(to_c));
     // The four lanes' "meets" as 32-bit masks.
     const __m128i hit = _mm256_castsi256_si128(
         _mm256_permutevar8x32_epi32(_mm256_castpd_si256(meets), _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7)));
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(first + i), _mm_blendv_epi8(none_first, _mm_max_epi32(f, lo), hit));
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(last + i), _mm_blendv_epi8(none_last, _mm_min_epi32(l, hi), hit));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(first + i), _mm_blendv_epi8(none_first, f, hit));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(last + i), _mm_blendv_epi8(none_last, l, hit));
   }
 }
 #endif
@@ -331,6 +329,23 @@ class AnisotropicField final : public Field {
   std::vector<SortedKernel> sorted_;
 };
 
+// The bytes of neighbour lists (with their offsets) compute_kernels() may keep for the smoothing
+// passes: at most params.kept_list_bytes, what the particles are likely to have (twice the mean,
+// as compute_densities() plans its batches) and a quarter of what a budget has left after the
+// kernels; none without smoothing or where the mean alone would not fit.
+std::size_t kept_list_allowance(const detail::AnisotropyParams& params, std::size_t n, double mean_neighbors,
+                                std::uint64_t kernel_bytes, const MemoryBudget* budget) {
+  if (params.covariance_smoothing <= 0) return 0;
+  const auto likely = static_cast<std::size_t>(static_cast<double>(n) * (2 * mean_neighbors + 64) * sizeof(std::uint32_t));
+  std::size_t allowance = std::min(params.kept_list_bytes, likely);
+  if (budget && budget->limit() != MemoryBudget::unlimited) {
+    const std::uint64_t left = budget->limit() > budget->in_use() ? budget->limit() - budget->in_use() : 0;
+    allowance = std::min<std::size_t>(allowance, left > kernel_bytes ? (left - kernel_bytes) / 4 : 0);
+  }
+  const double expected = static_cast<double>(n) * ((mean_neighbors + 1) * sizeof(std::uint32_t) + sizeof(std::uint64_t));
+  return expected > static_cast<double>(allowance) ? 0 : allowance;
+}
+
 class AnisotropicLevelSet final : public LevelSet {
  public:
   AnisotropicLevelSet(detail::AnisotropyParams params, double radius_in_h, bool simd)
@@ -349,22 +364,8 @@ class AnisotropicLevelSet final : public LevelSet {
     const double mean_neighbors = check_mean_neighbors(input.positions.size(), *input.search, *input.kernel);
     // The densities come from the anisotropy's neighbour lists (the search's radius is the support).
     std::vector<float> densities;
-    // The lists kept for the smoothing passes (with their offsets): at most what the particles
-    // are likely to have (twice the mean, as compute_densities() plans its batches), a quarter of
-    // what a budget has left after the kernels, and none where the mean alone would not fit.
-    const std::size_t n = input.positions.size();
-    const std::uint64_t kernel_bytes = detail::kernel_bytes_per_particle(p) * n;
-    const auto likely_lists = static_cast<std::size_t>(static_cast<double>(n) * (2 * mean_neighbors + 64) *
-                                                       sizeof(std::uint32_t));
-    p.kept_list_bytes = std::min(p.kept_list_bytes, likely_lists);
-    if (input.budget && input.budget->limit() != MemoryBudget::unlimited) {
-      const std::uint64_t left =
-          input.budget->limit() > input.budget->in_use() ? input.budget->limit() - input.budget->in_use() : 0;
-      p.kept_list_bytes = std::min<std::size_t>(p.kept_list_bytes, left > kernel_bytes ? (left - kernel_bytes) / 4 : 0);
-    }
-    const double expected_lists =
-        static_cast<double>(n) * ((mean_neighbors + 1) * sizeof(std::uint32_t) + sizeof(std::uint64_t));
-    if (p.covariance_smoothing <= 0 || expected_lists > static_cast<double>(p.kept_list_bytes)) p.kept_list_bytes = 0;
+    const std::uint64_t kernel_bytes = detail::kernel_bytes_per_particle(p) * input.positions.size();
+    p.kept_list_bytes = kept_list_allowance(p, input.positions.size(), mean_neighbors, kernel_bytes, input.budget);
     MemoryBudget::Reservation held, lists;
     if (input.budget) {
       held = input.budget->reserve(kernel_bytes, "the anisotropic kernels", "raise memory_budget_mb");
