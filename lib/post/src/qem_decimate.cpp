@@ -9,6 +9,7 @@
 #include <memory>
 #include <numbers>
 #include <omp.h>
+#include <utility>
 #include <vector>
 
 #if defined(__GLIBCXX__) && defined(_OPENMP) && !defined(__clang__)
@@ -19,6 +20,16 @@
 
 namespace surfrec::post::detail {
 namespace {
+
+// A parallel sort where libstdc++ has one (deterministic: every caller sorts distinct keys).
+template <class It>
+void sort_keys(It first, It last) {
+#if defined(__GLIBCXX__) && defined(_OPENMP) && !defined(__clang__)
+  __gnu_parallel::sort(first, last);
+#else
+  std::sort(first, last);
+#endif
+}
 
 using Triangle = std::array<std::uint32_t, 3>;
 constexpr std::uint32_t kMaxFan = 48;  // vertices with more triangles are left alone
@@ -35,28 +46,29 @@ D3 operator*(D3 a, double s) { return {a.x * s, a.y * s, a.z * s}; }
 double dot(D3 a, D3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
 D3 cross(D3 a, D3 b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
 
-// Distance from p to the triangle (a, b, c): to its closest point, found by the Voronoi region
-// of p (vertex, edge or face).
-float point_triangle_distance(Vec3f p, Vec3f a, Vec3f b, Vec3f c) {
+// Squared distance from p to the triangle (a, b, c): to its closest point, found by the Voronoi
+// region of p (vertex, edge or face).
+float point_triangle_distance_squared(Vec3f p, Vec3f a, Vec3f b, Vec3f c) {
   const Vec3f ab = b - a, ac = c - a, ap = p - a;
   const float d1 = dot(ab, ap), d2 = dot(ac, ap);
-  if (d1 <= 0 && d2 <= 0) return norm(ap);
+  if (d1 <= 0 && d2 <= 0) return squared_norm(ap);
   const Vec3f bp = p - b;
   const float d3 = dot(ab, bp), d4 = dot(ac, bp);
-  if (d3 >= 0 && d4 <= d3) return norm(bp);
+  if (d3 >= 0 && d4 <= d3) return squared_norm(bp);
   const float vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return norm(ap - ab * (d1 / (d1 - d3)));
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return squared_norm(ap - ab * (d1 / (d1 - d3)));
   const Vec3f cp = p - c;
   const float d5 = dot(ab, cp), d6 = dot(ac, cp);
-  if (d6 >= 0 && d5 <= d6) return norm(cp);
+  if (d6 >= 0 && d5 <= d6) return squared_norm(cp);
   const float vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return norm(ap - ac * (d2 / (d2 - d6)));
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return squared_norm(ap - ac * (d2 / (d2 - d6)));
   const float va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return norm(bp - (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))));
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return squared_norm(bp - (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))));
   const float denom = va + vb + vc;
-  if (!(denom > 0)) return std::min({norm(ap), norm(bp), norm(cp)});
+  if (!(denom > 0)) return std::min({squared_norm(ap), squared_norm(bp), squared_norm(cp)});
   const float v = vb / denom, w = vc / denom;
-  return norm(ap - ab * v - ac * w);
+  return squared_norm(ap - ab * v - ac * w);
 }
 
 // E(p) = pᵀAp + 2bᵀp + c for the planes accumulated so far (A symmetric: xx xy xz yy yz zz).
@@ -297,6 +309,7 @@ class TileDecimator {
   TileDecimator(State& s, const QemOptions& o, std::uint16_t arena) : s_(s), o_(o), arena_(arena) {
     cos_flip_ = std::cos(o.max_normal_flip * std::numbers::pi / 180);
     max_error_ = o.max_error > 0 ? static_cast<float>(o.max_error) : HUGE_VALF;
+    max_error_squared_ = max_error_ * max_error_;
   }
 
   // Collapses until `to_remove` triangles are gone, the bound is reached or ctx is cancelled.
@@ -343,14 +356,34 @@ class TileDecimator {
     return true;
   }
 
+  // Every edge of the given vertices into the queue. The costs are found in parallel over
+  // fixed runs of vertices and queued run by run, so the order does not depend on the threads.
   void queue_all(std::span<const std::uint32_t> vertices) {
     queue_.clear();
-    for (std::uint32_t u : vertices) {
-      if (!s_.alive[u]) continue;
-      neighbors(u, ring_);
-      for (std::uint32_t a : ring_)
-        if (a > u && !s_.locked[a]) push(u, a);
+    constexpr std::size_t kRun = 4096;
+    const std::size_t runs = (vertices.size() + kRun - 1) / kRun;
+    std::vector<std::vector<EdgeCost>> found(runs);
+#pragma omp parallel if (runs > 1)
+    {
+      std::vector<std::uint32_t> ring;
+#pragma omp for schedule(dynamic, 1)
+      for (std::int64_t r = 0; r < static_cast<std::int64_t>(runs); ++r) {
+        const auto first = static_cast<std::size_t>(r) * kRun;
+        for (std::size_t i = first; i < std::min(vertices.size(), first + kRun); ++i) {
+          const std::uint32_t u = vertices[i];
+          if (!s_.alive[u]) continue;
+          neighbors(u, ring);
+          for (std::uint32_t a : ring)
+            if (a > u && !s_.locked[a]) {
+              const double cost = place(u, a).cost;
+              if (cost <= max_cost_) found[static_cast<std::size_t>(r)].push_back({static_cast<float>(cost), u, a});
+            }
+        }
+      }
     }
+    for (const auto& run : found)
+      for (const EdgeCost& e : run)
+        queue_.push(e.cost, {e.u, e.w, static_cast<std::uint16_t>(s_.version[e.u]), static_cast<std::uint16_t>(s_.version[e.w])});
   }
 
   void neighbors(std::uint32_t v, std::vector<std::uint32_t>& out) const {
@@ -400,8 +433,8 @@ class TileDecimator {
     return true;
   }
 
-  // Every original vertex on a triangle around u or w finds a triangle of the new fan within
-  // the error bound; the assignments are kept in moved_ for apply().
+  // Every original vertex on a triangle around u or w that changes shape finds a triangle of the
+  // new fan within the error bound; the assignments are kept in moved_ for apply().
   bool points_within_bound(std::uint32_t u, std::uint32_t w, Vec3f target) {
     fan_.clear();
     fan_ids_.clear();
@@ -416,11 +449,16 @@ class TileDecimator {
       }
     for (std::uint32_t v : {u, w})
       for (std::uint32_t t : s_.fans.of(v)) {
-        if (s_.dead[t] || (v == w && has_vertex(t, u))) continue;
+        if (s_.dead[t] || (v == w && has_vertex(t, u)) || keeps_shape(v, t, w)) continue;
         for (std::uint32_t point = s_.first_point[t]; point != kNone; point = s_.next_point[point]) {
           const Vec3f x = s_.original(point);
           std::size_t k = 0;
-          while (k < fan_.size() && point_triangle_distance(x, fan_[k][0], fan_[k][1], fan_[k][2]) > max_error_) ++k;
+          // Every triangle of the new fan has `target` as a corner: a point that near it is
+          // within the bound of the first one.
+          if (squared_norm(x - target) > max_error_squared_)
+            while (k < fan_.size() &&
+                   point_triangle_distance_squared(x, fan_[k][0], fan_[k][1], fan_[k][2]) > max_error_squared_)
+              ++k;
           if (k == fan_.size()) return false;
           moved_.push_back({point, fan_ids_[k]});
         }
@@ -433,10 +471,17 @@ class TileDecimator {
     return tri[0] == v || tri[1] == v || tri[2] == v;
   }
 
+  // A half-edge collapse of w into u leaves u where it is: u's triangles other than the two dying
+  // ones keep their shape, so the original vertices filed under them stay within the bound there.
+  bool keeps_shape(std::uint32_t v, std::uint32_t t, std::uint32_t w) const {
+    return o_.half_edge && v != w && !has_vertex(t, w);
+  }
+
   // Re-files the original vertices of the changed triangles as points_within_bound() found them.
   void move_points(std::uint32_t u, std::uint32_t w) {
     for (std::uint32_t v : {u, w})
-      for (std::uint32_t t : s_.fans.of(v)) s_.first_point[t] = kNone;
+      for (std::uint32_t t : s_.fans.of(v))
+        if (!keeps_shape(v, t, w)) s_.first_point[t] = kNone;
     for (const auto& [point, t] : moved_) {
       s_.next_point[point] = s_.first_point[t];
       s_.first_point[t] = point;
@@ -516,7 +561,7 @@ class TileDecimator {
   const QemOptions& o_;
   std::uint16_t arena_;
   double cos_flip_ = 0;
-  float max_error_ = 0;
+  float max_error_ = 0, max_error_squared_ = 0;
   EdgeQueue queue_;
   float max_cost_ = HUGE_VALF;
   std::vector<std::uint32_t> merged_, ring_;
@@ -571,19 +616,21 @@ struct Tiling {
   std::size_t count = 0;
 };
 
-Tiling make_tiling(const std::vector<Vec3f>& vertices, double size, double shift) {
+Tiling make_tiling(const std::vector<Vec3f>& vertices, double size, double shift, Context& ctx) {
   const std::size_t n = vertices.size();
   std::vector<std::uint64_t> keys(n);
   auto cell = [&](float x) { return static_cast<std::uint64_t>(std::floor((x + shift) / size) + (1 << 20)) & 0x1fffff; };
-  for (std::size_t v = 0; v < n; ++v)
+  parallel_for(n, ctx, [&](std::size_t v) {
     keys[v] = cell(vertices[v].x) << 42 | cell(vertices[v].y) << 21 | cell(vertices[v].z);
+  });
   std::vector<std::uint64_t> unique = keys;
-  std::sort(unique.begin(), unique.end());
+  sort_keys(unique.begin(), unique.end());
   unique.erase(std::unique(unique.begin(), unique.end()), unique.end());
   Tiling t;
   t.tile.resize(n);
-  for (std::size_t v = 0; v < n; ++v)
+  parallel_for(n, ctx, [&](std::size_t v) {
     t.tile[v] = static_cast<std::uint32_t>(std::lower_bound(unique.begin(), unique.end(), keys[v]) - unique.begin());
+  });
   t.count = unique.size();
   return t;
 }
@@ -651,11 +698,23 @@ void plan_phase(const State& s, std::size_t tiles, std::size_t wanted, Workspace
   });
   PhasePlan& plan = w.plan;
   plan.threshold = HUGE_VALF;
+  // Every cost in one array, each thread copying its own lists.
   std::vector<float>& costs = w.costs;
-  costs.clear();
-  for (const auto& list : per_thread)
-    for (const EdgeCost& e : list) costs.push_back(e.cost);
-  for (const auto& list : border_costs) costs.insert(costs.end(), list.begin(), list.end());
+  const std::size_t threads = per_thread.size();
+  std::vector<std::size_t> start(2 * threads + 1, 0);
+  for (std::size_t t = 0; t < threads; ++t) {
+    start[t + 1] = start[t] + per_thread[t].size();
+    start[threads + t + 1] = border_costs[t].size();
+  }
+  for (std::size_t t = threads; t < 2 * threads; ++t) start[t + 1] += start[t];
+  costs.resize(start.back());
+#pragma omp parallel for schedule(static, 1)
+  for (std::int64_t list = 0; list < static_cast<std::int64_t>(threads); ++list) {
+    const auto t = static_cast<std::size_t>(list);
+    std::size_t at = start[t];
+    for (const EdgeCost& e : per_thread[t]) costs[at++] = e.cost;
+    std::copy(border_costs[t].begin(), border_costs[t].end(), costs.begin() + static_cast<std::ptrdiff_t>(start[threads + t]));
+  }
   const std::size_t rank = std::min(costs.size(), 3 * wanted);
   plan.first.assign(tiles + 1, 0);
   plan.quota.assign(tiles, 0);
@@ -663,16 +722,25 @@ void plan_phase(const State& s, std::size_t tiles, std::size_t wanted, Workspace
   if (rank == 0) return;
   std::nth_element(costs.begin(), costs.begin() + static_cast<std::ptrdiff_t>(rank - 1), costs.end());
   plan.threshold = costs[rank - 1];
-  // Counting sort of the cheap inside edges by tile, in vertex order within a tile.
-  for (const auto& list : per_thread)
-    for (const EdgeCost& e : list)
-      if (e.cost <= plan.threshold) ++plan.first[s.tile[e.u] + 1];
-  for (std::size_t k = 0; k < tiles; ++k) plan.first[k + 1] += plan.first[k];
+  // Counting sort of the cheap inside edges by tile, each thread's list counted and scattered
+  // in parallel (the order within a tile is made canonical later).
+  std::vector<std::vector<std::size_t>> fill(threads, std::vector<std::size_t>(tiles, 0));
+#pragma omp parallel for schedule(static, 1)
+  for (std::int64_t list = 0; list < static_cast<std::int64_t>(threads); ++list)
+    for (const EdgeCost& e : per_thread[static_cast<std::size_t>(list)])
+      if (e.cost <= plan.threshold) ++fill[static_cast<std::size_t>(list)][s.tile[e.u]];
+  for (std::size_t k = 0; k < tiles; ++k) {
+    std::size_t at = plan.first[k];
+    for (std::size_t t = 0; t < threads; ++t) at += std::exchange(fill[t][k], at);
+    plan.first[k + 1] = at;
+  }
   plan.edges.resize(plan.first[tiles]);
-  std::vector<std::size_t> fill(plan.first.begin(), plan.first.end() - 1);
-  for (const auto& list : per_thread)
-    for (const EdgeCost& e : list)
-      if (e.cost <= plan.threshold) plan.edges[fill[s.tile[e.u]]++] = e;
+#pragma omp parallel for schedule(static, 1)
+  for (std::int64_t list = 0; list < static_cast<std::int64_t>(threads); ++list) {
+    std::vector<std::size_t>& at = fill[static_cast<std::size_t>(list)];
+    for (const EdgeCost& e : per_thread[static_cast<std::size_t>(list)])
+      if (e.cost <= plan.threshold) plan.edges[at[s.tile[e.u]]++] = e;
+  }
   for (std::size_t k = 0; k < tiles; ++k)
     plan.quota[k] = ((plan.first[k + 1] - plan.first[k]) * wanted + rank - 1) / rank;
 }
@@ -714,17 +782,20 @@ void order_by_tiles(TriangleMesh& mesh, double size) {
     const Vec3f x = mesh.vertices[v];
     keyed[v] = {cell(x.x) << 42 | cell(x.y) << 21 | cell(x.z), static_cast<std::uint32_t>(v)};
   }
-  std::sort(keyed.begin(), keyed.end());
+  sort_keys(keyed.begin(), keyed.end());
   std::vector<std::uint32_t> old_index(n), new_index(n);
   for (std::size_t i = 0; i < n; ++i) {
     old_index[i] = keyed[i].second;
     new_index[keyed[i].second] = static_cast<std::uint32_t>(i);
   }
   gather_vertices(mesh, old_index);
-  for (Triangle& t : mesh.triangles)
-    for (std::uint32_t& v : t) v = new_index[v];
-  std::sort(mesh.triangles.begin(), mesh.triangles.end(),
-            [](const Triangle& a, const Triangle& b) { return a[0] < b[0]; });
+  // The triangles renumbered and grouped by their first vertex (a stable counting sort).
+  std::vector<std::uint32_t> first(n + 1, 0);
+  for (const Triangle& t : mesh.triangles) ++first[new_index[t[0]] + 1];
+  for (std::size_t v = 0; v < n; ++v) first[v + 1] += first[v];
+  std::vector<Triangle> sorted(mesh.triangles.size());
+  for (const Triangle& t : mesh.triangles) sorted[first[new_index[t[0]]]++] = {new_index[t[0]], new_index[t[1]], new_index[t[2]]};
+  mesh.triangles = std::move(sorted);
 }
 
 }  // namespace
@@ -744,11 +815,15 @@ QemResult decimate_qem(TriangleMesh& mesh, const QemOptions& options, Context& c
   std::size_t live = before;
   Workspace workspace(s, options);
   if (tiled) {
-    const Tiling tilings[2] = {make_tiling(mesh.vertices, tile, 0), make_tiling(mesh.vertices, tile, 0.5 * tile)};
     for (int phase = 0; phase < kMaxTilePhases && live > options.target_triangles; ++phase) {
       const std::size_t wanted = (live - options.target_triangles) / 2;
       if (2 * wanted < live / 10) break;  // the last 10 % of the triangles in the global order
-      const std::size_t removed = decimate_tiles(s, tilings[phase % 2], wanted, workspace, ctx);
+      // The tiles grow with the edges (a tile keeps about as many triangles, so its border band
+      // keeps its share), and their grid is offset from the origin, where walls often lie: a flat
+      // surface on a tile face would be all border.
+      const double size = tile * std::sqrt(static_cast<double>(before) / static_cast<double>(live));
+      const Tiling tiling = make_tiling(mesh.vertices, size, (0.29 + 0.5 * (phase % 2)) * size, ctx);
+      const std::size_t removed = decimate_tiles(s, tiling, wanted, workspace, ctx);
       ctx.throw_if_cancelled();
       live -= removed;
       ctx.advance(removed);
