@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <array>
+#include <climits>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -197,17 +198,33 @@ Incidence build_incidence(const std::vector<Triangle>& tris, std::size_t vertex_
   return inc;
 }
 
+// Every vertex's quadric: the planes of its triangles weighted by half their area. Each
+// triangle's plane is found once (its unit normal and weight kept in floats).
 std::vector<Quadric> vertex_quadrics(const std::vector<Vec3f>& vertices, const std::vector<Triangle>& tris,
                                      const Incidence& inc, Context& ctx) {
+  struct Plane {
+    float nx, ny, nz, weight;  // weight 0: degenerate
+  };
+  std::vector<Plane> planes(tris.size());
+  parallel_for(tris.size(), ctx, [&](std::size_t t) {
+    const D3 a = to_d3(vertices[tris[t][0]]), b = to_d3(vertices[tris[t][1]]), c = to_d3(vertices[tris[t][2]]);
+    const D3 n = cross(b - a, c - a);
+    const double len = std::sqrt(dot(n, n));
+    if (!(len > 0)) {
+      planes[t] = {0, 0, 0, 0};
+      return;
+    }
+    planes[t] = {static_cast<float>(n.x / len), static_cast<float>(n.y / len), static_cast<float>(n.z / len),
+                 static_cast<float>(0.5 * len)};
+  });
   std::vector<Quadric> q(vertices.size());
   parallel_for(vertices.size(), ctx, [&](std::size_t v) {
+    const D3 x = to_d3(vertices[v]);
     for (std::uint32_t t : inc.of(static_cast<std::uint32_t>(v))) {
-      const D3 a = to_d3(vertices[tris[t][0]]), b = to_d3(vertices[tris[t][1]]), c = to_d3(vertices[tris[t][2]]);
-      const D3 n = cross(b - a, c - a);
-      const double len = std::sqrt(dot(n, n));
-      if (!(len > 0)) continue;
-      const D3 unit = n * (1 / len);
-      q[v].add_plane(unit, -dot(unit, a), 0.5 * len);
+      const Plane& p = planes[t];
+      if (!(p.weight > 0)) continue;
+      const D3 unit{p.nx, p.ny, p.nz};
+      q[v].add_plane(unit, -dot(unit, x), p.weight);
     }
   });
   return q;
@@ -427,7 +444,8 @@ class TileDecimator {
     if (s_.degree[opposite[0]] <= 3 || s_.degree[opposite[1]] <= 3) return false;
     const std::uint32_t merged_degree = s_.degree[u] + s_.degree[w] - 4;
     if (merged_degree < 3 || merged_degree > kMaxFan) return false;
-    if (!shape_ok(u, w, target) || !shape_ok(w, u, target)) return false;
+    // u's own triangles change shape only when u moves (not in a half-edge collapse).
+    if ((!(target == s_.mesh.vertices[u]) && !shape_ok(u, w, target)) || !shape_ok(w, u, target)) return false;
     if (max_error_ < HUGE_VALF && !points_within_bound(u, w, target)) return false;
     apply(u, w, dying, opposite, target);
     return true;
@@ -450,20 +468,30 @@ class TileDecimator {
     for (std::uint32_t v : {u, w})
       for (std::uint32_t t : s_.fans.of(v)) {
         if (s_.dead[t] || (v == w && has_vertex(t, u)) || keeps_shape(v, t, w)) continue;
+        // The triangle's own new shape is tried first (unless it dies).
+        const std::size_t own = static_cast<std::size_t>(std::find(fan_ids_.begin(), fan_ids_.end(), t) - fan_ids_.begin());
         for (std::uint32_t point = s_.first_point[t]; point != kNone; point = s_.next_point[point]) {
           const Vec3f x = s_.original(point);
-          std::size_t k = 0;
-          // Every triangle of the new fan has `target` as a corner: a point that near it is
-          // within the bound of the first one.
-          if (squared_norm(x - target) > max_error_squared_)
-            while (k < fan_.size() &&
-                   point_triangle_distance_squared(x, fan_[k][0], fan_[k][1], fan_[k][2]) > max_error_squared_)
-              ++k;
+          const std::size_t k = nearby_triangle(x, target, own);
           if (k == fan_.size()) return false;
           moved_.push_back({point, fan_ids_[k]});
         }
       }
     return true;
+  }
+
+  // A triangle of fan_ within the bound of x (fan_.size() if none): every one has `target` as a
+  // corner, so a point that near it is within the bound of any; else `own` first, then the rest.
+  std::size_t nearby_triangle(Vec3f x, Vec3f target, std::size_t own) const {
+    const std::size_t n = fan_.size();
+    if (squared_norm(x - target) <= max_error_squared_) return own < n ? own : 0;
+    auto within = [&](std::size_t k) {
+      return point_triangle_distance_squared(x, fan_[k][0], fan_[k][1], fan_[k][2]) <= max_error_squared_;
+    };
+    if (own < n && within(own)) return own;
+    for (std::size_t k = 0; k < n; ++k)
+      if (k != own && within(k)) return k;
+    return n;
   }
 
   bool has_vertex(std::uint32_t t, std::uint32_t v) const {
@@ -609,6 +637,35 @@ double mean_edge_length(const TriangleMesh& mesh) {
   return count > 0 ? sum / static_cast<double>(count) : 0;
 }
 
+// The cube (of side `size`, the grid shifted by `shift`) of every point, numbered in x, y, z order
+// over the points' bounding box, so the numbers sort like the cubes' coordinates; `cells` is the
+// box's cube count. Empty when the box holds more than about two cubes a point (scattered input):
+// the callers sort coordinates then.
+std::vector<std::uint32_t> dense_cells(const std::vector<Vec3f>& points, double size, double shift, std::size_t& cells) {
+  const std::size_t n = points.size();
+  auto coordinate = [&](float x) { return static_cast<std::int64_t>(std::floor((x + shift) / size)); };
+  std::int64_t lo[3] = {INT64_MAX, INT64_MAX, INT64_MAX}, hi[3] = {INT64_MIN, INT64_MIN, INT64_MIN};
+  for (const Vec3f& p : points) {
+    const std::int64_t c[3] = {coordinate(p.x), coordinate(p.y), coordinate(p.z)};
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], c[a]), hi[a] = std::max(hi[a], c[a]);
+  }
+  cells = 0;
+  if (n == 0) return {};
+  const double box = static_cast<double>(hi[0] - lo[0] + 1) * static_cast<double>(hi[1] - lo[1] + 1) *
+                     static_cast<double>(hi[2] - lo[2] + 1);
+  if (box > 2.0 * static_cast<double>(n) + 4096) return {};
+  const auto ny = static_cast<std::uint64_t>(hi[1] - lo[1] + 1), nz = static_cast<std::uint64_t>(hi[2] - lo[2] + 1);
+  cells = static_cast<std::size_t>(box);
+  std::vector<std::uint32_t> cell(n);
+  for (std::size_t v = 0; v < n; ++v) {
+    const Vec3f p = points[v];
+    cell[v] = static_cast<std::uint32_t>((static_cast<std::uint64_t>(coordinate(p.x) - lo[0]) * ny +
+                                          static_cast<std::uint64_t>(coordinate(p.y) - lo[1])) * nz +
+                                         static_cast<std::uint64_t>(coordinate(p.z) - lo[2]));
+  }
+  return cell;
+}
+
 // Cubes of side `size` (shifted by `shift`), numbered densely. Vertices keep their tile for the
 // whole decimation (a partition is all the tiles need, wherever collapses move vertices).
 struct Tiling {
@@ -618,6 +675,17 @@ struct Tiling {
 
 Tiling make_tiling(const std::vector<Vec3f>& vertices, double size, double shift, Context& ctx) {
   const std::size_t n = vertices.size();
+  Tiling t;
+  std::size_t cells = 0;
+  if (std::vector<std::uint32_t> cell = dense_cells(vertices, size, shift, cells); !cell.empty()) {
+    std::vector<std::uint32_t> number(cells, kNone);
+    for (std::uint32_t c : cell) number[c] = 0;
+    for (std::uint32_t& k : number)
+      if (k == 0) k = static_cast<std::uint32_t>(t.count++);
+    t.tile.resize(n);
+    parallel_for(n, ctx, [&](std::size_t v) { t.tile[v] = number[cell[v]]; });
+    return t;
+  }
   std::vector<std::uint64_t> keys(n);
   auto cell = [&](float x) { return static_cast<std::uint64_t>(std::floor((x + shift) / size) + (1 << 20)) & 0x1fffff; };
   parallel_for(n, ctx, [&](std::size_t v) {
@@ -626,7 +694,6 @@ Tiling make_tiling(const std::vector<Vec3f>& vertices, double size, double shift
   std::vector<std::uint64_t> unique = keys;
   sort_keys(unique.begin(), unique.end());
   unique.erase(std::unique(unique.begin(), unique.end()), unique.end());
-  Tiling t;
   t.tile.resize(n);
   parallel_for(n, ctx, [&](std::size_t v) {
     t.tile[v] = static_cast<std::uint32_t>(std::lower_bound(unique.begin(), unique.end(), keys[v]) - unique.begin());
@@ -774,20 +841,34 @@ std::size_t decimate_tiles(State& s, const Tiling& tiling, std::size_t wanted, W
 // Renumbers the vertices tile by tile (cubes of side `size`) and sorts the triangles by their first
 // vertex, so each tile's data is contiguous: threads working on different tiles then never write
 // the same cache line, and a tile's working set stays in cache.
-void order_by_tiles(TriangleMesh& mesh, double size) {
-  const std::size_t n = mesh.vertices.size();
+// The vertices in the order of their cubes (and of their index within a cube).
+std::vector<std::uint32_t> vertices_by_cube(const std::vector<Vec3f>& vertices, double size) {
+  const std::size_t n = vertices.size();
+  std::vector<std::uint32_t> order(n);
+  std::size_t cells = 0;
+  if (const std::vector<std::uint32_t> cell = dense_cells(vertices, size, 0, cells); !cell.empty()) {
+    std::vector<std::uint32_t> start(cells + 1, 0);  // a stable counting sort
+    for (std::uint32_t c : cell) ++start[c + 1];
+    for (std::size_t c = 0; c < cells; ++c) start[c + 1] += start[c];
+    for (std::size_t v = 0; v < n; ++v) order[start[cell[v]]++] = static_cast<std::uint32_t>(v);
+    return order;
+  }
   std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed(n);
-  auto cell = [&](float x) { return static_cast<std::uint64_t>(std::floor(x / size) + (1 << 20)) & 0x1fffff; };
+  auto key = [&](float x) { return static_cast<std::uint64_t>(std::floor(x / size) + (1 << 20)) & 0x1fffff; };
   for (std::size_t v = 0; v < n; ++v) {
-    const Vec3f x = mesh.vertices[v];
-    keyed[v] = {cell(x.x) << 42 | cell(x.y) << 21 | cell(x.z), static_cast<std::uint32_t>(v)};
+    const Vec3f x = vertices[v];
+    keyed[v] = {key(x.x) << 42 | key(x.y) << 21 | key(x.z), static_cast<std::uint32_t>(v)};
   }
   sort_keys(keyed.begin(), keyed.end());
-  std::vector<std::uint32_t> old_index(n), new_index(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    old_index[i] = keyed[i].second;
-    new_index[keyed[i].second] = static_cast<std::uint32_t>(i);
-  }
+  for (std::size_t i = 0; i < n; ++i) order[i] = keyed[i].second;
+  return order;
+}
+
+void order_by_tiles(TriangleMesh& mesh, double size) {
+  const std::size_t n = mesh.vertices.size();
+  const std::vector<std::uint32_t> old_index = vertices_by_cube(mesh.vertices, size);
+  std::vector<std::uint32_t> new_index(n);
+  for (std::size_t i = 0; i < n; ++i) new_index[old_index[i]] = static_cast<std::uint32_t>(i);
   gather_vertices(mesh, old_index);
   // The triangles renumbered and grouped by their first vertex (a stable counting sort).
   std::vector<std::uint32_t> first(n + 1, 0);
