@@ -422,34 +422,54 @@ class TileDecimator {
                                              static_cast<std::uint16_t>(s_.version[w])});
   }
 
+  // A live triangle t = (v, a, b) around a vertex v.
+  struct Corner {
+    std::uint32_t t, a, b;
+  };
+
+  // v's live triangles, gathered once per collapse for every check and the update.
+  void live_fan(std::uint32_t v, std::vector<Corner>& out) const {
+    out.clear();
+    for (std::uint32_t t : s_.fans.of(v))
+      if (!s_.dead[t]) {
+        const auto [a, b] = opposite_edge(s_.mesh.triangles[t], v);
+        out.push_back({t, a, b});
+      }
+  }
+
+  static bool touches(const Corner& c, std::uint32_t v) { return c.a == v || c.b == v; }
+
   bool collapse(std::uint32_t u, std::uint32_t w) {
     const Placement p = place(u, w);
     const Vec3f target{static_cast<float>(p.position.x), static_cast<float>(p.position.y),
                        static_cast<float>(p.position.z)};
     if (o_.half_edge && target == s_.mesh.vertices[w]) std::swap(u, w);  // w survives where it is
-    const auto& tris = s_.mesh.triangles;
+    live_fan(u, fan_u_);
     std::uint32_t dying[2], opposite[2];
     int shared = 0;
-    for (std::uint32_t t : s_.fans.of(u)) {
-      if (s_.dead[t]) continue;
-      const auto [a, b] = opposite_edge(tris[t], u);
-      if (a == w || b == w) {
+    for (const Corner& c : fan_u_)
+      if (touches(c, w)) {
         if (shared == 2) return false;
-        dying[shared] = t;
-        opposite[shared++] = a == w ? b : a;
+        dying[shared] = c.t;
+        opposite[shared++] = c.a == w ? c.b : c.a;
       }
-    }
     if (shared != 2 || opposite[0] == opposite[1]) return false;
-    if (!link_condition(u, w, opposite)) return false;
+    live_fan(w, fan_w_);
+    if (!link_condition(u, opposite)) return false;
     if (s_.degree[opposite[0]] <= 3 || s_.degree[opposite[1]] <= 3) return false;
     const std::uint32_t merged_degree = s_.degree[u] + s_.degree[w] - 4;
     if (merged_degree < 3 || merged_degree > kMaxFan) return false;
     // u's own triangles change shape only when u moves (not in a half-edge collapse).
-    if ((!(target == s_.mesh.vertices[u]) && !shape_ok(u, w, target)) || !shape_ok(w, u, target)) return false;
+    if ((!(target == s_.mesh.vertices[u]) && !shape_ok(fan_u_, u, w, target)) || !shape_ok(fan_w_, w, u, target))
+      return false;
     if (max_error_ < HUGE_VALF && !points_within_bound(u, w, target)) return false;
     apply(u, w, dying, opposite, target);
     return true;
   }
+
+  // A half-edge collapse of w into u leaves u where it is: u's triangles other than the two dying
+  // ones keep their shape, so the original vertices filed under them stay within the bound there.
+  bool keeps_shape(const Corner& around_u, std::uint32_t w) const { return o_.half_edge && !touches(around_u, w); }
 
   // Every original vertex on a triangle around u or w that changes shape finds a triangle of the
   // new fan within the error bound; the assignments are kept in moved_ for apply().
@@ -457,26 +477,24 @@ class TileDecimator {
     fan_.clear();
     fan_ids_.clear();
     moved_.clear();
-    for (std::uint32_t v : {u, w})
-      for (std::uint32_t t : s_.fans.of(v)) {
-        if (s_.dead[t]) continue;
-        const auto [a, b] = opposite_edge(s_.mesh.triangles[t], v);
-        if (a == u || a == w || b == u || b == w) continue;  // a dying triangle, or seen from u already
-        fan_.push_back({target, s_.mesh.vertices[a], s_.mesh.vertices[b]});
-        fan_ids_.push_back(t);
+    for (const Corner& c : fan_u_)
+      if (!touches(c, w)) fan_.push_back({target, s_.mesh.vertices[c.a], s_.mesh.vertices[c.b]}), fan_ids_.push_back(c.t);
+    for (const Corner& c : fan_w_)
+      if (!touches(c, u)) fan_.push_back({target, s_.mesh.vertices[c.a], s_.mesh.vertices[c.b]}), fan_ids_.push_back(c.t);
+    auto refile = [&](std::uint32_t t) {
+      // The triangle's own new shape is tried first (unless it dies).
+      const auto own = static_cast<std::size_t>(std::find(fan_ids_.begin(), fan_ids_.end(), t) - fan_ids_.begin());
+      for (std::uint32_t point = s_.first_point[t]; point != kNone; point = s_.next_point[point]) {
+        const std::size_t k = nearby_triangle(s_.original(point), target, own);
+        if (k == fan_.size()) return false;
+        moved_.push_back({point, fan_ids_[k]});
       }
-    for (std::uint32_t v : {u, w})
-      for (std::uint32_t t : s_.fans.of(v)) {
-        if (s_.dead[t] || (v == w && has_vertex(t, u)) || keeps_shape(v, t, w)) continue;
-        // The triangle's own new shape is tried first (unless it dies).
-        const std::size_t own = static_cast<std::size_t>(std::find(fan_ids_.begin(), fan_ids_.end(), t) - fan_ids_.begin());
-        for (std::uint32_t point = s_.first_point[t]; point != kNone; point = s_.next_point[point]) {
-          const Vec3f x = s_.original(point);
-          const std::size_t k = nearby_triangle(x, target, own);
-          if (k == fan_.size()) return false;
-          moved_.push_back({point, fan_ids_[k]});
-        }
-      }
+      return true;
+    };
+    for (const Corner& c : fan_u_)
+      if (!keeps_shape(c, w) && !refile(c.t)) return false;
+    for (const Corner& c : fan_w_)
+      if (!touches(c, u) && !refile(c.t)) return false;
     return true;
   }
 
@@ -494,22 +512,11 @@ class TileDecimator {
     return n;
   }
 
-  bool has_vertex(std::uint32_t t, std::uint32_t v) const {
-    const Triangle& tri = s_.mesh.triangles[t];
-    return tri[0] == v || tri[1] == v || tri[2] == v;
-  }
-
-  // A half-edge collapse of w into u leaves u where it is: u's triangles other than the two dying
-  // ones keep their shape, so the original vertices filed under them stay within the bound there.
-  bool keeps_shape(std::uint32_t v, std::uint32_t t, std::uint32_t w) const {
-    return o_.half_edge && v != w && !has_vertex(t, w);
-  }
-
   // Re-files the original vertices of the changed triangles as points_within_bound() found them.
-  void move_points(std::uint32_t u, std::uint32_t w) {
-    for (std::uint32_t v : {u, w})
-      for (std::uint32_t t : s_.fans.of(v))
-        if (!keeps_shape(v, t, w)) s_.first_point[t] = kNone;
+  void move_points(std::uint32_t w) {
+    for (const Corner& c : fan_u_)
+      if (!keeps_shape(c, w)) s_.first_point[c.t] = kNone;
+    for (const Corner& c : fan_w_) s_.first_point[c.t] = kNone;
     for (const auto& [point, t] : moved_) {
       s_.next_point[point] = s_.first_point[t];
       s_.first_point[t] = point;
@@ -517,25 +524,23 @@ class TileDecimator {
   }
 
   // The endpoints share exactly the two opposite vertices (else the collapse pinches the surface).
-  bool link_condition(std::uint32_t u, std::uint32_t w, const std::uint32_t (&opposite)[2]) {
-    neighbors(u, ring_);
-    for (std::uint32_t t : s_.fans.of(w)) {
-      if (s_.dead[t]) continue;
-      const std::uint32_t a = opposite_edge(s_.mesh.triangles[t], w).first;
-      if (a != u && a != opposite[0] && a != opposite[1] && std::find(ring_.begin(), ring_.end(), a) != ring_.end())
-        return false;
+  bool link_condition(std::uint32_t u, const std::uint32_t (&opposite)[2]) const {
+    for (const Corner& cw : fan_w_) {
+      const std::uint32_t a = cw.a;
+      if (a == u || a == opposite[0] || a == opposite[1]) continue;
+      for (const Corner& cu : fan_u_)
+        if (cu.a == a) return false;
     }
     return true;
   }
 
   // The surviving triangles of v's fan with v moved to `target`: none turns by more than the flip
   // limit or ends up both worse than before and beyond the aspect-ratio limit.
-  bool shape_ok(std::uint32_t v, std::uint32_t other, Vec3f target) const {
-    for (std::uint32_t t : s_.fans.of(v)) {
-      if (s_.dead[t]) continue;
-      const auto [a, b] = opposite_edge(s_.mesh.triangles[t], v);
-      if (a == other || b == other) continue;
-      const Vec3f pa = s_.mesh.vertices[a], pb = s_.mesh.vertices[b], pv = s_.mesh.vertices[v];
+  bool shape_ok(const std::vector<Corner>& fan, std::uint32_t v, std::uint32_t other, Vec3f target) const {
+    const Vec3f pv = s_.mesh.vertices[v];
+    for (const Corner& c : fan) {
+      if (touches(c, other)) continue;
+      const Vec3f pa = s_.mesh.vertices[c.a], pb = s_.mesh.vertices[c.b];
       const Vec3f n_old = cross(pa - pv, pb - pv), n_new = cross(pa - target, pb - target);
       const float len_old = norm(n_old), len_new = norm(n_new);
       if (!(len_new > 0)) return false;
@@ -556,16 +561,18 @@ class TileDecimator {
   void apply(std::uint32_t u, std::uint32_t w, const std::uint32_t (&dying)[2], const std::uint32_t (&opposite)[2],
              Vec3f target) {
     auto& tris = s_.mesh.triangles;
-    if (!s_.first_point.empty()) move_points(u, w);
+    if (!s_.first_point.empty()) move_points(w);
     s_.dead[dying[0]] = s_.dead[dying[1]] = 1;
     merged_.clear();
-    for (std::uint32_t t : s_.fans.of(u))
-      if (!s_.dead[t]) merged_.push_back(t);
-    for (std::uint32_t t : s_.fans.of(w)) {
-      if (s_.dead[t]) continue;
-      for (std::uint32_t& x : tris[t])
+    ring_.clear();
+    for (const Corner& c : fan_u_)
+      if (!touches(c, w)) merged_.push_back(c.t), ring_.push_back(c.a);
+    for (const Corner& c : fan_w_) {
+      if (touches(c, u)) continue;
+      for (std::uint32_t& x : tris[c.t])
         if (x == w) x = u;
-      merged_.push_back(t);
+      merged_.push_back(c.t);
+      ring_.push_back(c.a);
     }
     auto& arena = s_.fans.arenas[arena_ - 1u];
     s_.fans.arena[u] = arena_;
@@ -580,7 +587,6 @@ class TileDecimator {
     s_.alive[w] = 0;
     ++s_.version[u];
     ++s_.version[w];
-    neighbors(u, ring_);
     for (std::uint32_t a : ring_)
       if (!s_.locked[a]) push(std::min(u, a), std::max(u, a));
   }
@@ -593,6 +599,7 @@ class TileDecimator {
   EdgeQueue queue_;
   float max_cost_ = HUGE_VALF;
   std::vector<std::uint32_t> merged_, ring_;
+  std::vector<Corner> fan_u_, fan_w_;
   std::vector<std::array<Vec3f, 3>> fan_;
   std::vector<std::uint32_t> fan_ids_;
   std::vector<std::pair<std::uint32_t, std::uint32_t>> moved_;  // original vertex, its new triangle
