@@ -750,11 +750,51 @@ struct Workspace {
   }
 };
 
+// The rank-th smallest of the costs in the lists (rank >= 1, at most their count), as
+// std::nth_element over all of them would give it: the costs (never negative, so their bits sort
+// like them) are counted per bucket of their leading 16 bits in parallel, and only the bucket
+// holding the rank-th is selected in.
+float kth_cost(const std::vector<std::vector<EdgeCost>>& inside, const std::vector<std::vector<float>>& border,
+               std::size_t rank, std::vector<float>& scratch) {
+  constexpr std::size_t kBuckets = 1u << 16;
+  auto bucket = [](float cost) {
+    std::uint32_t bits;
+    std::memcpy(&bits, &cost, sizeof bits);
+    return bits >> 16;
+  };
+  const std::size_t threads = inside.size();
+  std::vector<std::vector<std::uint32_t>> counts(threads);
+#pragma omp parallel for schedule(static, 1)
+  for (std::int64_t list = 0; list < static_cast<std::int64_t>(threads); ++list) {
+    auto& c = counts[static_cast<std::size_t>(list)];
+    c.assign(kBuckets, 0);
+    for (const EdgeCost& e : inside[static_cast<std::size_t>(list)]) ++c[bucket(e.cost)];
+    for (float cost : border[static_cast<std::size_t>(list)]) ++c[bucket(cost)];
+  }
+  std::size_t below = 0, b = 0;
+  for (;; ++b) {
+    std::size_t in_bucket = 0;
+    for (const auto& c : counts) in_bucket += c[b];
+    if (below + in_bucket >= rank) break;
+    below += in_bucket;
+  }
+  scratch.clear();
+  for (std::size_t t = 0; t < threads; ++t) {
+    for (const EdgeCost& e : inside[t])
+      if (bucket(e.cost) == b) scratch.push_back(e.cost);
+    for (float cost : border[t])
+      if (bucket(cost) == b) scratch.push_back(cost);
+  }
+  const auto k = static_cast<std::ptrdiff_t>(rank - 1 - below);
+  std::nth_element(scratch.begin(), scratch.begin() + k, scratch.end());
+  return scratch[static_cast<std::size_t>(k)];
+}
+
 void plan_phase(const State& s, std::size_t tiles, std::size_t wanted, Workspace& w, Context& ctx) {
   const std::size_t n = s.mesh.vertices.size();
   auto& per_thread = w.inside;
   auto& border_costs = w.border;
-  for (auto& list : per_thread) list.clear();
+  for (auto& list : per_thread) list.clear(), list.reserve(3 * n / per_thread.size() + 1024);  // a closed mesh's 3 edges a vertex
   for (auto& list : border_costs) list.clear();
   parallel_for(n, ctx, [&](std::size_t vi) {
     const auto u = static_cast<std::uint32_t>(vi);
@@ -772,30 +812,15 @@ void plan_phase(const State& s, std::size_t tiles, std::size_t wanted, Workspace
   });
   PhasePlan& plan = w.plan;
   plan.threshold = HUGE_VALF;
-  // Every cost in one array, each thread copying its own lists.
-  std::vector<float>& costs = w.costs;
   const std::size_t threads = per_thread.size();
-  std::vector<std::size_t> start(2 * threads + 1, 0);
-  for (std::size_t t = 0; t < threads; ++t) {
-    start[t + 1] = start[t] + per_thread[t].size();
-    start[threads + t + 1] = border_costs[t].size();
-  }
-  for (std::size_t t = threads; t < 2 * threads; ++t) start[t + 1] += start[t];
-  costs.resize(start.back());
-#pragma omp parallel for schedule(static, 1)
-  for (std::int64_t list = 0; list < static_cast<std::int64_t>(threads); ++list) {
-    const auto t = static_cast<std::size_t>(list);
-    std::size_t at = start[t];
-    for (const EdgeCost& e : per_thread[t]) costs[at++] = e.cost;
-    std::copy(border_costs[t].begin(), border_costs[t].end(), costs.begin() + static_cast<std::ptrdiff_t>(start[threads + t]));
-  }
-  const std::size_t rank = std::min(costs.size(), 3 * wanted);
+  std::size_t total = 0;
+  for (std::size_t t = 0; t < threads; ++t) total += per_thread[t].size() + border_costs[t].size();
+  const std::size_t rank = std::min(total, 3 * wanted);
   plan.first.assign(tiles + 1, 0);
   plan.quota.assign(tiles, 0);
   plan.edges.clear();
   if (rank == 0) return;
-  std::nth_element(costs.begin(), costs.begin() + static_cast<std::ptrdiff_t>(rank - 1), costs.end());
-  plan.threshold = costs[rank - 1];
+  plan.threshold = kth_cost(per_thread, border_costs, rank, w.costs);
   // Counting sort of the cheap inside edges by tile, each thread's list counted and scattered
   // in parallel (the order within a tile is made canonical later).
   std::vector<std::vector<std::size_t>> fill(threads, std::vector<std::size_t>(tiles, 0));
