@@ -26,15 +26,19 @@ CollapsibleMesh::CollapsibleMesh(TriangleMesh& mesh, Context& ctx) : mesh_(mesh)
 
 std::vector<std::uint32_t> CollapsibleMesh::neighbors(std::uint32_t v) const {
   std::vector<std::uint32_t> out;
-  for (std::uint32_t t : around_[v])
-    for (std::uint32_t u : mesh_.triangles[t])
-      if (u != v && std::find(out.begin(), out.end(), u) == out.end()) out.push_back(u);
+  neighbors(v, out);
   return out;
 }
 
-bool CollapsibleMesh::interior_manifold(std::uint32_t v) const {
+void CollapsibleMesh::neighbors(std::uint32_t v, std::vector<std::uint32_t>& out) const {
+  out.clear();
+  for (std::uint32_t t : around_[v])
+    for (std::uint32_t u : mesh_.triangles[t])
+      if (u != v && std::find(out.begin(), out.end(), u) == out.end()) out.push_back(u);
+}
+
+bool CollapsibleMesh::interior_manifold(std::uint32_t v, const std::vector<std::uint32_t>& ring) const {
   // Around an interior manifold vertex every neighbour is in exactly two of its triangles.
-  const std::vector<std::uint32_t> ring = neighbors(v);
   if (ring.size() != around_[v].size()) return false;
   for (std::uint32_t u : ring) {
     int n = 0;
@@ -93,9 +97,12 @@ bool CollapsibleMesh::try_collapse(std::uint32_t keep, std::uint32_t gone, Vec3f
     ++n_shared;
   }
   if (n_shared != 2 || opposite[0] == opposite[1]) return false;
-  if (!interior_manifold(keep) || !interior_manifold(gone)) return false;
+  // The rings in buffers of the calling thread (collapses run in parallel), kept between calls.
+  thread_local std::vector<std::uint32_t> ring_keep, ring_gone;
+  neighbors(keep, ring_keep);
+  neighbors(gone, ring_gone);
+  if (!interior_manifold(keep, ring_keep) || !interior_manifold(gone, ring_gone)) return false;
   // Link condition: the two rings share exactly the two opposite vertices.
-  const std::vector<std::uint32_t> ring_keep = neighbors(keep), ring_gone = neighbors(gone);
   std::size_t common = 0;
   for (std::uint32_t u : ring_gone)
     if (u != keep && std::find(ring_keep.begin(), ring_keep.end(), u) != ring_keep.end()) ++common;

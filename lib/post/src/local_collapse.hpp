@@ -30,13 +30,16 @@ class CollapsibleMesh {
   std::size_t triangle_count(std::uint32_t v) const { return around_[v].size(); }
   /// Distinct neighbours of v, unsorted.
   std::vector<std::uint32_t> neighbors(std::uint32_t v) const;
+  /// The same into `out` (cleared first), without allocating once `out` is large enough.
+  void neighbors(std::uint32_t v, std::vector<std::uint32_t>& out) const;
   /// Collapses `gone` into `keep`, which moves to `target`; false (nothing changed) if refused.
   bool try_collapse(std::uint32_t keep, std::uint32_t gone, Vec3f target);
   /// Writes the live triangles back, drops vertices no triangle uses and recomputes the normals.
   void finish();
 
  private:
-  bool interior_manifold(std::uint32_t v) const;
+  /// `ring`: v's neighbours, as neighbors() gives them.
+  bool interior_manifold(std::uint32_t v, const std::vector<std::uint32_t>& ring) const;
   bool keeps_orientation(std::uint32_t keep, std::uint32_t gone, Vec3f target) const;
   void erase_triangle(std::uint32_t t);
 

@@ -22,6 +22,7 @@
 #include <atomic>
 #include <cfloat>
 #include <cmath>
+#include <utility>
 
 #include "local_collapse.hpp"
 #include "mesh_util.hpp"
@@ -56,6 +57,31 @@ bool snap_point(Vec3f p, double cube, double snap, GridPoint& out) {
     out[static_cast<std::size_t>(a)] = static_cast<std::int64_t>(r);
   }
   return on_planes >= 2 && off <= snap;
+}
+
+// Sorts the vertices by their grid point (then by index): through 64-bit keys of the points'
+// offsets from the lowest one where they fit in 21 bits an axis, else comparing the points.
+void sort_by_grid_point(std::vector<std::uint32_t>& members, const std::vector<GridPoint>& point) {
+  if (members.empty()) return;
+  GridPoint lo = point[members[0]], hi = lo;
+  for (std::uint32_t v : members)
+    for (std::size_t a = 0; a < 3; ++a) lo[a] = std::min(lo[a], point[v][a]), hi[a] = std::max(hi[a], point[v][a]);
+  constexpr std::int64_t kSpan = 1 << 21;
+  if (hi[0] - lo[0] >= kSpan || hi[1] - lo[1] >= kSpan || hi[2] - lo[2] >= kSpan) {
+    std::sort(members.begin(), members.end(), [&](std::uint32_t a, std::uint32_t b) {
+      return point[a] != point[b] ? point[a] < point[b] : a < b;
+    });
+    return;
+  }
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed(members.size());
+  for (std::size_t i = 0; i < members.size(); ++i) {
+    const GridPoint& g = point[members[i]];
+    keyed[i] = {static_cast<std::uint64_t>(g[0] - lo[0]) << 42 | static_cast<std::uint64_t>(g[1] - lo[1]) << 21 |
+                    static_cast<std::uint64_t>(g[2] - lo[2]),
+                members[i]};
+  }
+  std::sort(keyed.begin(), keyed.end());
+  for (std::size_t i = 0; i < members.size(); ++i) members[i] = keyed[i].second;
 }
 
 struct Cluster {
@@ -93,9 +119,7 @@ class McCleanup final : public PostStep {
     std::vector<std::uint32_t> members;
     for (std::uint32_t v = 0; v < n; ++v)
       if (snaps[v]) members.push_back(v);
-    std::sort(members.begin(), members.end(), [&](std::uint32_t a, std::uint32_t b) {
-      return point[a] != point[b] ? point[a] < point[b] : a < b;
-    });
+    sort_by_grid_point(members, point);
     std::array<std::vector<Cluster>, 64> classes;
     for (std::size_t s = 0; s < members.size();) {
       std::size_t e = s + 1;
@@ -137,24 +161,29 @@ class McCleanup final : public PostStep {
     // the parallel classes safe: every vertex of their rings lies within 1.5 cubes of g (the ring
     // of a Marching Cubes vertex lies in the cells around g, and a ring vertex merged at its own
     // grid point moved at most half a cube), so grid points four cubes apart share no vertex.
-    std::vector<std::uint32_t> live;
+    thread_local std::vector<std::uint32_t> live;
+    live.clear();
     for (std::uint32_t s = cluster.first; s < cluster.last; ++s)
       if (cm.triangle_count(members[s]) > 0) live.push_back(members[s]);
     if (live.size() < 2) return 0;
     const float reach = static_cast<float>(1.5 * cube * (1 + 1e-4));
-    for (std::uint32_t v : live)
-      for (std::uint32_t u : cm.neighbors(v)) {
+    thread_local std::vector<std::uint32_t> ring;  // kept between calls: no allocation per grid point
+    for (std::uint32_t v : live) {
+      cm.neighbors(v, ring);
+      for (std::uint32_t u : ring) {
         const Vec3f d = cm.position(u) - g;
         if (std::max({std::abs(d.x), std::abs(d.y), std::abs(d.z)}) > reach) return 0;
       }
+    }
     std::size_t collapses = 0;
     for (bool progress = true; progress && live.size() > 1;) {
       progress = false;
-      for (std::size_t i = 0; i < live.size() && !progress; ++i)
+      for (std::size_t i = 0; i < live.size() && !progress; ++i) {
+        const std::uint32_t a = live[i];
+        cm.neighbors(a, ring);
         for (std::size_t j = 0; j < live.size() && !progress; ++j) {
-          const std::uint32_t a = live[i], b = live[j];
+          const std::uint32_t b = live[j];
           if (a == b) continue;
-          const auto ring = cm.neighbors(a);
           if (std::find(ring.begin(), ring.end(), b) == ring.end()) continue;
           const std::uint32_t w = weight[a] + weight[b];
           const Vec3f mean = (sum[a] + sum[b]) * (1.0f / static_cast<float>(w));
@@ -165,6 +194,7 @@ class McCleanup final : public PostStep {
           ++collapses;
           progress = true;
         }
+      }
     }
     return collapses;
   }
