@@ -84,6 +84,10 @@ void sort_by_grid_point(std::vector<std::uint32_t>& members, const std::vector<G
   for (std::size_t i = 0; i < members.size(); ++i) members[i] = keyed[i].second;
 }
 
+// Grid points merged per parallel chunk: a merge takes microseconds, and a class of grid points
+// has hundreds to thousands of them.
+constexpr std::size_t kClustersAtATime = 32;
+
 struct Cluster {
   GridPoint point;
   std::uint32_t first, last;  // range in the sorted member list
@@ -140,9 +144,10 @@ class McCleanup final : public PostStep {
     for (long long it = 0; it < p_.max_iterations; ++it) {
       std::atomic<std::size_t> merged{0};
       for (const auto& clusters : classes)
-        parallel_for(clusters.size(), ctx, [&](std::size_t k) {
-          merged += merge(cm, clusters[k], members, original, weight, cube);
-        });
+        parallel_for(
+            clusters.size(), ctx,
+            [&](std::size_t k) { merged += merge(cm, clusters[k], members, original, weight, cube); },
+            kClustersAtATime);
       ctx.advance(1);
       if (merged == 0) break;
     }

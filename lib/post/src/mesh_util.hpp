@@ -2,6 +2,7 @@
 // Array-level mesh helpers shared by the post-processing steps: vertex adjacency in CSR form,
 // compaction that carries normals and attributes along, and a cancellable parallel loop.
 
+#include <algorithm>
 #include <atomic>
 #include <cstdint>
 #include <span>
@@ -38,11 +39,12 @@ void check_indices(const TriangleMesh& mesh, const std::string& step);
 /// has quads: the check of every step that edits triangles and knows nothing of quads.
 void require_no_quads(const TriangleMesh& mesh, const std::string& step);
 
-/// f(i) for i in [0, n) on all OpenMP threads; polls ctx between chunks and throws Cancelled
-/// afterwards if it was cancelled. f must not throw.
+/// f(i) for i in [0, n) on all OpenMP threads, `chunk` indices at a time (smaller chunks for
+/// costlier f); polls ctx between chunks and throws Cancelled afterwards if it was cancelled.
+/// f must not throw.
 template <class F>
-void parallel_for(std::size_t n, Context& ctx, F&& f) {
-  constexpr std::size_t kChunk = 2048;
+void parallel_for(std::size_t n, Context& ctx, F&& f, std::size_t chunk = 2048) {
+  const std::size_t kChunk = std::max<std::size_t>(chunk, 1);
   const auto chunks = static_cast<std::int64_t>((n + kChunk - 1) / kChunk);
   std::atomic<bool> stop{false};
 #pragma omp parallel for schedule(dynamic, 1)
