@@ -7,6 +7,8 @@
 #include <random>
 #include <set>
 
+#include <omp.h>
+
 #include "helpers/synthetic.hpp"
 #include "post/mesh_metrics.hpp"
 #include "post/post_fixtures.hpp"
@@ -134,6 +136,22 @@ TEST_CASE("mc_cleanup: fewer triangles, no slivers, still one closed manifold; v
   TriangleMesh off = raw;
   f.run({{{"type", "mc_cleanup"}, {"params", {{"snap_distance", 0}}}}}, off);
   CHECK(off.triangles == raw.triangles);
+}
+
+TEST_CASE("mc_cleanup: the same mesh on 1 and 2 threads (grid points of a class merged in parallel)") {
+  const Frame f = sphere(0.45f, 0.5);  // 16 to 183 grid points with several vertices a class
+  TriangleMesh one = f.rec.mesh, two = f.rec.mesh;
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  f.run({{{"type", "mc_cleanup"}}}, one);
+  omp_set_num_threads(2);
+  f.run({{{"type", "mc_cleanup"}}}, two);
+  omp_set_num_threads(threads);
+  MESSAGE(f.rec.mesh.triangle_count() << " -> " << one.triangle_count() << " triangles");
+  CHECK(one.triangle_count() < f.rec.mesh.triangle_count());
+  check_closed_sphere(two);
+  CHECK(one.triangles == two.triangles);
+  CHECK(one.vertices == two.vertices);
 }
 
 TEST_CASE("mc_cleanup then Taubin and decimation stay closed and manifold") {
