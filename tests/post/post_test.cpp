@@ -270,7 +270,8 @@ TEST_CASE("post: the qem decimator's tiles give the same mesh on 1 and 2 threads
   const Scene scene = sphere_scene(0.4f, 0.01f, 0.75);
   REQUIRE(scene.rec.mesh.triangle_count() > 20000);
   TriangleMesh one = scene.rec.mesh, two = scene.rec.mesh;
-  const json steps = {{{"type", "decimate"}, {"params", {{"ratio", 0.2}}}}};
+  // With the error bound (its default, stated): the filing of the original vertices is compared too.
+  const json steps = {{{"type", "decimate"}, {"params", {{"ratio", 0.2}, {"max_error", 0.5}}}}};
   const int threads = omp_get_max_threads();
   omp_set_num_threads(1);
   run_steps(steps, one, scene);

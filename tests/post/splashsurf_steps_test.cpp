@@ -149,6 +149,7 @@ TEST_CASE("mc_cleanup: the same mesh on 1 and 2 threads (grid points of a class 
   omp_set_num_threads(threads);
   MESSAGE(f.rec.mesh.triangle_count() << " -> " << one.triangle_count() << " triangles");
   CHECK(one.triangle_count() < f.rec.mesh.triangle_count());
+  check_closed_sphere(one);
   check_closed_sphere(two);
   CHECK(one.triangles == two.triangles);
   CHECK(one.vertices == two.vertices);

@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <array>
-#include <climits>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -22,7 +21,8 @@
 namespace surfrec::post::detail {
 namespace {
 
-// A parallel sort where libstdc++ has one (deterministic: every caller sorts distinct keys).
+// A parallel sort where libstdc++ has one (deterministic: every caller sorts plain integers or
+// pairs of them, whose equal elements cannot be told apart).
 template <class It>
 void sort_keys(It first, It last) {
 #if defined(__GLIBCXX__) && defined(_OPENMP) && !defined(__clang__)
@@ -459,8 +459,10 @@ class TileDecimator {
     if (s_.degree[opposite[0]] <= 3 || s_.degree[opposite[1]] <= 3) return false;
     const std::uint32_t merged_degree = s_.degree[u] + s_.degree[w] - 4;
     if (merged_degree < 3 || merged_degree > kMaxFan) return false;
-    // u's own triangles change shape only when u moves (not in a half-edge collapse).
-    if ((!(target == s_.mesh.vertices[u]) && !shape_ok(fan_u_, u, w, target)) || !shape_ok(fan_w_, w, u, target))
+    // u's own triangles change shape only when u moves (in a half-edge collapse it stays); those
+    // that stay must have an area, as shape_ok asks of every triangle.
+    u_stays_ = target == s_.mesh.vertices[u];
+    if (!(u_stays_ ? has_area(fan_u_, u, w) : shape_ok(fan_u_, u, w, target)) || !shape_ok(fan_w_, w, u, target))
       return false;
     if (max_error_ < HUGE_VALF && !points_within_bound(u, w, target)) return false;
     apply(u, w, dying, opposite, target);
@@ -469,7 +471,15 @@ class TileDecimator {
 
   // A half-edge collapse of w into u leaves u where it is: u's triangles other than the two dying
   // ones keep their shape, so the original vertices filed under them stay within the bound there.
-  bool keeps_shape(const Corner& around_u, std::uint32_t w) const { return o_.half_edge && !touches(around_u, w); }
+  bool keeps_shape(const Corner& around_u, std::uint32_t w) const { return u_stays_ && !touches(around_u, w); }
+
+  // Every triangle of v's fan but those with `other` has a normal of non-zero length.
+  bool has_area(const std::vector<Corner>& fan, std::uint32_t v, std::uint32_t other) const {
+    const Vec3f pv = s_.mesh.vertices[v];
+    for (const Corner& c : fan)
+      if (!touches(c, other) && !(norm(cross(s_.mesh.vertices[c.a] - pv, s_.mesh.vertices[c.b] - pv)) > 0)) return false;
+    return true;
+  }
 
   // Every original vertex on a triangle around u or w that changes shape finds a triangle of the
   // new fan within the error bound; the assignments are kept in moved_ for apply().
@@ -600,6 +610,7 @@ class TileDecimator {
   float max_cost_ = HUGE_VALF;
   std::vector<std::uint32_t> merged_, ring_;
   std::vector<Corner> fan_u_, fan_w_;
+  bool u_stays_ = false;  // this collapse leaves u where it is
   std::vector<std::array<Vec3f, 3>> fan_;
   std::vector<std::uint32_t> fan_ids_;
   std::vector<std::pair<std::uint32_t, std::uint32_t>> moved_;  // original vertex, its new triangle
@@ -646,21 +657,27 @@ double mean_edge_length(const TriangleMesh& mesh) {
 
 // The cube (of side `size`, the grid shifted by `shift`) of every point, numbered in x, y, z order
 // over the points' bounding box, so the numbers sort like the cubes' coordinates; `cells` is the
-// box's cube count. Empty when the box holds more than about two cubes a point (scattered input):
-// the callers sort coordinates then.
+// box's cube count. Empty when the box holds more than about two cubes a point (scattered input)
+// or a coordinate is not finite or far out: the callers sort coordinates then.
 std::vector<std::uint32_t> dense_cells(const std::vector<Vec3f>& points, double size, double shift, std::size_t& cells) {
   const std::size_t n = points.size();
-  auto coordinate = [&](float x) { return static_cast<std::int64_t>(std::floor((x + shift) / size)); };
-  std::int64_t lo[3] = {INT64_MAX, INT64_MAX, INT64_MAX}, hi[3] = {INT64_MIN, INT64_MIN, INT64_MIN};
-  for (const Vec3f& p : points) {
-    const std::int64_t c[3] = {coordinate(p.x), coordinate(p.y), coordinate(p.z)};
-    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], c[a]), hi[a] = std::max(hi[a], c[a]);
-  }
   cells = 0;
   if (n == 0) return {};
+  auto coordinate = [&](float x) { return static_cast<std::int64_t>(std::floor((x + shift) / size)); };
+  double lo_q[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi_q[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+  for (const Vec3f& p : points)
+    for (int a = 0; a < 3; ++a) {
+      const double q = std::floor((p[a] + shift) / size);
+      if (!(std::abs(q) < 1e15)) return {};  // NaN, infinite or far out: no int64 cube index
+      lo_q[a] = std::min(lo_q[a], q), hi_q[a] = std::max(hi_q[a], q);
+    }
+  const std::int64_t lo[3] = {static_cast<std::int64_t>(lo_q[0]), static_cast<std::int64_t>(lo_q[1]),
+                              static_cast<std::int64_t>(lo_q[2])};
+  const std::int64_t hi[3] = {static_cast<std::int64_t>(hi_q[0]), static_cast<std::int64_t>(hi_q[1]),
+                              static_cast<std::int64_t>(hi_q[2])};
   const double box = static_cast<double>(hi[0] - lo[0] + 1) * static_cast<double>(hi[1] - lo[1] + 1) *
                      static_cast<double>(hi[2] - lo[2] + 1);
-  if (box > 2.0 * static_cast<double>(n) + 4096) return {};
+  if (!(box <= 2.0 * static_cast<double>(n) + 4096) || box >= 4294967295.0) return {};
   const auto ny = static_cast<std::uint64_t>(hi[1] - lo[1] + 1), nz = static_cast<std::uint64_t>(hi[2] - lo[2] + 1);
   cells = static_cast<std::size_t>(box);
   std::vector<std::uint32_t> cell(n);
@@ -673,8 +690,8 @@ std::vector<std::uint32_t> dense_cells(const std::vector<Vec3f>& points, double 
   return cell;
 }
 
-// Cubes of side `size` (shifted by `shift`), numbered densely. Vertices keep their tile for the
-// whole decimation (a partition is all the tiles need, wherever collapses move vertices).
+// Cubes of side `size` (shifted by `shift`), numbered densely: one phase's tiles, from the vertex
+// positions at its start (a partition is all the tiles need, wherever collapses move vertices).
 struct Tiling {
   std::vector<std::uint32_t> tile;
   std::size_t count = 0;
@@ -772,7 +789,7 @@ float kth_cost(const std::vector<std::vector<EdgeCost>>& inside, const std::vect
     for (float cost : border[static_cast<std::size_t>(list)]) ++c[bucket(cost)];
   }
   std::size_t below = 0, b = 0;
-  for (;; ++b) {
+  for (; b + 1 < kBuckets; ++b) {  // rank <= the costs' count: found before the last bucket at the latest
     std::size_t in_bucket = 0;
     for (const auto& c : counts) in_bucket += c[b];
     if (below + in_bucket >= rank) break;
@@ -870,9 +887,6 @@ std::size_t decimate_tiles(State& s, const Tiling& tiling, std::size_t wanted, W
   return total;
 }
 
-// Renumbers the vertices tile by tile (cubes of side `size`) and sorts the triangles by their first
-// vertex, so each tile's data is contiguous: threads working on different tiles then never write
-// the same cache line, and a tile's working set stays in cache.
 // The vertices in the order of their cubes (and of their index within a cube).
 std::vector<std::uint32_t> vertices_by_cube(const std::vector<Vec3f>& vertices, double size) {
   const std::size_t n = vertices.size();
@@ -896,6 +910,9 @@ std::vector<std::uint32_t> vertices_by_cube(const std::vector<Vec3f>& vertices, 
   return order;
 }
 
+// Renumbers the vertices tile by tile (cubes of side `size`) and sorts the triangles by their first
+// vertex, so each tile's data is contiguous: threads working on different tiles then never write
+// the same cache line, and a tile's working set stays in cache.
 void order_by_tiles(TriangleMesh& mesh, double size) {
   const std::size_t n = mesh.vertices.size();
   const std::vector<std::uint32_t> old_index = vertices_by_cube(mesh.vertices, size);
