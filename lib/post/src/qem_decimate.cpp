@@ -655,6 +655,13 @@ double mean_edge_length(const TriangleMesh& mesh) {
   return count > 0 ? sum / static_cast<double>(count) : 0;
 }
 
+// The cube of p (of side `size`, the grid shifted by `shift`) as one 63-bit key of three 21-bit
+// coordinates, offset by 2^20 and wrapping beyond: keys sort like the cubes in x, y, z order.
+std::uint64_t cube_key(Vec3f p, double size, double shift) {
+  auto axis = [&](float x) { return static_cast<std::uint64_t>(std::floor((x + shift) / size) + (1 << 20)) & 0x1fffff; };
+  return axis(p.x) << 42 | axis(p.y) << 21 | axis(p.z);
+}
+
 // The cube (of side `size`, the grid shifted by `shift`) of every point, numbered in x, y, z order
 // over the points' bounding box, so the numbers sort like the cubes' coordinates; `cells` is the
 // box's cube count. Empty when the box holds more than about two cubes a point (scattered input)
@@ -711,10 +718,7 @@ Tiling make_tiling(const std::vector<Vec3f>& vertices, double size, double shift
     return t;
   }
   std::vector<std::uint64_t> keys(n);
-  auto cell = [&](float x) { return static_cast<std::uint64_t>(std::floor((x + shift) / size) + (1 << 20)) & 0x1fffff; };
-  parallel_for(n, ctx, [&](std::size_t v) {
-    keys[v] = cell(vertices[v].x) << 42 | cell(vertices[v].y) << 21 | cell(vertices[v].z);
-  });
+  parallel_for(n, ctx, [&](std::size_t v) { keys[v] = cube_key(vertices[v], size, shift); });
   std::vector<std::uint64_t> unique = keys;
   sort_keys(unique.begin(), unique.end());
   unique.erase(std::unique(unique.begin(), unique.end()), unique.end());
@@ -755,7 +759,7 @@ struct Workspace {
   std::vector<std::unique_ptr<TileDecimator>> decimators;  // one per thread
   std::vector<std::vector<EdgeCost>> inside;               // per thread
   std::vector<std::vector<float>> border;                  // per thread
-  std::vector<float> costs;
+  std::vector<float> costs;                                // kth_cost's selection bucket
   PhasePlan plan;
 
   Workspace(State& s, const QemOptions& o) {
@@ -900,11 +904,7 @@ std::vector<std::uint32_t> vertices_by_cube(const std::vector<Vec3f>& vertices, 
     return order;
   }
   std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed(n);
-  auto key = [&](float x) { return static_cast<std::uint64_t>(std::floor(x / size) + (1 << 20)) & 0x1fffff; };
-  for (std::size_t v = 0; v < n; ++v) {
-    const Vec3f x = vertices[v];
-    keyed[v] = {key(x.x) << 42 | key(x.y) << 21 | key(x.z), static_cast<std::uint32_t>(v)};
-  }
+  for (std::size_t v = 0; v < n; ++v) keyed[v] = {cube_key(vertices[v], size, 0), static_cast<std::uint32_t>(v)};
   sort_keys(keyed.begin(), keyed.end());
   for (std::size_t i = 0; i < n; ++i) order[i] = keyed[i].second;
   return order;
