@@ -153,7 +153,7 @@ TEST_CASE("interior bound: the brick bound lies below every sample of its brick"
       for (float& v : volumes) v = 1.0f / v;
       const levelset::detail::InteriorBound bound(blocks, volumes, b.table, p.params.iso_value);
       REQUIRE(bound.usable());
-      const int k = bound.brick_size(), nb = B / k;
+      const int k = bound.brick_size(), nb = bound.bricks_per_edge();
       std::vector<float> values(static_cast<std::size_t>(B) * B * B + levelset::Field::kPadding);
       double worst = 1e30, tightest = -1e30;
       std::size_t bricks = 0;
@@ -164,10 +164,10 @@ TEST_CASE("interior bound: the brick bound lies below every sample of its brick"
         for (int bz = 0; bz < nb; ++bz)
           for (int by = 0; by < nb; ++by)
             for (int bx = 0; bx < nb; ++bx) {
-              float smallest = 1e30f;
-              for (int z = 0; z < k; ++z)
-                for (int y = 0; y < k; ++y)
-                  for (int x = 0; x < k; ++x)
+              float smallest = 1e30f;  // over the brick's samples within the block
+              for (int z = 0; z < k && bz * k + z < B; ++z)
+                for (int y = 0; y < k && by * k + y < B; ++y)
+                  for (int x = 0; x < k && bx * k + x < B; ++x)
                     smallest = std::min(smallest, values[static_cast<std::size_t>(((bz * k + z) * B + by * k + y) * B + bx * k + x)]);
               const double lower = bound.brick_lower_bound(coord, bx, by, bz);
               worst = std::min(worst, smallest - lower);

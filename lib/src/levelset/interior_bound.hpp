@@ -18,7 +18,8 @@
 // the block's box.
 //
 // Both are compared with a margin that covers the float rounding of the splat. The brick edge is at
-// most 0.6 h, where the quadratic term stays below the interior value 1 − c.
+// most h/2 (and at least one cube): where the quadratic term stays below the interior value 1 − c
+// (bricks of 0.75 h prove nothing on a jittered lattice at c = 0.6).
 
 #include <cstdint>
 #include <vector>
@@ -39,13 +40,15 @@ class InteriorBound {
                 float iso);
 
   bool usable() const { return usable_; }
-  /// Samples per brick edge (divides the block size).
+  /// Samples per brick edge. Bricks start every brick_size() samples from the block's first; the
+  /// last one per axis may reach past the block (its bound then covers more than the block needs).
   int brick_size() const { return brick_; }
+  /// Bricks per block edge: ceil(block size / brick size).
+  int bricks_per_edge() const { return bricks_; }
   /// True if every sample of `block` is proven outside (Φ < 0).
   bool proven_outside(const BlockCoord& block) const;
-  /// For each of `targets`, whether every brick is proven inside. The bound of brick_lower_bound(),
-  /// with the sums accumulated bin by bin (each particle's reach computed once, then added to
-  /// every block it reaches; z-slab by z-slab, three slabs of sums alive) instead of block by block.
+  /// For each of `targets`, whether every brick is proven inside: each target gathers the particles
+  /// that may reach it and sums them at its brick centres (targets in parallel, no shared writes).
   std::vector<char> prove_inside(const std::vector<BlockCoord>& targets, Context& ctx) const;
   /// The lower bound of Φ over brick (bx, by, bz) (brick indices within `block`), for tests.
   double brick_lower_bound(const BlockCoord& block, int bx, int by, int bz) const;
@@ -63,27 +66,18 @@ class InteriorBound {
     std::size_t size;
     double support_squared;
   };
-  /// A particle's reach over the anchors of a block and its 26 neighbours, computed once per
-  /// particle: the range of anchors within the support per axis (block-relative indices
-  /// −nb … 2nb − 1) and, in a separate buffer of 3·window() floats per particle, the squared
-  /// distances along each axis to those anchors (axis a, anchor i at a·window() + i + nb).
-  struct Reach {
-    float xr[3];  // relative to the block's first lattice point
-    float volume;
-    int lo[3], hi[3];
-    int from[3], to[3];  // the neighbour offsets (−1, 0, 1) it reaches per axis
-    std::size_t distances;  // start of its squared distances in the buffer
-  };
-  int window() const { return 3 * (blocks_.block_size() / brick_); }
-  void brick_bounds(const BlockCoord& block, std::vector<double>& lower) const;
-  /// Appends the reach of particle p (relative to `block`) to `reaches` and `distances`, unless it
-  /// reaches no anchor.
-  void add_particle_reach(const BlockCoord& block, std::uint32_t p, std::vector<Reach>& reaches,
-                          std::vector<float>& distances) const;
-  /// Adds the particle of `reach` to the sums of the neighbour block at `offset` (each −1, 0 or 1).
-  void add_reach(const Reach& reach, const float* distances, const int* offset, float* sums) const;
-  void lower_bounds(const float* sums, std::vector<double>& lower) const;
-  std::size_t sums_size() const;
+  /// One block's sums at its brick centres (anchors): F, S, M_x, M_y, M_z (see above, with
+  /// G = 2 (a·S − M) for anchor a), each field row_ × row_ × bricks_ floats, anchor (ix, iy, iz) at
+  /// (iz·row_ + iy)·row_ + ix. Rows are padded to four anchors when bricks_ ≤ 4 (for eight-lane
+  /// pairs of rows).
+  std::size_t field_size() const { return static_cast<std::size_t>(row_) * row_ * bricks_; }
+  /// Adds to `sums` every particle that may reach `block`.
+  void accumulate(const BlockCoord& block, float* sums) const;
+  /// Adds one particle at `xr` (relative to the block's first lattice point) with volume v.
+  void add_particle(const float* xr, float v, float* sums) const;
+  /// Lower bound of Φ (iso subtracted) at the brick of anchor (ix, iy, iz).
+  double lower_bound(const float* sums, int ix, int iy, int iz) const;
+  bool all_bricks_inside(const float* sums) const;
 #ifdef SURFREC_AVX2
   void add_rows_avx2(const float* const* d, const int* lo, const int* hi, float v, const float* vx, float* sums) const;
   bool use_avx2_ = false;
@@ -94,7 +88,7 @@ class InteriorBound {
   Table table_;
   float last_table_index_;  // just below the table's last index
   double iso_;
-  int brick_;
+  int brick_, bricks_, row_;
   bool usable_;
 };
 
