@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "../core/parallel.hpp"
+#include "../kernels/value_pairs.hpp"
 
 namespace surfrec::levelset::detail {
 
@@ -48,6 +49,7 @@ InteriorBound::InteriorBound(const ParticleBlocks& blocks, const std::vector<flo
     : blocks_(blocks),
       volumes_(volumes),
       table_{kernel.samples(), kernel.inverse_step(), kernel.size(), static_cast<double>(kernel.support_squared())},
+      table_pairs_(kernels::detail::value_pairs(kernel)),
       last_table_index_(std::nextafter(static_cast<float>(kernel.size() - 1), 0.0f)),
       iso_(iso),
       brick_(brick_size_for(blocks.block_size(), blocks.cube_size(), blocks.support())),
@@ -155,6 +157,9 @@ __attribute__((target("avx2"))) void InteriorBound::add_rows_avx2(const float* c
   const __m256 dxv = _mm256_set_m128(dx4, dx4), h2 = _mm256_set1_ps(H2), inv = _mm256_set1_ps(inverse_table_step),
                lastv = _mm256_set1_ps(last_table_index_), vv = _mm256_set1_ps(v), vx0 = _mm256_set1_ps(vx[0]),
                vx1 = _mm256_set1_ps(vx[1]), vx2 = _mm256_set1_ps(vx[2]);
+  const __m256i pair_order = _mm256_setr_epi32(0, 1, 4, 5, 2, 3, 6, 7);
+  const auto* const pairs = reinterpret_cast<const double*>(table_pairs_.data());
+  const __m256d zero = _mm256_setzero_pd(), all = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
   for (int iz = lo[2]; iz <= hi[2]; ++iz)
     for (int pair = lo[1] / 2; pair <= hi[1] / 2; ++pair) {
       const int iy = 2 * pair;
@@ -165,8 +170,15 @@ __attribute__((target("avx2"))) void InteriorBound::add_rows_avx2(const float* c
       const __m256 mask = _mm256_cmp_ps(u, h2, _CMP_LT_OQ);
       const __m256 t = _mm256_min_ps(_mm256_mul_ps(u, inv), lastv);
       const __m256i j = _mm256_cvttps_epi32(t);
-      const __m256 w0 = _mm256_i32gather_ps(table_.samples, j, 4), w1 = _mm256_i32gather_ps(table_.samples + 1, j, 4);
-      const __m256 dw = _mm256_sub_ps(w1, w0);
+      // (T[j], T[j + 1] − T[j]) gathered as pairs, anchors (0, 1, 4, 5) and (2, 3, 6, 7), so that
+      // the shuffles give values and differences in anchor order (as the splat does).
+      const __m256i jp = _mm256_permutevar8x32_epi32(j, pair_order);
+      const __m256 lo_pairs =
+          _mm256_castpd_ps(_mm256_mask_i32gather_pd(zero, pairs, _mm256_castsi256_si128(jp), all, 8));
+      const __m256 hi_pairs =
+          _mm256_castpd_ps(_mm256_mask_i32gather_pd(zero, pairs, _mm256_extracti128_si256(jp, 1), all, 8));
+      const __m256 w0 = _mm256_shuffle_ps(lo_pairs, hi_pairs, _MM_SHUFFLE(2, 0, 2, 0));
+      const __m256 dw = _mm256_shuffle_ps(lo_pairs, hi_pairs, _MM_SHUFFLE(3, 1, 3, 1));
       const __m256 w =
           _mm256_and_ps(_mm256_add_ps(w0, _mm256_mul_ps(_mm256_sub_ps(t, _mm256_cvtepi32_ps(j)), dw)), mask);
       const __m256 slope = _mm256_and_ps(_mm256_mul_ps(dw, inv), mask);
@@ -203,11 +215,25 @@ bool InteriorBound::all_bricks_inside(const float* sums) const {
 std::vector<char> InteriorBound::prove_inside(const std::vector<BlockCoord>& targets, Context& ctx) const {
   std::vector<char> inside(targets.size(), 0);
   if (!usable_ || targets.empty()) return inside;
+  // Each thread's sums on cache lines of their own: sharing a line with the kernel tables (which
+  // every thread reads) made two threads slower than one.
+  constexpr std::size_t kLineFloats = 64 / sizeof(float);
+  struct Scratch {
+    std::vector<float> storage;
+    float* sums;
+  };
   surfrec::detail::parallel_for(
-      static_cast<std::int64_t>(targets.size()), ctx, [&] { return std::vector<float>(5 * field_size()); },
-      [&](std::vector<float>& sums, std::int64_t t) {
-        accumulate(targets[static_cast<std::size_t>(t)], sums.data());
-        inside[static_cast<std::size_t>(t)] = all_bricks_inside(sums.data());
+      static_cast<std::int64_t>(targets.size()), ctx,
+      [&] {
+        Scratch scratch{std::vector<float>(5 * field_size() + 3 * kLineFloats), nullptr};
+        const auto address = reinterpret_cast<std::uintptr_t>(scratch.storage.data());
+        scratch.sums = scratch.storage.data() + kLineFloats +
+                       (kLineFloats - address / sizeof(float) % kLineFloats) % kLineFloats;
+        return scratch;
+      },
+      [&](Scratch& scratch, std::int64_t t) {
+        accumulate(targets[static_cast<std::size_t>(t)], scratch.sums);
+        inside[static_cast<std::size_t>(t)] = all_bricks_inside(scratch.sums);
       });
   return inside;
 }

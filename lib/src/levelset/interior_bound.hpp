@@ -86,6 +86,7 @@ class InteriorBound {
   const ParticleBlocks& blocks_;
   const std::vector<float>& volumes_;
   Table table_;
+  std::vector<float> table_pairs_;  // (T[j], T[j + 1] − T[j]), for the AVX2 rows
   float last_table_index_;  // just below the table's last index
   double iso_;
   int brick_, bricks_, row_;
