@@ -152,8 +152,10 @@ TEST_CASE("interior bound: the brick bound lies below every sample of its brick"
       blocks.densities(b.table, volumes, null_context());
       for (float& v : volumes) v = 1.0f / v;
       const levelset::detail::InteriorBound bound(blocks, volumes, b.table, p.params.iso_value);
+      const levelset::detail::InteriorBound scalar(blocks, volumes, b.table, p.params.iso_value, /*simd=*/false);
       REQUIRE(bound.usable());
       const int k = bound.brick_size(), nb = bound.bricks_per_edge();
+      std::size_t differing = 0;  // the AVX2 and scalar sums are the same operations: the same bits
       std::vector<float> values(static_cast<std::size_t>(B) * B * B + levelset::Field::kPadding);
       double worst = 1e30, tightest = -1e30;
       std::size_t bricks = 0;
@@ -170,6 +172,7 @@ TEST_CASE("interior bound: the brick bound lies below every sample of its brick"
                   for (int x = 0; x < k && bx * k + x < B; ++x)
                     smallest = std::min(smallest, values[static_cast<std::size_t>(((bz * k + z) * B + by * k + y) * B + bx * k + x)]);
               const double lower = bound.brick_lower_bound(coord, bx, by, bz);
+              differing += lower != scalar.brick_lower_bound(coord, bx, by, bz);
               worst = std::min(worst, smallest - lower);
               tightest = std::max(tightest, lower);
               ++bricks;
@@ -178,6 +181,7 @@ TEST_CASE("interior bound: the brick bound lies below every sample of its brick"
       MESSAGE(c.name << ", cube " << cube << ": " << bricks << " bricks of " << k << "^3, min(Φ − bound) = " << worst
                      << ", largest bound " << tightest);
       CHECK(worst > -1e-5);
+      CHECK(differing == 0);
     }
 }
 

@@ -45,7 +45,7 @@ double InteriorBound::Table::value(double u, double* slope) const {
 }
 
 InteriorBound::InteriorBound(const ParticleBlocks& blocks, const std::vector<float>& volumes,
-                             const kernels::KernelTable& kernel, float iso)
+                             const kernels::KernelTable& kernel, float iso, bool simd)
     : blocks_(blocks),
       volumes_(volumes),
       table_{kernel.samples(), kernel.inverse_step(), kernel.size(), static_cast<double>(kernel.support_squared())},
@@ -57,7 +57,9 @@ InteriorBound::InteriorBound(const ParticleBlocks& blocks, const std::vector<flo
       row_(bricks_ <= 4 ? 4 : bricks_),
       usable_(table_is_convex(kernel)) {
 #ifdef SURFREC_AVX2
-  use_avx2_ = surfrec::detail::cpu_has_avx2();
+  use_avx2_ = simd && surfrec::detail::cpu_has_avx2();
+#else
+  (void)simd;
 #endif
 }
 
@@ -68,6 +70,12 @@ void InteriorBound::accumulate(const BlockCoord& block, float* sums) const {
   const double c = blocks_.cube_size();
   const auto& x = blocks_.sorted_positions();
   std::fill(sums, sums + 5 * field_size(), 0.0f);
+#ifdef SURFREC_AVX2
+  if (row_ == 4 && use_avx2_) {  // rows of four anchors: two rows at a time in eight lanes
+    accumulate_avx2(block, sums);
+    return;
+  }
+#endif
   blocks_.for_each_source_particle(block, [&](std::uint32_t p) {
     float xr[3];
     for (int a = 0; a < 3; ++a) xr[a] = static_cast<float>(x[p][a] - static_cast<double>(block[a]) * B * c);
@@ -99,12 +107,6 @@ void InteriorBound::add_particle(const float* xr, float v, float* sums) const {
     }
   }
   const float vx[3] = {v * xr[0], v * xr[1], v * xr[2]};
-#ifdef SURFREC_AVX2
-  if (row_ == 4 && use_avx2_) {  // rows of four anchors: two rows at a time in eight lanes
-    add_rows_avx2(d, lo, hi, v, vx, sums);
-    return;
-  }
-#endif
   const std::size_t n = field_size();
   float* const F = sums;
   float* const S = F + n;
@@ -140,53 +142,96 @@ void InteriorBound::add_particle(const float* xr, float v, float* sums) const {
 }
 
 #ifdef SURFREC_AVX2
-// add_particle's rows for rows of four anchors with AVX2: rows iy and iy + 1 of a z-plane are eight
+// accumulate() and add_particle() for rows of four anchors with AVX2: a particle's anchor ranges
+// and axis distances four anchors at a time, then rows iy and iy + 1 of a z-plane as eight
 // consecutive anchors; the same float operations per anchor as the scalar loop, anchors outside
-// the support (or outside this particle's range) masked to 0.
-__attribute__((target("avx2"))) void InteriorBound::add_rows_avx2(const float* const* d, const int* lo, const int* hi,
-                                                                  float v, const float* vx, float* sums) const {
+// the support (or outside the particle's range) masked to 0. The whole loop lives in this one
+// function so that nothing AVX2 is called across a function boundary.
+__attribute__((target("avx2"))) void InteriorBound::accumulate_avx2(const BlockCoord& block, float* sums) const {
+  const int B = blocks_.block_size(), k = brick_;
+  const double c = blocks_.cube_size();
+  const auto& x = blocks_.sorted_positions();
   const std::size_t n = field_size();
   float* const F = sums;
   float* const S = F + n;
   float* const M0 = S + n;
   float* const M1 = M0 + n;
   float* const M2 = M1 + n;
+  const auto step = static_cast<float>(k * c), inverse_step = static_cast<float>(1.0 / (k * c));
+  const auto H = static_cast<float>(blocks_.support());
   const auto H2 = static_cast<float>(table_.support_squared);
-  const auto inverse_table_step = static_cast<float>(table_.inverse_step);
-  const __m128 dx4 = _mm_loadu_ps(d[0]);  // H² outside [lo[0], hi[0]] (masked)
-  const __m256 dxv = _mm256_set_m128(dx4, dx4), h2 = _mm256_set1_ps(H2), inv = _mm256_set1_ps(inverse_table_step),
-               lastv = _mm256_set1_ps(last_table_index_), vv = _mm256_set1_ps(v), vx0 = _mm256_set1_ps(vx[0]),
-               vx1 = _mm256_set1_ps(vx[1]), vx2 = _mm256_set1_ps(vx[2]);
+  const auto first = static_cast<float>(0.5 * (k - 1) * c);
+  const __m128 first4 = _mm_set1_ps(first), inverse_step4 = _mm_set1_ps(inverse_step), H4 = _mm_set1_ps(H),
+               H2_4 = _mm_set1_ps(H2);
+  const __m128 anchors = _mm_add_ps(first4, _mm_mul_ps(_mm_setr_ps(0, 1, 2, 3), _mm_set1_ps(step)));
+  const __m128i index = _mm_setr_epi32(0, 1, 2, 3), zero4 = _mm_setzero_si128(), last4 = _mm_set1_epi32(bricks_ - 1);
+  const __m256d origin = _mm256_setr_pd(static_cast<double>(block[0]) * B * c, static_cast<double>(block[1]) * B * c,
+                                        static_cast<double>(block[2]) * B * c, 0.0);
+  const __m256 h2 = _mm256_set1_ps(H2), inv = _mm256_set1_ps(static_cast<float>(table_.inverse_step)),
+               lastv = _mm256_set1_ps(last_table_index_);
   const __m256i pair_order = _mm256_setr_epi32(0, 1, 4, 5, 2, 3, 6, 7);
   const auto* const pairs = reinterpret_cast<const double*>(table_pairs_.data());
   const __m256d zero = _mm256_setzero_pd(), all = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
-  for (int iz = lo[2]; iz <= hi[2]; ++iz)
-    for (int pair = lo[1] / 2; pair <= hi[1] / 2; ++pair) {
-      const int iy = 2 * pair;
-      const float u0 = d[1][iy] + d[2][iz], u1 = d[1][iy + 1] + d[2][iz];  // H² + … outside the range
-      if (u0 >= H2 && u1 >= H2) continue;
-      const std::size_t row = static_cast<std::size_t>((iz * 4 + iy) * 4);
-      const __m256 u = _mm256_add_ps(dxv, _mm256_set_m128(_mm_set1_ps(u1), _mm_set1_ps(u0)));
-      const __m256 mask = _mm256_cmp_ps(u, h2, _CMP_LT_OQ);
-      const __m256 t = _mm256_min_ps(_mm256_mul_ps(u, inv), lastv);
-      const __m256i j = _mm256_cvttps_epi32(t);
-      // (T[j], T[j + 1] − T[j]) gathered as pairs, anchors (0, 1, 4, 5) and (2, 3, 6, 7), so that
-      // the shuffles give values and differences in anchor order (as the splat does).
-      const __m256i jp = _mm256_permutevar8x32_epi32(j, pair_order);
-      const __m256 lo_pairs =
-          _mm256_castpd_ps(_mm256_mask_i32gather_pd(zero, pairs, _mm256_castsi256_si128(jp), all, 8));
-      const __m256 hi_pairs =
-          _mm256_castpd_ps(_mm256_mask_i32gather_pd(zero, pairs, _mm256_extracti128_si256(jp, 1), all, 8));
-      const __m256 w0 = _mm256_shuffle_ps(lo_pairs, hi_pairs, _MM_SHUFFLE(2, 0, 2, 0));
-      const __m256 dw = _mm256_shuffle_ps(lo_pairs, hi_pairs, _MM_SHUFFLE(3, 1, 3, 1));
-      const __m256 w =
-          _mm256_and_ps(_mm256_add_ps(w0, _mm256_mul_ps(_mm256_sub_ps(t, _mm256_cvtepi32_ps(j)), dw)), mask);
-      const __m256 slope = _mm256_and_ps(_mm256_mul_ps(dw, inv), mask);
-      _mm256_storeu_ps(F + row, _mm256_add_ps(_mm256_loadu_ps(F + row), _mm256_mul_ps(vv, w)));
-      _mm256_storeu_ps(S + row, _mm256_add_ps(_mm256_loadu_ps(S + row), _mm256_mul_ps(vv, slope)));
-      _mm256_storeu_ps(M0 + row, _mm256_add_ps(_mm256_loadu_ps(M0 + row), _mm256_mul_ps(vx0, slope)));
-      _mm256_storeu_ps(M1 + row, _mm256_add_ps(_mm256_loadu_ps(M1 + row), _mm256_mul_ps(vx1, slope)));
-      _mm256_storeu_ps(M2 + row, _mm256_add_ps(_mm256_loadu_ps(M2 + row), _mm256_mul_ps(vx2, slope)));
+  alignas(16) float dist[3][4];
+  alignas(16) std::int32_t lo[4], hi[4];
+  alignas(16) float xr[4];
+  ParticleBlocks::Ranges ranges;
+  const int n_ranges = blocks_.source_ranges(block, ranges);
+  for (int range = 0; range < n_ranges; ++range)
+    for (std::uint32_t p = ranges[static_cast<std::size_t>(range)].first;
+         p < ranges[static_cast<std::size_t>(range)].last; ++p) {
+      if (!blocks_.reaches(ranges[static_cast<std::size_t>(range)], p)) continue;
+      const Vec3f& xp = x[p];
+      const __m128 r = _mm256_cvtpd_ps(_mm256_sub_pd(
+          _mm256_setr_pd(static_cast<double>(xp[0]), static_cast<double>(xp[1]), static_cast<double>(xp[2]), 0.0),
+          origin));  // relative to the block's first lattice point, as in add_particle
+      const __m128i lo4 = _mm_max_epi32(
+          _mm_cvttps_epi32(_mm_floor_ps(_mm_mul_ps(_mm_sub_ps(_mm_sub_ps(r, H4), first4), inverse_step4))), zero4);
+      const __m128i hi4 = _mm_min_epi32(
+          _mm_cvttps_epi32(_mm_ceil_ps(_mm_mul_ps(_mm_sub_ps(_mm_add_ps(r, H4), first4), inverse_step4))), last4);
+      if (_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpgt_epi32(lo4, hi4))) & 7) continue;
+      _mm_store_si128(reinterpret_cast<__m128i*>(lo), lo4);
+      _mm_store_si128(reinterpret_cast<__m128i*>(hi), hi4);
+      _mm_store_ps(xr, r);
+      for (int a = 0; a < 3; ++a) {
+        const __m128 di = _mm_sub_ps(anchors, _mm_set1_ps(xr[a]));
+        const __m128i in =
+            _mm_andnot_si128(_mm_cmpgt_epi32(_mm_set1_epi32(lo[a]), index),
+                             _mm_andnot_si128(_mm_cmpgt_epi32(index, _mm_set1_epi32(hi[a])), _mm_set1_epi32(-1)));
+        _mm_store_ps(dist[a], _mm_blendv_ps(H2_4, _mm_mul_ps(di, di), _mm_castsi128_ps(in)));
+      }
+      const float v = volumes_[p];
+      const __m128 dx4 = _mm_load_ps(dist[0]);  // H² outside [lo[0], hi[0]] (masked)
+      const __m256 dxv = _mm256_set_m128(dx4, dx4), vv = _mm256_set1_ps(v), vx0 = _mm256_set1_ps(v * xr[0]),
+                   vx1 = _mm256_set1_ps(v * xr[1]), vx2 = _mm256_set1_ps(v * xr[2]);
+      for (int iz = lo[2]; iz <= hi[2]; ++iz)
+        for (int pair = lo[1] / 2; pair <= hi[1] / 2; ++pair) {
+          const int iy = 2 * pair;
+          const float u0 = dist[1][iy] + dist[2][iz], u1 = dist[1][iy + 1] + dist[2][iz];  // H² + … outside the range
+          if (u0 >= H2 && u1 >= H2) continue;
+          const std::size_t row = static_cast<std::size_t>((iz * 4 + iy) * 4);
+          const __m256 u = _mm256_add_ps(dxv, _mm256_set_m128(_mm_set1_ps(u1), _mm_set1_ps(u0)));
+          const __m256 mask = _mm256_cmp_ps(u, h2, _CMP_LT_OQ);
+          const __m256 t = _mm256_min_ps(_mm256_mul_ps(u, inv), lastv);
+          const __m256i j = _mm256_cvttps_epi32(t);
+          // (T[j], T[j + 1] − T[j]) gathered as pairs, anchors (0, 1, 4, 5) and (2, 3, 6, 7), so
+          // that the shuffles give values and differences in anchor order (as the splat does).
+          const __m256i jp = _mm256_permutevar8x32_epi32(j, pair_order);
+          const __m256 lo_pairs =
+              _mm256_castpd_ps(_mm256_mask_i32gather_pd(zero, pairs, _mm256_castsi256_si128(jp), all, 8));
+          const __m256 hi_pairs =
+              _mm256_castpd_ps(_mm256_mask_i32gather_pd(zero, pairs, _mm256_extracti128_si256(jp, 1), all, 8));
+          const __m256 w0 = _mm256_shuffle_ps(lo_pairs, hi_pairs, _MM_SHUFFLE(2, 0, 2, 0));
+          const __m256 dw = _mm256_shuffle_ps(lo_pairs, hi_pairs, _MM_SHUFFLE(3, 1, 3, 1));
+          const __m256 w =
+              _mm256_and_ps(_mm256_add_ps(w0, _mm256_mul_ps(_mm256_sub_ps(t, _mm256_cvtepi32_ps(j)), dw)), mask);
+          const __m256 slope = _mm256_and_ps(_mm256_mul_ps(dw, inv), mask);
+          _mm256_storeu_ps(F + row, _mm256_add_ps(_mm256_loadu_ps(F + row), _mm256_mul_ps(vv, w)));
+          _mm256_storeu_ps(S + row, _mm256_add_ps(_mm256_loadu_ps(S + row), _mm256_mul_ps(vv, slope)));
+          _mm256_storeu_ps(M0 + row, _mm256_add_ps(_mm256_loadu_ps(M0 + row), _mm256_mul_ps(vx0, slope)));
+          _mm256_storeu_ps(M1 + row, _mm256_add_ps(_mm256_loadu_ps(M1 + row), _mm256_mul_ps(vx1, slope)));
+          _mm256_storeu_ps(M2 + row, _mm256_add_ps(_mm256_loadu_ps(M2 + row), _mm256_mul_ps(vx2, slope)));
+        }
     }
 }
 #endif
@@ -227,8 +272,8 @@ std::vector<char> InteriorBound::prove_inside(const std::vector<BlockCoord>& tar
       [&] {
         Scratch scratch{std::vector<float>(5 * field_size() + 3 * kLineFloats), nullptr};
         const auto address = reinterpret_cast<std::uintptr_t>(scratch.storage.data());
-        scratch.sums = scratch.storage.data() + kLineFloats +
-                       (kLineFloats - address / sizeof(float) % kLineFloats) % kLineFloats;
+        scratch.sums =
+            scratch.storage.data() + kLineFloats + (kLineFloats - address / sizeof(float) % kLineFloats) % kLineFloats;
         return scratch;
       },
       [&](Scratch& scratch, std::int64_t t) {

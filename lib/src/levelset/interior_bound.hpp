@@ -35,9 +35,10 @@ namespace surfrec::levelset::detail {
 class InteriorBound {
  public:
   /// `volumes` per sorted particle of `blocks`; `iso` is c. usable() is false (and nothing is
-  /// proven) if the table is not convex, non-negative and zero at the support.
+  /// proven) if the table is not convex, non-negative and zero at the support. `simd` sums with
+  /// AVX2 where the processor has it (the same sums bit for bit).
   InteriorBound(const ParticleBlocks& blocks, const std::vector<float>& volumes, const kernels::KernelTable& kernel,
-                float iso);
+                float iso, bool simd = true);
 
   bool usable() const { return usable_; }
   /// Samples per brick edge. Bricks start every brick_size() samples from the block's first; the
@@ -79,7 +80,7 @@ class InteriorBound {
   double lower_bound(const float* sums, int ix, int iy, int iz) const;
   bool all_bricks_inside(const float* sums) const;
 #ifdef SURFREC_AVX2
-  void add_rows_avx2(const float* const* d, const int* lo, const int* hi, float v, const float* vx, float* sums) const;
+  void accumulate_avx2(const BlockCoord& block, float* sums) const;
   bool use_avx2_ = false;
 #endif
 
@@ -87,7 +88,7 @@ class InteriorBound {
   const std::vector<float>& volumes_;
   Table table_;
   std::vector<float> table_pairs_;  // (T[j], T[j + 1] − T[j]), for the AVX2 rows
-  float last_table_index_;  // just below the table's last index
+  float last_table_index_;          // just below the table's last index
   double iso_;
   int brick_, bricks_, row_;
   bool usable_;

@@ -153,6 +153,7 @@ class SphField final : public Field {
                    std::nextafter(static_cast<float>(input.kernel->size() - 1), 0.0f),
                    input.kernel->support() * input.kernel->support()},
         splat_block_(choose_splat_block(simd)),
+        simd_(simd),
         volumes_(std::move(volumes)),
         held_(std::move(held)) {
     signs_.assign(blocks_.candidates().size(), Sign::unknown);
@@ -208,7 +209,7 @@ class SphField final : public Field {
 
   void classify(const kernels::KernelTable& kernel, Context& ctx) {
     const auto start = std::chrono::steady_clock::now();
-    const detail::InteriorBound bound(blocks_, volumes_, kernel, iso_);
+    const detail::InteriorBound bound(blocks_, volumes_, kernel, iso_, simd_);
     if (!bound.usable()) return;
     const auto& candidates = blocks_.candidates();
     const std::vector<std::uint32_t> worth = blocks_worth_proving();
@@ -289,6 +290,7 @@ class SphField final : public Field {
   std::vector<float> table_pairs_;
   RowSplat row_splat_;
   SplatBlock splat_block_;
+  bool simd_;  // the splat's and the proof's AVX2 loops
   std::vector<float> volumes_;  // per sorted particle
   std::vector<Sign> signs_;     // per candidate block
   MemoryBudget::Reservation held_;
