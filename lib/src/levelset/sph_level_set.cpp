@@ -86,7 +86,7 @@ __attribute__((target("avx2"))) bool splat_block_avx2(const detail::ParticleBloc
 #endif
 
 // The rows (y, z) of a B³ block within two lattice steps, in y and z, of a neighbour flagged in
-// `exact` (see Field::evaluate_inside_near): bit y of rows[z]. Returns true if that is every row.
+// `exact` (see Field::evaluate_near): bit y of rows[z]. Returns true if that is every row.
 bool exact_rows(int B, std::uint32_t exact, std::uint64_t* rows) {
   const std::uint64_t all = B == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << B) - 1;
   const std::uint64_t band[3] = {0x3, all, std::uint64_t{0x3} << (B - 2)};  // d = −1, 0, +1
@@ -169,7 +169,7 @@ class SphField final : public Field {
   Sign sign(std::size_t index) const override { return signs_[index]; }
   void evaluate(std::size_t index, float* out) const override { splat(index, nullptr, out); }
   // Only the rows (y, z) that hold a sample within two steps of a flagged neighbour are splatted.
-  void evaluate_inside_near(std::size_t index, std::uint32_t exact, float* out) const override {
+  void evaluate_near(std::size_t index, std::uint32_t exact, float* out) const override {
     std::uint64_t rows[64] = {};
     const bool every_row = exact_rows(block_size(), exact, rows);
     splat(index, every_row ? nullptr : rows, out);
@@ -186,8 +186,9 @@ class SphField final : public Field {
   }
 
  private:
-  // Φ of block `index` in the rows `rows` flags (all if null); the other rows are set to 1, which
-  // is right in sign for a block proven inside (the only one evaluate_inside_near leaves rows out of).
+  // Φ of block `index` in the rows `rows` flags (all if null); the other rows are set to 1 in a
+  // block proven inside and to the background (< 0) in one proven outside: right in sign, which is
+  // all evaluate_near promises for them.
   void splat(std::size_t index, const std::uint64_t* rows, float* out) const {
     const int B = block_size();
     const std::size_t points = static_cast<std::size_t>(B) * B * B;
@@ -197,13 +198,14 @@ class SphField final : public Field {
       for (std::size_t i = 0; i < points; ++i) out[i] -= iso_;
       return;
     }
+    const float filler = signs_[index] == Sign::inside ? 1.0f : background();
     for (int z = 0; z < B; ++z)
       for (int y = 0; y < B; ++y) {
         float* const row = out + static_cast<std::size_t>((z * B + y) * B);
         if ((rows[z] >> y) & 1)
           for (int x = 0; x < B; ++x) row[x] -= iso_;
         else
-          std::fill(row, row + B, 1.0f);
+          std::fill(row, row + B, filler);
       }
   }
 

@@ -190,11 +190,11 @@ class StreamedExtraction {
     return false;
   }
 
-  // Bit (dz + 1)·9 + (dy + 1)·3 + dx + 1 for each neighbour of `coord` not proven inside.
-  std::uint32_t neighbours_not_inside(const BlockCoord& coord) const {
+  // Bit (dz + 1)·9 + (dy + 1)·3 + dx + 1 for each neighbour of `coord` not proven `sign`.
+  std::uint32_t neighbours_not(Sign sign, const BlockCoord& coord) const {
     std::uint32_t bits = 0;
     for (int d = 0; d < 27; ++d)
-      if (d != 13 && sign_of({coord[0] + d % 3 - 1, coord[1] + (d / 3) % 3 - 1, coord[2] + d / 9 - 1}) != Sign::inside)
+      if (d != 13 && sign_of({coord[0] + d % 3 - 1, coord[1] + (d / 3) % 3 - 1, coord[2] + d / 9 - 1}) != sign)
         bits |= std::uint32_t{1} << d;
     return bits;
   }
@@ -218,8 +218,9 @@ class StreamedExtraction {
           static_cast<std::int64_t>(list.size()), ctx_, [] { return 0; },
           [&](int&, std::int64_t k) {
             const std::uint32_t i = list[static_cast<std::size_t>(k)];
-            if (field_.sign(i) == Sign::inside)
-              field_.evaluate_inside_near(i, neighbours_not_inside(field_.blocks()[i]), values_[i].data());
+            const Sign sign = field_.sign(i);
+            if (sign != Sign::unknown)
+              field_.evaluate_near(i, neighbours_not(sign, field_.blocks()[i]), values_[i].data());
             else
               field_.evaluate(i, values_[i].data());
           },

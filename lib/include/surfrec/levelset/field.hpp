@@ -47,12 +47,13 @@ class Field {
   /// \brief Writes the B³ samples of block `index` (x fastest) to `out`, which has room for
   /// B³ + kPadding floats (the padding may be overwritten). Thread-safe.
   virtual void evaluate(std::size_t index, float* out) const = 0;
-  /// \brief evaluate() for a block proven inside whose samples only its surroundings' surface
-  /// reads: bit (dz + 1)·9 + (dy + 1)·3 + dx + 1 of `exact` flags the neighbours (dx, dy, dz) not
-  /// proven inside. Only the samples within two lattice steps along every axis of a flagged
-  /// neighbour need be exact (a crossing edge has an end there, and its gradient reads one step
-  /// further); the others may be any positive value. The default evaluates every sample.
-  virtual void evaluate_inside_near(std::size_t index, std::uint32_t exact, float* out) const {
+  /// \brief evaluate() for a block proven inside or outside whose samples only its surroundings'
+  /// surface reads: bit (dz + 1)·9 + (dy + 1)·3 + dx + 1 of `exact` flags the neighbours (dx, dy, dz)
+  /// not proven of the block's own sign. Only the samples within two lattice steps along every axis
+  /// of a flagged neighbour need be exact (a crossing edge has an end there, and its gradient reads
+  /// one step further); the others may be any value of the block's sign. The default evaluates
+  /// every sample.
+  virtual void evaluate_near(std::size_t index, std::uint32_t exact, float* out) const {
     (void)exact;
     evaluate(index, out);
   }
