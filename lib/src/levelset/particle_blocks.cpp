@@ -213,7 +213,11 @@ int fine_cells_for(int block_size, double cube_size, double support) {
 
 ParticleBlocks::ParticleBlocks(std::span<const Vec3f> positions, float cube_size, float support, int block_size,
                                MemoryBudget* budget, Context& ctx)
-    : block_size_(block_size), cube_size_(cube_size), support_(support), fine_(fine_cells_for(block_size, cube_size, support)) {
+    : block_size_(block_size),
+      cube_size_(cube_size),
+      support_(support),
+      inverse_cube_(1.0 / static_cast<double>(cube_size)),
+      fine_(fine_cells_for(block_size, cube_size, support)) {
   if (!(cube_size > 0) || !(support > 0)) throw InvalidInput("cube size and kernel support must be positive");
   if (static_cast<double>(support) / cube_size > max_support_cubes)
     throw InvalidInput("the kernel support is " + std::to_string(support / cube_size) + " cube sizes; at most " +
@@ -370,6 +374,49 @@ std::size_t within_support(const float* xs, const float* ys, const float* zs, st
   return within_support_scalar(xs, ys, zs, count, p, H2, out);
 }
 
+// Σ_j W(r_j²) over squared distances within the support, each term in float as
+// KernelTable::value_within_support() computes it, summed in double.
+double kernel_sum_scalar(const kernels::KernelTable& kernel, const float* d2, std::size_t n) {
+  double sum = 0.0;
+  for (std::size_t j = 0; j < n; ++j) sum += kernel.value_within_support(d2[j]);
+  return sum;
+}
+
+#ifdef SURFREC_AVX2
+// kernel_sum_scalar eight terms at a time: the same float terms, added into eight double lanes
+// (so the sum's rounding differs from the scalar order in the last bits of the double only).
+// `d2` has room for n + kLanes values.
+__attribute__((target("avx2"))) double kernel_sum_avx2(const kernels::KernelTable& kernel, const float* d2,
+                                                       std::size_t n) {
+  const float* const table = kernel.samples();
+  const __m256 inv = _mm256_set1_ps(kernel.inverse_step());
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  __m256d low = _mm256_setzero_pd(), high = _mm256_setzero_pd();
+  for (std::size_t j = 0; j < n; j += kLanes) {
+    // Lanes past n hold stale values: 0 there (a valid index), and their terms masked.
+    const __m256i live = _mm256_cmpgt_epi32(_mm256_set1_epi32(static_cast<int>(n - j)), lane);
+    const __m256 r2 = _mm256_and_ps(_mm256_loadu_ps(d2 + j), _mm256_castsi256_ps(live));
+    const __m256 x = _mm256_mul_ps(r2, inv);
+    const __m256i i = _mm256_cvttps_epi32(x);
+    const __m256 t = _mm256_sub_ps(x, _mm256_cvtepi32_ps(i));
+    const __m256 a = _mm256_i32gather_ps(table, i, 4), b = _mm256_i32gather_ps(table + 1, i, 4);
+    const __m256 w = _mm256_and_ps(_mm256_add_ps(a, _mm256_mul_ps(t, _mm256_sub_ps(b, a))), _mm256_castsi256_ps(live));
+    low = _mm256_add_pd(low, _mm256_cvtps_pd(_mm256_castps256_ps128(w)));
+    high = _mm256_add_pd(high, _mm256_cvtps_pd(_mm256_extractf128_ps(w, 1)));
+  }
+  alignas(32) double lanes[4];
+  _mm256_store_pd(lanes, _mm256_add_pd(low, high));
+  return (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
+}
+#endif
+
+double kernel_sum(const kernels::KernelTable& kernel, const float* d2, std::size_t n) {
+#ifdef SURFREC_AVX2
+  if (surfrec::detail::cpu_has_avx2()) return kernel_sum_avx2(kernel, d2, n);
+#endif
+  return kernel_sum_scalar(kernel, d2, n);
+}
+
 }  // namespace
 
 void ParticleBlocks::densities(const kernels::KernelTable& kernel, std::vector<float>& out, Context& ctx) const {
@@ -439,9 +486,7 @@ void ParticleBlocks::densities(const kernels::KernelTable& kernel, std::vector<f
             const Vec3f p = sorted_[i];
             // The squared distances within the support, in candidate order.
             const std::size_t within = within_support(xs, ys, zs, count, p, H2, d2);
-            double sum = 0.0;
-            for (std::size_t j = 0; j < within; ++j) sum += kernel.value_within_support(d2[j]);
-            out[i] = static_cast<float>(sum);
+            out[i] = static_cast<float>(kernel_sum(kernel, d2, within));
           }
         }
       },

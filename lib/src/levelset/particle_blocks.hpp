@@ -124,8 +124,8 @@ class ParticleBlocks {
     for (int a = 0; a < 3; ++a) {
       // Lattice points within the support along this axis: ceil((x − H)/c) … floor((x + H)/c).
       const double H = support_;
-      const auto lo = static_cast<std::int32_t>(std::ceil((x[a] - H) / c));
-      const auto hi = static_cast<std::int32_t>(std::floor((x[a] + H) / c));
+      const auto lo = static_cast<std::int32_t>(ceil_of_quotient(x[a] - H, c, inverse_cube_));
+      const auto hi = static_cast<std::int32_t>(floor_of_quotient(x[a] + H, c, inverse_cube_));
       const std::int32_t base = block[a] * B;
       box.lo[a] = std::max(lo - base, 0);
       box.n[a] = std::min(hi - base, B - 1) - box.lo[a] + 1;  // ≤ B ≤ 64
@@ -180,8 +180,21 @@ class ParticleBlocks {
   }
 
  private:
+  // ceil(a / c) and floor(a / c) as the division gives them, from a multiplication by 1/c: the two
+  // quotients differ by a few ulps, which moves the result only when the quotient lies that close
+  // to an integer; then the division decides.
+  static double ceil_of_quotient(double a, double c, double inverse_c) {
+    const double q = a * inverse_c, f = q - std::floor(q), tolerance = 1e-9 * (1.0 + std::abs(q));
+    return f < tolerance || f > 1.0 - tolerance ? std::ceil(a / c) : std::ceil(q);
+  }
+  static double floor_of_quotient(double a, double c, double inverse_c) {
+    const double q = a * inverse_c, f = q - std::floor(q), tolerance = 1e-9 * (1.0 + std::abs(q));
+    return f < tolerance || f > 1.0 - tolerance ? std::floor(a / c) : std::floor(q);
+  }
+
   int block_size_;
   float cube_size_, support_;
+  double inverse_cube_;  // 1 / cube_size_ (in double)
   std::vector<std::uint32_t> order_;
   std::vector<Vec3f> sorted_;
   MemoryBudget::Reservation held_;
