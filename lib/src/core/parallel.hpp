@@ -15,22 +15,29 @@ namespace surfrec::detail {
 /// make_state(). Skips the remaining items once ctx is cancelled and then throws Cancelled.
 template <class MakeState, class Body>
 void parallel_for(std::int64_t n, Context& ctx, MakeState&& make_state, Body&& body, int grain = 4) {
+  // Items finished, counted per thread and published 64 at a time: one shared atomic update per
+  // item made two threads barely faster than one on stages of microsecond items.
+  constexpr std::int64_t kPublish = 64;
   std::atomic<std::int64_t> finished{0};
   std::int64_t reported = 0;
 #pragma omp parallel
   {
     auto state = make_state();
     const bool is_caller = omp_get_thread_num() == 0;
+    std::int64_t pending = 0;
 #pragma omp for schedule(dynamic, grain) nowait
     for (std::int64_t i = 0; i < n; ++i) {
       if (ctx.cancelled()) continue;
       body(state, i);
-      const std::int64_t done = finished.fetch_add(1, std::memory_order_relaxed) + 1;
-      if (is_caller && done - reported >= 64) {
+      if (++pending < kPublish) continue;
+      const std::int64_t done = finished.fetch_add(pending, std::memory_order_relaxed) + pending;
+      pending = 0;
+      if (is_caller && done - reported >= kPublish) {
         ctx.advance(static_cast<std::uint64_t>(done - reported));
         reported = done;
       }
     }
+    (void)pending;
   }
   ctx.throw_if_cancelled();
   if (n > reported) ctx.advance(static_cast<std::uint64_t>(n - reported));
