@@ -39,6 +39,7 @@ add_library(surfrec_core
   src/levelset/anisotropy.cpp
   src/levelset/anisotropic_level_set.cpp
   src/recon/mc_table.cpp
+  src/recon/block_index.cpp
   src/recon/marching_cubes.cpp
   src/recon/marching_tetrahedra.cpp
   src/recon/reconstruct.cpp

@@ -34,10 +34,10 @@
 #include <map>
 #include <stdexcept>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 #include "../core/parallel.hpp"
+#include "block_index.hpp"
 #include "surfrec/core/context.hpp"
 #include "surfrec/core/memory_budget.hpp"
 #include "surfrec/core/triangle_mesh.hpp"
@@ -136,39 +136,30 @@ class StreamedExtraction {
   }
 
   Sign sign_of(const BlockCoord& coord) const {
-    auto it = field_index_.find(SparseGrid::key(coord));
-    return it == field_index_.end() ? Sign::outside : field_.sign(it->second);
+    const std::uint32_t i = field_index_.find(coord);
+    return i == BlockIndex::npos ? Sign::outside : field_.sign(i);
   }
 
   // --- plan_blocks ---------------------------------------------------------------------------
   void plan_blocks() {
     const auto& coords = field_.blocks();
-    field_index_.reserve(coords.size() * 2);
-    for (std::uint32_t i = 0; i < coords.size(); ++i) field_index_.emplace(SparseGrid::key(coords[i]), i);
-    // Cells with a sign change have a corner in a field block; their origin block is that block or
-    // one of its 7 lower neighbours.
-    std::vector<std::uint64_t> keys;
-    keys.reserve(coords.size() * 8);
-    for (const auto& b : coords)
-      for (int d = 0; d < 8; ++d)
-        keys.push_back(slab_key({b[0] - (d & 1), b[1] - ((d >> 1) & 1), b[2] - ((d >> 2) & 1)}));
-    std::sort(keys.begin(), keys.end());
-    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
-    std::vector<char> needed(coords.size(), 0);
-    for (std::uint64_t k : keys) {
-      const BlockCoord s = SparseGrid::coord_from_key(k);
-      const BlockCoord coord{s[2], s[1], s[0]};
+    field_index_ = BlockIndex(coords);
+    std::vector<BlockCoord> cell_coords;
+    for (const BlockCoord& coord : origin_blocks(coords)) {
       if (!may_hold_surface(coord)) continue;
-      cell_index_.emplace(SparseGrid::key(coord), static_cast<std::uint32_t>(cells_.size()));
       cells_.push_back(Work{});
       cells_.back().coord = coord;
+      cell_coords.push_back(coord);
+    }
+    cell_index_ = BlockIndex(cell_coords);
+    std::vector<char> needed(coords.size(), 0);
+    for (const BlockCoord& coord : cell_coords)
       for (int dz = -1; dz <= 1; ++dz)
         for (int dy = -1; dy <= 1; ++dy)
           for (int dx = -1; dx <= 1; ++dx) {
-            auto it = field_index_.find(SparseGrid::key({coord[0] + dx, coord[1] + dy, coord[2] + dz}));
-            if (it != field_index_.end()) needed[it->second] = 1;
+            const std::uint32_t i = field_index_.find({coord[0] + dx, coord[1] + dy, coord[2] + dz});
+            if (i != BlockIndex::npos) needed[i] = 1;
           }
-    }
     for (std::uint32_t i = 0; i < coords.size(); ++i)
       if (needed[i]) slabs_[coords[i][2]].push_back(i);
     for (auto& [z, list] : slabs_) needed_count_ += list.size();
@@ -178,6 +169,45 @@ class StreamedExtraction {
       range.second = i + 1;
     }
     values_.resize(coords.size());
+  }
+
+  // Cells with a sign change have a corner in a field block; their origin block is that block or
+  // one of its 7 lower neighbours. These origin blocks, unique, in slab order (z, then y, then x):
+  // marked in a dense box where the field's index is dense, else sorted by key.
+  std::vector<BlockCoord> origin_blocks(const std::vector<BlockCoord>& coords) const {
+    std::vector<BlockCoord> out;
+    if (field_index_.dense()) {
+      const auto& lo = field_index_.box_lo();
+      const auto& dims = field_index_.box_dims();
+      const std::int64_t nx = dims[0] + 1, ny = dims[1] + 1, nz = dims[2] + 1;  // one more below
+      std::vector<char> marked(static_cast<std::size_t>(nx * ny * nz), 0);
+      for (const auto& b : coords)
+        for (int d = 0; d < 8; ++d) {
+          const std::int64_t x = b[0] - lo[0] + 1 - (d & 1), y = b[1] - lo[1] + 1 - ((d >> 1) & 1),
+                             z = b[2] - lo[2] + 1 - ((d >> 2) & 1);
+          marked[static_cast<std::size_t>((z * ny + y) * nx + x)] = 1;
+        }
+      for (std::int64_t z = 0; z < nz; ++z)
+        for (std::int64_t y = 0; y < ny; ++y)
+          for (std::int64_t x = 0; x < nx; ++x)
+            if (marked[static_cast<std::size_t>((z * ny + y) * nx + x)])
+              out.push_back({static_cast<std::int32_t>(x + lo[0] - 1), static_cast<std::int32_t>(y + lo[1] - 1),
+                             static_cast<std::int32_t>(z + lo[2] - 1)});
+      return out;
+    }
+    std::vector<std::uint64_t> keys;
+    keys.reserve(coords.size() * 8);
+    for (const auto& b : coords)
+      for (int d = 0; d < 8; ++d)
+        keys.push_back(slab_key({b[0] - (d & 1), b[1] - ((d >> 1) & 1), b[2] - ((d >> 2) & 1)}));
+    std::sort(keys.begin(), keys.end());
+    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+    out.reserve(keys.size());
+    for (std::uint64_t k : keys) {
+      const BlockCoord s = SparseGrid::coord_from_key(k);
+      out.push_back({s[2], s[1], s[0]});
+    }
+    return out;
   }
 
   // The covering blocks of the cells of `coord` (it and its 7 upper neighbours) are not all proven
@@ -245,9 +275,9 @@ class StreamedExtraction {
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
-          auto it = field_index_.find(SparseGrid::key({coord[0] + dx, coord[1] + dy, coord[2] + dz}));
-          if (it == field_index_.end()) continue;
-          const std::vector<float>& values = values_[it->second];
+          const std::uint32_t i = field_index_.find({coord[0] + dx, coord[1] + dy, coord[2] + dz});
+          if (i == BlockIndex::npos) continue;
+          const std::vector<float>& values = values_[i];
           if (values.empty()) throw std::logic_error("surface extraction: a needed level-set block was not evaluated");
           const int lo[3] = {dx < 0 ? B - 1 : 0, dy < 0 ? B - 1 : 0, dz < 0 ? B - 1 : 0};
           const int hi[3] = {dx > 0 ? 1 : B - 1, dy > 0 ? 1 : B - 1, dz > 0 ? 1 : B - 1};
@@ -462,8 +492,8 @@ class StreamedExtraction {
     const Work* upper[8];
     upper[0] = &w;
     for (int d = 1; d < 8; ++d) {
-      auto it = cell_index_.find(SparseGrid::key({w.coord[0] + (d & 1), w.coord[1] + ((d >> 1) & 1), w.coord[2] + ((d >> 2) & 1)}));
-      upper[d] = it == cell_index_.end() ? nullptr : &cells_[it->second];
+      const std::uint32_t i = cell_index_.find({w.coord[0] + (d & 1), w.coord[1] + ((d >> 1) & 1), w.coord[2] + ((d >> 2) & 1)});
+      upper[d] = i == BlockIndex::npos ? nullptr : &cells_[i];
     }
     auto vertex_of = [&](int x, int y, int z, EdgeRef e) -> CellVertex {
       if (e.corner & EdgeRef::kCentre) return {kCentreId - (e.corner & 0x0f), false};
@@ -573,9 +603,9 @@ class StreamedExtraction {
   const double c_;
   const float background_;
 
-  std::unordered_map<std::uint64_t, std::uint32_t> field_index_;  // block key → index in field_.blocks()
+  BlockIndex field_index_;  // block → index in field_.blocks()
   std::vector<Work> cells_;                                        // cell blocks that may hold surface, slab order
-  std::unordered_map<std::uint64_t, std::uint32_t> cell_index_;    // block key → index in cells_
+  BlockIndex cell_index_;   // block → index in cells_
   std::map<std::int32_t, std::pair<std::size_t, std::size_t>> cell_slabs_;  // z → [first, last) of cells_
   std::map<std::int32_t, std::vector<std::uint32_t>> slabs_;                // z → needed field blocks
   std::size_t needed_count_ = 0;
