@@ -1,19 +1,18 @@
 // The SPH level set of spec eq. 12: Φ(x) = Σ_j W(x − x_j; h)/ρ_j − c, splatted particle → grid.
 #include <algorithm>
-#include <chrono>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
-#include <unordered_set>
 #include <string>
 #include <vector>
 
 #include "../builtins.hpp"
 #include "../core/cpu.hpp"
-#include "../kernels/value_pairs.hpp"
-#include "particle_blocks.hpp"
-#include "interior_bound.hpp"
 #include "../core/parallel.hpp"
+#include "../kernels/value_pairs.hpp"
+#include "interior_bound.hpp"
+#include "particle_blocks.hpp"
 #include "surfrec/config/param_reader.hpp"
 #include "surfrec/core/error.hpp"
 #include "surfrec/levelset/density.hpp"
@@ -50,7 +49,8 @@ __attribute__((target("avx2"))) bool splat_block_avx2(const detail::ParticleBloc
   detail::ParticleBlocks::SupportBox box;
   bool reached = false;
   for (int r = 0; r < n_ranges; ++r)
-    for (std::uint32_t p = ranges[static_cast<std::size_t>(r)].first; p < ranges[static_cast<std::size_t>(r)].last; ++p) {
+    for (std::uint32_t p = ranges[static_cast<std::size_t>(r)].first; p < ranges[static_cast<std::size_t>(r)].last;
+         ++p) {
       if (!blocks.reaches(ranges[static_cast<std::size_t>(r)], p) || !blocks.support_box(coord, p, box)) continue;
       reached = reached || box.reached;
       const __m256 v = _mm256_set1_ps(volumes[p]);
@@ -68,10 +68,10 @@ __attribute__((target("avx2"))) bool splat_block_avx2(const detail::ParticleBloc
             // Points (0, 1, 4, 5) and (2, 3, 6, 7) gathered as pairs, so that the shuffles below
             // give the values and differences in point order.
             const __m256i jp = _mm256_permutevar8x32_epi32(j, pair_order);
-            const __m256 lo = _mm256_castpd_ps(
-                _mm256_mask_i32gather_pd(zero, pairs, _mm256_castsi256_si128(jp), all, 8));
-            const __m256 hi = _mm256_castpd_ps(
-                _mm256_mask_i32gather_pd(zero, pairs, _mm256_extracti128_si256(jp, 1), all, 8));
+            const __m256 lo =
+                _mm256_castpd_ps(_mm256_mask_i32gather_pd(zero, pairs, _mm256_castsi256_si128(jp), all, 8));
+            const __m256 hi =
+                _mm256_castpd_ps(_mm256_mask_i32gather_pd(zero, pairs, _mm256_extracti128_si256(jp, 1), all, 8));
             const __m256 a = _mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(2, 0, 2, 0));
             const __m256 d = _mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(3, 1, 3, 1));
             const __m256 w = _mm256_add_ps(a, _mm256_mul_ps(t, d));
@@ -158,6 +158,7 @@ class SphField final : public Field {
         held_(std::move(held)) {
     signs_.assign(blocks_.candidates().size(), Sign::unknown);
     stats_.blocks = signs_.size();
+    find_surrounded();
     if (input.budget) check_mesh_fits(*input.budget);
     if (skip) classify(*input.kernel, ctx);
   }
@@ -218,7 +219,7 @@ class SphField final : public Field {
     // Inside: blocks with all 27 bins occupied, proved together bin by bin; outside: the others,
     // one by one (a single pass over their particles each).
     std::vector<std::uint32_t> surrounded, fringe;
-    for (std::uint32_t b : worth) (blocks_.surrounded(candidates[b]) ? surrounded : fringe).push_back(b);
+    for (std::uint32_t b : worth) (surrounded_[b] ? surrounded : fringe).push_back(b);
     std::vector<BlockCoord> targets;
     for (std::uint32_t b : surrounded) targets.push_back(candidates[b]);
     ctx.begin_stage("classification", 0);
@@ -243,47 +244,78 @@ class SphField final : public Field {
   // whose mesh cannot fit (a tiny cube size) fails here, before the classification and the splat.
   void check_mesh_fits(const MemoryBudget& budget) const {
     std::uint64_t straddling = 0;
-    for (const auto& c : blocks_.candidates()) straddling += !blocks_.surrounded(c);
+    for (char s : surrounded_) straddling += !s;
     const double B = block_size();
     const auto bytes = static_cast<std::uint64_t>(0.2 * static_cast<double>(straddling) * B * B * 48.0);
     budget.check(bytes, "the surface mesh (at least, from " + std::to_string(straddling) + " blocks at the surface)",
                  "use a larger cube_size or raise memory_budget_mb");
   }
 
+  // Which candidates have all 27 bins around them occupied (27 lookups each, once, in parallel).
+  void find_surrounded() {
+    const auto& candidates = blocks_.candidates();
+    surrounded_.assign(candidates.size(), 0);
+#pragma omp parallel for schedule(static, 1024)
+    for (std::int64_t i = 0; i < static_cast<std::int64_t>(candidates.size()); ++i)
+      surrounded_[static_cast<std::size_t>(i)] = blocks_.surrounded(candidates[static_cast<std::size_t>(i)]) ? 1 : 0;
+  }
+
   // A proof of "inside" only saves work if it helps some block go unevaluated: block b is evaluated unless every
   // block in b − 1 … b + 2 (per axis) is proven, and proofs of "inside" need all 27 bins around a
   // block occupied. So only blocks within reach of a 4³ run of such blocks are worth the attempt
-  // (the rest keep "unknown", which is always correct). Separable erosion, then dilation, on keys.
+  // (the rest keep "unknown", which is always correct): separable erosion, then dilation, on a
+  // dense grid over the candidates' box. Blocks next to an empty bin may be provably outside (a
+  // cheap test: the kernel at the smallest particle distance, once per particle), so they are
+  // always kept. Where the box would be large against the number of blocks, every block is kept.
   std::vector<std::uint32_t> blocks_worth_proving() const {
     const auto& candidates = blocks_.candidates();
-    std::unordered_set<std::uint64_t> set;
-    for (const auto& c : candidates)
-      if (blocks_.surrounded(c)) set.insert(SparseGrid::key(c));
-    auto shifted = [](std::uint64_t key, int axis, int d) {
-      BlockCoord c = SparseGrid::coord_from_key(key);
-      c[static_cast<std::size_t>(axis)] += d;
-      return SparseGrid::key(c);
-    };
-    for (int axis = 0; axis < 3; ++axis) {  // erosion: b stays if b − 1 … b + 2 are all in
-      std::unordered_set<std::uint64_t> kept;
-      for (std::uint64_t k : set) {
-        bool all = true;
-        for (int d = -1; d <= 2 && all; ++d) all = set.count(shifted(k, axis, d)) != 0;
-        if (all) kept.insert(k);
-      }
-      set = std::move(kept);
-    }
-    for (int axis = 0; axis < 3; ++axis) {  // dilation: x is in if some b with x ∈ b − 1 … b + 2 is
-      std::unordered_set<std::uint64_t> grown = set;
-      for (std::uint64_t k : set)
-        for (int d = -1; d <= 2; ++d) grown.insert(shifted(k, axis, d));
-      set = std::move(grown);
-    }
-    // Blocks next to an empty bin may be provably outside (a cheap test: the kernel at the
-    // smallest particle distance, once per particle).
     std::vector<std::uint32_t> out;
+    if (candidates.empty()) return out;
+    constexpr std::int64_t kMargin = 2;  // the erosion reads b − 1 … b + 2, the dilation b − 2 … b + 1
+    std::array<std::int64_t, 3> lo{}, dims{};
+    double cells = 1;
+    for (std::size_t a = 0; a < 3; ++a) {
+      std::int64_t low = candidates[0][a], high = low;
+      for (const auto& c : candidates)
+        low = std::min<std::int64_t>(low, c[a]), high = std::max<std::int64_t>(high, c[a]);
+      lo[a] = low - kMargin;
+      dims[a] = high - low + 1 + 2 * kMargin;
+      cells *= static_cast<double>(dims[a]);
+    }
+    if (cells > 4.0 * static_cast<double>(candidates.size()) + 65536.0) {
+      out.resize(candidates.size());
+      for (std::uint32_t i = 0; i < out.size(); ++i) out[i] = i;
+      return out;
+    }
+    const std::array<std::int64_t, 3> stride{1, dims[0], dims[0] * dims[1]};
+    auto at = [&](const BlockCoord& c) {
+      return static_cast<std::size_t>((c[0] - lo[0]) * stride[0] + (c[1] - lo[1]) * stride[1] +
+                                      (c[2] - lo[2]) * stride[2]);
+    };
+    std::vector<char> set(static_cast<std::size_t>(cells), 0), next(set.size(), 0);
+    for (std::size_t i = 0; i < candidates.size(); ++i)
+      if (surrounded_[i]) set[at(candidates[i])] = 1;
+    // One pass along `axis`: next[x] = AND (or OR) of set[x + d·e] for d in [from, to] (outside
+    // the box: 0), line by line along the axis.
+    auto pass = [&](std::size_t axis, int from, int to, bool all) {
+      const std::size_t u = (axis + 1) % 3, v = (axis + 2) % 3;
+      const std::int64_t n = dims[axis], step = stride[axis];
+      for (std::int64_t j = 0; j < dims[v]; ++j)
+        for (std::int64_t i = 0; i < dims[u]; ++i) {
+          const std::int64_t line = i * stride[u] + j * stride[v];
+          for (std::int64_t k = 0; k < n; ++k) {
+            bool result = all;
+            for (int d = from; d <= to && result == all; ++d)
+              result = k + d >= 0 && k + d < n && set[static_cast<std::size_t>(line + (k + d) * step)];
+            next[static_cast<std::size_t>(line + k * step)] = result ? 1 : 0;
+          }
+        }
+      set.swap(next);
+    };
+    for (std::size_t axis = 0; axis < 3; ++axis) pass(axis, -1, 2, true);   // erosion: b − 1 … b + 2 all in
+    for (std::size_t axis = 0; axis < 3; ++axis) pass(axis, -2, 1, false);  // dilation: some of x − 2 … x + 1 in
     for (std::uint32_t i = 0; i < candidates.size(); ++i)
-      if (set.count(SparseGrid::key(candidates[i])) || !blocks_.surrounded(candidates[i])) out.push_back(i);
+      if (set[at(candidates[i])] || !surrounded_[i]) out.push_back(i);
     return out;
   }
 
@@ -292,9 +324,10 @@ class SphField final : public Field {
   std::vector<float> table_pairs_;
   RowSplat row_splat_;
   SplatBlock splat_block_;
-  bool simd_;  // the splat's and the proof's AVX2 loops
-  std::vector<float> volumes_;  // per sorted particle
-  std::vector<Sign> signs_;     // per candidate block
+  bool simd_;                     // the splat's and the proof's AVX2 loops
+  std::vector<float> volumes_;    // per sorted particle
+  std::vector<Sign> signs_;       // per candidate block
+  std::vector<char> surrounded_;  // per candidate block: all 27 bins around it occupied
   MemoryBudget::Reservation held_;
   FieldStats stats_;
 };
@@ -330,11 +363,11 @@ class SphLevelSet final : public LevelSet {
     // The densities below read the sorted copy, unless they come from the neighbour search.
     if (!densities_from_search_ && input.positions_done) input.positions_done();
     MemoryBudget::Reservation held;
-    if (input.budget)
-      held = input.budget->reserve(n * sizeof(float), "the particle volumes", "raise memory_budget_mb");
+    if (input.budget) held = input.budget->reserve(n * sizeof(float), "the particle volumes", "raise memory_budget_mb");
     std::vector<float> volumes;  // densities first, per sorted particle
     if (densities_from_search_) {
-      const std::vector<float> rho = compute_densities(input.positions, *input.search, *input.kernel, ctx, input.budget);
+      const std::vector<float> rho =
+          compute_densities(input.positions, *input.search, *input.kernel, ctx, input.budget);
       volumes.resize(n);
       for (std::size_t s = 0; s < n; ++s) volumes[s] = rho[blocks.order()[s]];
     } else {
@@ -345,7 +378,8 @@ class SphLevelSet final : public LevelSet {
     if (!input.densities_wanted) blocks.release_order();
     for (float& v : volumes) v = 1.0f / v;
     lap("densities");
-    result.field = std::make_unique<SphField>(input, std::move(blocks), std::move(volumes), std::move(held), simd_, skip_, ctx);
+    result.field =
+        std::make_unique<SphField>(input, std::move(blocks), std::move(volumes), std::move(held), simd_, skip_, ctx);
     lap("classification");
     return result;
   }
