@@ -31,6 +31,7 @@ add_library(surfrec_core
   src/neighbors/brute_force_search.cpp
   src/levelset/density.cpp
   src/levelset/sparse_grid.cpp
+  src/levelset/block_index.cpp
   src/levelset/particle_blocks.cpp
   src/levelset/interior_bound.cpp
   src/levelset/field.cpp
@@ -39,7 +40,6 @@ add_library(surfrec_core
   src/levelset/anisotropy.cpp
   src/levelset/anisotropic_level_set.cpp
   src/recon/mc_table.cpp
-  src/recon/block_index.cpp
   src/recon/marching_cubes.cpp
   src/recon/marching_tetrahedra.cpp
   src/recon/reconstruct.cpp

@@ -9,10 +9,10 @@
 #include <optional>
 #include <string>
 
-#include "surfrec/core/error.hpp"
-#include "surfrec/levelset/level_set.hpp"
 #include "../core/cpu.hpp"
 #include "../core/parallel.hpp"
+#include "surfrec/core/error.hpp"
+#include "surfrec/levelset/level_set.hpp"
 
 namespace surfrec::levelset::detail {
 
@@ -163,7 +163,7 @@ std::optional<BlockOrder> counting_sort_by_block(std::span<const Vec3f> position
 
 // Sorts (block key, particle) pairs; the keys of particles too far out are flagged.
 std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed_by_block(std::span<const Vec3f> positions, float cube_size,
-                                                                     int block_size, double limit) {
+                                                                    int block_size, double limit) {
   const std::size_t n = positions.size();
   std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed(n);
   bool out_of_range = false;
@@ -239,9 +239,10 @@ ParticleBlocks::ParticleBlocks(std::span<const Vec3f> positions, float cube_size
     fine_cell_.resize(n);
     fine_order_.resize(n);
     cell_start_.resize(homes.size() * static_cast<std::size_t>(cells + 1));
-    bins_.reserve(homes.size() * 2);
+    bins_.reserve(homes.size());
     for (std::size_t b = 0; b < homes.size(); ++b)
-      bins_.emplace(SparseGrid::key(homes[b]), Bin{ranges[b].first, ranges[b].second, static_cast<std::uint32_t>(b * (cells + 1))});
+      bins_.push_back(Bin{homes[b], ranges[b].first, ranges[b].second, static_cast<std::uint32_t>(b * (cells + 1))});
+    bin_index_ = BlockIndex(homes);
     // Fine cell of each particle (lattice point below it, m per block edge); per bin a counting sort
     // of its particles by fine cell into fine_order_.
     const double c = cube_size;
@@ -266,22 +267,51 @@ ParticleBlocks::ParticleBlocks(std::span<const Vec3f> positions, float cube_size
       for (int k = 0; k <= cells; ++k) start[k] = first + count[static_cast<std::size_t>(k)];
       for (std::uint32_t s = first; s < last; ++s) fine_order_[first + count[fine_cell_[s]]++] = s;
     }
-    std::vector<std::uint64_t> candidate_keys;
-    candidate_keys.reserve(homes.size() * 27);
-    for (const auto& h : homes)
-      for (int dz = -1; dz <= 1; ++dz)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) candidate_keys.push_back(SparseGrid::key({h[0] + dx, h[1] + dy, h[2] + dz}));
-    radix_sort(candidate_keys, [](std::uint64_t k) { return k; });
-    candidate_keys.erase(std::unique(candidate_keys.begin(), candidate_keys.end()), candidate_keys.end());
-    candidates_.reserve(candidate_keys.size());
-    for (std::uint64_t k : candidate_keys) candidates_.push_back(SparseGrid::coord_from_key(k));
+    find_candidates(homes);
   }
   if (budget) held_ = budget->reserve(memory_bytes() + n * sizeof(Vec3f), "the particles sorted into blocks", kHint);
   sorted_.resize(n);
 #pragma omp parallel for schedule(static)
   for (std::int64_t si = 0; si < static_cast<std::int64_t>(n); ++si)
     sorted_[static_cast<std::size_t>(si)] = positions[order_[static_cast<std::size_t>(si)]];
+}
+
+// The bins and their 26 neighbours, unique, in key order (x, then y, then z): marked in a dense box
+// where the bins' index is dense, else 27 keys per bin sorted.
+void ParticleBlocks::find_candidates(const std::vector<BlockCoord>& homes) {
+  if (homes.empty()) return;
+  if (bin_index_.dense()) {
+    const auto& lo = bin_index_.box_lo();
+    const auto& dims = bin_index_.box_dims();
+    const std::int64_t nx = dims[0] + 2, ny = dims[1] + 2, nz = dims[2] + 2;  // one more either side
+    auto at = [&](std::int64_t x, std::int64_t y, std::int64_t z) {
+      return static_cast<std::size_t>((x * ny + y) * nz + z);
+    };
+    std::vector<char> marked(static_cast<std::size_t>(nx * ny * nz), 0);
+    for (const auto& h : homes) {
+      const std::int64_t x = h[0] - lo[0] + 1, y = h[1] - lo[1] + 1, z = h[2] - lo[2] + 1;
+      for (int dx = -1; dx <= 1; ++dx)
+        for (int dy = -1; dy <= 1; ++dy)
+          std::fill_n(marked.begin() + static_cast<std::ptrdiff_t>(at(x + dx, y + dy, z - 1)), 3, 1);
+    }
+    for (std::int64_t x = 0; x < nx; ++x)
+      for (std::int64_t y = 0; y < ny; ++y)
+        for (std::int64_t z = 0; z < nz; ++z)
+          if (marked[at(x, y, z)])
+            candidates_.push_back({static_cast<std::int32_t>(x + lo[0] - 1), static_cast<std::int32_t>(y + lo[1] - 1),
+                                   static_cast<std::int32_t>(z + lo[2] - 1)});
+    return;
+  }
+  std::vector<std::uint64_t> candidate_keys;
+  candidate_keys.reserve(homes.size() * 27);
+  for (const auto& h : homes)
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) candidate_keys.push_back(SparseGrid::key({h[0] + dx, h[1] + dy, h[2] + dz}));
+  radix_sort(candidate_keys, [](std::uint64_t k) { return k; });
+  candidate_keys.erase(std::unique(candidate_keys.begin(), candidate_keys.end()), candidate_keys.end());
+  candidates_.reserve(candidate_keys.size());
+  for (std::uint64_t k : candidate_keys) candidates_.push_back(SparseGrid::coord_from_key(k));
 }
 
 int ParticleBlocks::source_ranges(const BlockCoord& block, Ranges& out) const {
@@ -293,13 +323,13 @@ int ParticleBlocks::source_ranges(const BlockCoord& block, Ranges& out) const {
   for (int dz = -1; dz <= 1; ++dz)
     for (int dy = -1; dy <= 1; ++dy)
       for (int dx = -1; dx <= 1; ++dx) {
-        auto it = bins_.find(SparseGrid::key({block[0] + dx, block[1] + dy, block[2] + dz}));
-        if (it == bins_.end()) continue;
+        const std::uint32_t bin = bin_index_.find({block[0] + dx, block[1] + dy, block[2] + dz});
+        if (bin == BlockIndex::npos) continue;
         std::uint64_t mask = 0;
         for (int fz = lo(dz); fz <= hi(dz); ++fz)
           for (int fy = lo(dy); fy <= hi(dy); ++fy)
             for (int fx = lo(dx); fx <= hi(dx); ++fx) mask |= std::uint64_t{1} << ((fz * m + fy) * m + fx);
-        out[static_cast<std::size_t>(n++)] = {it->second.first, it->second.last, mask};
+        out[static_cast<std::size_t>(n++)] = {bins_[bin].first, bins_[bin].last, mask};
       }
   return n;
 }
@@ -426,8 +456,8 @@ void ParticleBlocks::densities(const kernels::KernelTable& kernel, std::vector<f
   homes.reserve(bins_.size());
   std::vector<std::uint32_t> offsets;
   offsets.reserve(bins_.size());
-  for (const auto& [key, bin] : bins_) {
-    homes.push_back(SparseGrid::coord_from_key(key));
+  for (const Bin& bin : bins_) {
+    homes.push_back(bin.coord);
     offsets.push_back(bin.cells);
   }
   const float H2 = kernel.support_squared();
@@ -444,7 +474,8 @@ void ParticleBlocks::densities(const kernels::KernelTable& kernel, std::vector<f
         const auto b = static_cast<std::size_t>(bi);
         const BlockCoord home = homes[b];
         const std::uint32_t* around[27];  // the fine-cell starts of the 27 bins around, or nullptr
-        for (int d = 0; d < 27; ++d) around[d] = cells_of({home[0] + d % 3 - 1, home[1] + (d / 3) % 3 - 1, home[2] + d / 9 - 1});
+        for (int d = 0; d < 27; ++d)
+          around[d] = cells_of({home[0] + d % 3 - 1, home[1] + (d / 3) % 3 - 1, home[2] + d / 9 - 1});
         const std::uint32_t* own = cell_start_.data() + offsets[b];
         std::pair<std::uint32_t, std::uint32_t> ranges[27];
         for (int cell = 0; cell < cells; ++cell) {
@@ -498,10 +529,10 @@ double ParticleBlocks::estimated_mean_neighbors() const {
   // fine cells' nominal edge.
   const int m = fine_, cells = m * m * m;
   const double edge = static_cast<double>(block_size_) * cube_size_ / m;
-  const double fraction = std::min(1.0, 4.18879 * std::pow(static_cast<double>(support_), 3) / (27 * edge * edge * edge));
+  const double fraction =
+      std::min(1.0, 4.18879 * std::pow(static_cast<double>(support_), 3) / (27 * edge * edge * edge));
   double pairs = 0;
-  for (const auto& [key, bin] : bins_) {
-    (void)key;
+  for (const Bin& bin : bins_) {
     const std::uint32_t* own = cell_start_.data() + bin.cells;
     for (int cell = 0; cell < cells; ++cell) {
       const double count = own[cell + 1] - own[cell];

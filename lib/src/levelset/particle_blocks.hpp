@@ -11,9 +11,9 @@
 #include <cmath>
 #include <cstdint>
 #include <span>
-#include <unordered_map>
 #include <vector>
 
+#include "block_index.hpp"
 #include "surfrec/core/context.hpp"
 #include "surfrec/core/memory_budget.hpp"
 #include "surfrec/kernels/kernel.hpp"
@@ -29,8 +29,8 @@ class ParticleBlocks {
   /// Bins `positions` (a sorted copy, 16 bytes a particle, reserved in `budget` if given); throws
   /// InvalidInput if coordinates are too far out for the cube size, if the kernel support covers
   /// implausibly many particles (a particle radius in the wrong unit), or if the budget is exceeded.
-  ParticleBlocks(std::span<const Vec3f> positions, float cube_size, float support, int block_size,
-                 MemoryBudget* budget, Context& ctx);
+  ParticleBlocks(std::span<const Vec3f> positions, float cube_size, float support, int block_size, MemoryBudget* budget,
+                 Context& ctx);
 
   int block_size() const { return block_size_; }
   float cube_size() const { return cube_size_; }
@@ -45,13 +45,14 @@ class ParticleBlocks {
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx)
-          if (!bins_.count(SparseGrid::key({block[0] + dx, block[1] + dy, block[2] + dz}))) return false;
+          if (bin_index_.find({block[0] + dx, block[1] + dy, block[2] + dz}) == BlockIndex::npos) return false;
     return true;
   }
   /// Bytes held (sorted copy, order, fine cells, bins, candidates).
   std::uint64_t memory_bytes() const {
-    return order_.capacity() * 4 + sorted_.capacity() * sizeof(Vec3f) + fine_cell_.capacity() + fine_order_.capacity() * 4 +
-           bins_.size() * 40 + cell_start_.capacity() * 4 + candidates_.capacity() * 12;
+    return order_.capacity() * 4 + sorted_.capacity() * sizeof(Vec3f) + fine_cell_.capacity() +
+           fine_order_.capacity() * 4 + bins_.capacity() * sizeof(Bin) + bin_index_.memory_bytes() +
+           cell_start_.capacity() * 4 + candidates_.capacity() * 12;
   }
 
   /// The particles [first, last) of one bin, and which of its fine cells (bit (fz·m + fy)·m + fx)
@@ -84,7 +85,7 @@ class ParticleBlocks {
   std::vector<BinRange> bin_ranges() const {
     std::vector<BinRange> out;
     out.reserve(bins_.size());
-    for (const auto& [key, bin] : bins_) out.push_back({SparseGrid::coord_from_key(key), bin.first, bin.last});
+    for (const Bin& bin : bins_) out.push_back({bin.coord, bin.first, bin.last});
     return out;
   }
   /// Fine cells per block edge (m).
@@ -198,20 +199,24 @@ class ParticleBlocks {
   std::vector<std::uint32_t> order_;
   std::vector<Vec3f> sorted_;
   MemoryBudget::Reservation held_;
-  // Occupied bin → offset of its m³ + 1 fine-cell starts in cell_start_, which index fine_order_:
-  // the bin's sorted particles grouped by fine cell. fine_cell_ is each sorted particle's cell.
+  // Occupied bins in key order: their sorted particles [first, last) and the offset of their m³ + 1
+  // fine-cell starts in cell_start_, which index fine_order_: the bin's sorted particles grouped by
+  // fine cell. fine_cell_ is each sorted particle's cell.
   struct Bin {
+    BlockCoord coord;
     std::uint32_t first, last, cells;
   };
-  std::unordered_map<std::uint64_t, Bin> bins_;
+  std::vector<Bin> bins_;
+  BlockIndex bin_index_;  // bin coordinate → index in bins_
   std::vector<std::uint32_t> cell_start_, fine_order_;
   std::vector<std::uint8_t> fine_cell_;
   int fine_ = 1;
   const std::uint32_t* cells_of(const BlockCoord& block) const {
-    auto it = bins_.find(SparseGrid::key(block));
-    return it == bins_.end() ? nullptr : cell_start_.data() + it->second.cells;
+    const std::uint32_t i = bin_index_.find(block);
+    return i == BlockIndex::npos ? nullptr : cell_start_.data() + bins_[i].cells;
   }
   std::vector<BlockCoord> candidates_;
+  void find_candidates(const std::vector<BlockCoord>& homes);
 };
 
 }  // namespace surfrec::levelset::detail

@@ -37,7 +37,7 @@
 #include <vector>
 
 #include "../core/parallel.hpp"
-#include "block_index.hpp"
+#include "../levelset/block_index.hpp"
 #include "surfrec/core/context.hpp"
 #include "surfrec/core/memory_budget.hpp"
 #include "surfrec/core/triangle_mesh.hpp"
@@ -109,11 +109,12 @@ class StreamedExtraction {
   }
 
  private:
+  using BlockIndex = levelset::detail::BlockIndex;
   struct Work {
     BlockCoord coord{};
     std::vector<std::uint32_t> edge_ids;  // local edge id (local point · D + direction) per vertex, ascending
     std::vector<std::pair<std::uint32_t, std::uint16_t>> cells;  // crossed cells: local cell id, configuration
-    std::vector<Vec3f> positions, normals;                        // until numbered
+    std::vector<Vec3f> positions, normals;                       // until numbered
     std::vector<std::array<std::uint32_t, 3>> triangles;
     std::vector<Vec3f> extra_positions, extra_normals;  // loop centres (rare)
     std::uint32_t first_vertex = 0;
@@ -263,8 +264,9 @@ class StreamedExtraction {
     peak_window_bytes_ = std::max(peak_window_bytes_, window_bytes_);
     if (budget_ && window_bytes_ > window_held_.bytes()) {
       window_held_.release();
-      window_held_ = budget_->reserve(window_bytes_ + window_bytes_ / 2, "the level-set samples of three slabs of blocks",
-                                      "use a larger cube_size or raise memory_budget_mb");
+      window_held_ =
+          budget_->reserve(window_bytes_ + window_bytes_ / 2, "the level-set samples of three slabs of blocks",
+                           "use a larger cube_size or raise memory_budget_mb");
     }
   }
 
@@ -285,7 +287,8 @@ class StreamedExtraction {
             for (int y = lo[1]; y <= hi[1]; ++y)
               for (int x = lo[0]; x <= hi[0]; ++x) {
                 const int gx = x + dx * B + 1, gy = y + dy * B + 1, gz = z + dz * B + 1;
-                s[static_cast<std::size_t>((gz * G + gy) * G + gx)] = values[static_cast<std::size_t>((z * B + y) * B + x)];
+                s[static_cast<std::size_t>((gz * G + gy) * G + gx)] =
+                    values[static_cast<std::size_t>((z * B + y) * B + x)];
               }
         }
   }
@@ -297,7 +300,10 @@ class StreamedExtraction {
     const std::size_t first = it->second.first, last = it->second.second;
     surfrec::detail::parallel_for(
         static_cast<std::int64_t>(last - first), ctx_, [] { return Scratch(); },
-        [&](Scratch& scratch, std::int64_t k) { find_block_vertices(cells_[first + static_cast<std::size_t>(k)], scratch); }, 1);
+        [&](Scratch& scratch, std::int64_t k) {
+          find_block_vertices(cells_[first + static_cast<std::size_t>(k)], scratch);
+        },
+        1);
   }
 
   void find_block_vertices(Work& w, Scratch& rows) const {
@@ -305,7 +311,9 @@ class StreamedExtraction {
     const double c = c_;
     gather(w.coord, rows.samples);
     const std::vector<float>& samples = rows.samples;
-    auto sample = [&](int x, int y, int z) { return samples[static_cast<std::size_t>(((z + 1) * G + (y + 1)) * G + (x + 1))]; };
+    auto sample = [&](int x, int y, int z) {
+      return samples[static_cast<std::size_t>(((z + 1) * G + (y + 1)) * G + (x + 1))];
+    };
     // Signs as bit rows: for each (y, z) in 0 … B, bit x of `low` is "Φ > 0 at x" for x < B and
     // `high` holds x = B. Crossing edges and cells are then found a row at a time.
     const int R = B + 1;
@@ -371,7 +379,8 @@ class StreamedExtraction {
             const double gx = static_cast<double>(w.coord[0]) * B + x, gy = static_cast<double>(w.coord[1]) * B + y,
                          gz = static_cast<double>(w.coord[2]) * B + z;
             w.edge_ids.push_back(static_cast<std::uint32_t>(((z * B + y) * B + x) * D + d));
-            w.positions.push_back({static_cast<float>((gx + alpha * o[0]) * c), static_cast<float>((gy + alpha * o[1]) * c),
+            w.positions.push_back({static_cast<float>((gx + alpha * o[0]) * c),
+                                   static_cast<float>((gy + alpha * o[1]) * c),
                                    static_cast<float>((gz + alpha * o[2]) * c)});
             const Vec3f ga = gradient(x, y, z), gb = gradient(x + o[0], y + o[1], z + o[2]);
             const auto t = static_cast<float>(alpha);
@@ -435,7 +444,9 @@ class StreamedExtraction {
 
   // Makes room (in the arrays and in the budget) before `vertices` and `triangles` more are appended.
   void grow_mesh(std::size_t vertices, std::size_t triangles) {
-    auto grown = [](std::size_t size, std::size_t capacity) { return size <= capacity ? capacity : std::max(size, capacity + capacity / 2); };
+    auto grown = [](std::size_t size, std::size_t capacity) {
+      return size <= capacity ? capacity : std::max(size, capacity + capacity / 2);
+    };
     const std::size_t nv = mesh_.vertices.size() + vertices, nt = mesh_.triangles.size() + triangles;
     const bool moves = nv > mesh_.vertices.capacity() || nt > mesh_.triangles.capacity();
     if (nv > budgeted_vertices_ || nt > budgeted_triangles_ || moves)
@@ -472,7 +483,9 @@ class StreamedExtraction {
     const std::size_t dense_size = static_cast<std::size_t>(B_) * B_ * B_ * D;
     surfrec::detail::parallel_for(
         static_cast<std::int64_t>(last - first), ctx_, [&] { return std::vector<std::int32_t>(dense_size, -1); },
-        [&](std::vector<std::int32_t>& own, std::int64_t k) { make_block_triangles(cells_[first + static_cast<std::size_t>(k)], own); },
+        [&](std::vector<std::int32_t>& own, std::int64_t k) {
+          make_block_triangles(cells_[first + static_cast<std::size_t>(k)], own);
+        },
         1);
     append_triangles(first, last);
   }
@@ -492,7 +505,8 @@ class StreamedExtraction {
     const Work* upper[8];
     upper[0] = &w;
     for (int d = 1; d < 8; ++d) {
-      const std::uint32_t i = cell_index_.find({w.coord[0] + (d & 1), w.coord[1] + ((d >> 1) & 1), w.coord[2] + ((d >> 2) & 1)});
+      const std::uint32_t i =
+          cell_index_.find({w.coord[0] + (d & 1), w.coord[1] + ((d >> 1) & 1), w.coord[2] + ((d >> 2) & 1)});
       upper[d] = i == BlockIndex::npos ? nullptr : &cells_[i];
     }
     auto vertex_of = [&](int x, int y, int z, EdgeRef e) -> CellVertex {
@@ -603,9 +617,9 @@ class StreamedExtraction {
   const double c_;
   const float background_;
 
-  BlockIndex field_index_;  // block → index in field_.blocks()
-  std::vector<Work> cells_;                                        // cell blocks that may hold surface, slab order
-  BlockIndex cell_index_;   // block → index in cells_
+  BlockIndex field_index_;   // block → index in field_.blocks()
+  std::vector<Work> cells_;  // cell blocks that may hold surface, slab order
+  BlockIndex cell_index_;    // block → index in cells_
   std::map<std::int32_t, std::pair<std::size_t, std::size_t>> cell_slabs_;  // z → [first, last) of cells_
   std::map<std::int32_t, std::vector<std::uint32_t>> slabs_;                // z → needed field blocks
   std::size_t needed_count_ = 0;

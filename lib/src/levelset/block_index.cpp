@@ -2,9 +2,9 @@
 
 #include <algorithm>
 
-namespace surfrec::recon::detail {
+namespace surfrec::levelset::detail {
 
-BlockIndex::BlockIndex(const std::vector<levelset::BlockCoord>& coords) {
+BlockIndex::BlockIndex(const std::vector<BlockCoord>& coords) {
   if (coords.empty()) return;
   std::array<std::int64_t, 3> hi{};
   for (std::size_t a = 0; a < 3; ++a) lo_[a] = hi[a] = coords[0][a];
@@ -31,7 +31,7 @@ BlockIndex::BlockIndex(const std::vector<levelset::BlockCoord>& coords) {
     return;
   }
   hashed_.reserve(coords.size() * 2);
-  for (std::uint32_t i = 0; i < coords.size(); ++i) hashed_.emplace(levelset::SparseGrid::key(coords[i]), i);
+  for (std::uint32_t i = 0; i < coords.size(); ++i) hashed_.emplace(SparseGrid::key(coords[i]), i);
 }
 
-}  // namespace surfrec::recon::detail
+}  // namespace surfrec::levelset::detail

@@ -1,5 +1,5 @@
 #pragma once
-// Block coordinate → index, for the extraction's many neighbour lookups: a dense array over the
+// Block coordinate → index, for the many neighbour lookups of binning and extraction: a dense array over the
 // blocks' bounding box when that box is not much larger than the number of blocks (the usual case),
 // else a hash map. Private to the library.
 
@@ -10,7 +10,7 @@
 
 #include "surfrec/levelset/sparse_grid.hpp"
 
-namespace surfrec::recon::detail {
+namespace surfrec::levelset::detail {
 
 class BlockIndex {
  public:
@@ -18,12 +18,12 @@ class BlockIndex {
 
   BlockIndex() = default;
   /// Indexes coords[i] → i (coordinates unique).
-  explicit BlockIndex(const std::vector<levelset::BlockCoord>& coords);
+  explicit BlockIndex(const std::vector<BlockCoord>& coords);
 
   /// The index of `coord`, or npos.
-  std::uint32_t find(const levelset::BlockCoord& coord) const {
+  std::uint32_t find(const BlockCoord& coord) const {
     if (!dense_) {
-      auto it = hashed_.find(levelset::SparseGrid::key(coord));
+      auto it = hashed_.find(SparseGrid::key(coord));
       return it == hashed_.end() ? npos : it->second;
     }
     std::size_t at = 0;
@@ -39,6 +39,8 @@ class BlockIndex {
   bool dense() const { return dense_; }
   const std::array<std::int64_t, 3>& box_lo() const { return lo_; }
   const std::array<std::int64_t, 3>& box_dims() const { return dims_; }
+  /// Bytes held.
+  std::uint64_t memory_bytes() const { return slots_.capacity() * 4 + hashed_.size() * 32; }
 
  private:
   bool dense_ = false;
@@ -47,4 +49,4 @@ class BlockIndex {
   std::unordered_map<std::uint64_t, std::uint32_t> hashed_;
 };
 
-}  // namespace surfrec::recon::detail
+}  // namespace surfrec::levelset::detail
