@@ -101,8 +101,18 @@ std::vector<std::uint8_t> gunzip(std::span<const std::uint8_t> compressed, const
   if (inflateInit2(&zs, 15 + 32) != Z_OK) throw IoError(path, "cannot initialise gzip decompression");
   // One byte beyond the bound tells "exactly at the bound" from "over it".
   const std::uint64_t capacity = max_output + 1;
+  // A gzip member ends with its size modulo 2³²: the output's likely size (a guess only, for a
+  // stream of several members or one over 4 GiB, which the loop below grows past). Fresh pages are
+  // expensive, so a guess of four times the input is only for streams without that trailer.
+  std::uint64_t guess = std::max<std::uint64_t>(compressed.size() * 4ull, 1u << 16);
+  if (compressed.size() >= 18 && compressed[0] == 0x1f && compressed[1] == 0x8b) {
+    const std::size_t end = compressed.size();
+    guess = std::max<std::uint64_t>(1, std::uint64_t{compressed[end - 4]} | std::uint64_t{compressed[end - 3]} << 8 |
+                                           std::uint64_t{compressed[end - 2]} << 16 |
+                                           std::uint64_t{compressed[end - 1]} << 24);
+  }
   std::vector<std::uint8_t> out;
-  out.resize(std::min<std::uint64_t>(capacity, std::max<std::size_t>(compressed.size() * 4, 1 << 16)));
+  out.resize(static_cast<std::size_t>(std::min<std::uint64_t>(capacity, guess)));
   zs.next_in = const_cast<Bytef*>(compressed.data());
   std::size_t in_left = compressed.size();
   std::size_t produced = 0;
