@@ -113,7 +113,7 @@ class ParticleBlocks {
   struct SupportBox {
     int lo[3], n[3];
     float dx2[64 + 8];  // dx2[n[0] … n[0]+7] hold H² (outside the support), for 8-wide loops
-    float dy2[64], dz2[64];
+    float dy2[64 + 8], dz2[64 + 8];  // (room for four-wide fills past n)
     bool reached;  // some point of the box is strictly within the support
   };
   /// Fills `box` for sorted particle s; false if its bounding range misses `block`.

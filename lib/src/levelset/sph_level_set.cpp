@@ -32,6 +32,65 @@ struct RowSplat {
 };
 
 #ifdef SURFREC_AVX2
+// ParticleBlocks::support_box() for one particle, its three axes at once: the same boxes and the
+// same distances bit for bit (the same double operations, rounded to float the same way). Where a
+// box edge's quotient lies within rounding of an integer, support_box() decides.
+__attribute__((target("avx2"))) inline bool support_box_avx2(const detail::ParticleBlocks& blocks,
+                                                             const BlockCoord& coord, std::uint32_t p,
+                                                             detail::ParticleBlocks::SupportBox& box) {
+  const int B = blocks.block_size();
+  const double c = blocks.cube_size();
+  const Vec3f x = blocks.sorted_positions()[p];
+  const __m256d xv = _mm256_cvtps_pd(_mm_setr_ps(x[0], x[1], x[2], 0.0f));
+  const __m256d H = _mm256_set1_pd(static_cast<double>(blocks.support())), inverse = _mm256_set1_pd(1.0 / c);
+  const __m256d q_lo = _mm256_mul_pd(_mm256_sub_pd(xv, H), inverse),
+                q_hi = _mm256_mul_pd(_mm256_add_pd(xv, H), inverse);
+  // Near an integer (|fraction| within 1e-9·(1 + |q|)): the division decides, as in support_box().
+  const __m256d one = _mm256_set1_pd(1.0), tolerance_scale = _mm256_set1_pd(1e-9);
+  const __m256d sign_mask = _mm256_set1_pd(-0.0);
+  auto near_integer = [&](__m256d q) __attribute__((target("avx2"))) {
+    const __m256d f = _mm256_sub_pd(q, _mm256_floor_pd(q));
+    const __m256d tolerance = _mm256_mul_pd(tolerance_scale, _mm256_add_pd(one, _mm256_andnot_pd(sign_mask, q)));
+    return _mm256_or_pd(_mm256_cmp_pd(f, tolerance, _CMP_LT_OQ),
+                        _mm256_cmp_pd(f, _mm256_sub_pd(one, tolerance), _CMP_GT_OQ));
+  };
+  if (_mm256_movemask_pd(_mm256_or_pd(near_integer(q_lo), near_integer(q_hi))) & 7)
+    return blocks.support_box(coord, p, box);
+  const __m128i base = _mm_setr_epi32(coord[0] * B, coord[1] * B, coord[2] * B, 0);
+  const __m128i lo = _mm_max_epi32(_mm_sub_epi32(_mm256_cvtpd_epi32(_mm256_ceil_pd(q_lo)), base), _mm_setzero_si128());
+  const __m128i hi =
+      _mm_min_epi32(_mm_sub_epi32(_mm256_cvtpd_epi32(_mm256_floor_pd(q_hi)), base), _mm_set1_epi32(B - 1));
+  const __m128i n = _mm_add_epi32(_mm_sub_epi32(hi, lo), _mm_set1_epi32(1));
+  if (_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpgt_epi32(_mm_set1_epi32(1), n))) & 7) return false;  // some n ≤ 0
+  alignas(16) std::int32_t lo_a[4], n_a[4];
+  _mm_store_si128(reinterpret_cast<__m128i*>(lo_a), lo);
+  _mm_store_si128(reinterpret_cast<__m128i*>(n_a), n);
+  const float H2 = blocks.support() * blocks.support();
+  const __m256d cv = _mm256_set1_pd(c), step = _mm256_setr_pd(0, 1, 2, 3), four = _mm256_set1_pd(4);
+  float* const out[3] = {box.dx2, box.dy2, box.dz2};
+  float nearest[3];
+  for (int a = 0; a < 3; ++a) {
+    box.lo[a] = lo_a[a];
+    box.n[a] = n_a[a];
+    __m256d point = _mm256_add_pd(_mm256_set1_pd(static_cast<double>(coord[a]) * B + lo_a[a]), step);  // base + i
+    const __m256d xa = _mm256_set1_pd(static_cast<double>(x[a]));
+    __m128 smallest = _mm_set1_ps(H2);
+    for (int i = 0; i < n_a[a]; i += 4, point = _mm256_add_pd(point, four)) {
+      const __m128 d = _mm256_cvtpd_ps(_mm256_sub_pd(_mm256_mul_pd(point, cv), xa));
+      const __m128 d2 = _mm_mul_ps(d, d);
+      _mm_storeu_ps(out[a] + i, d2);
+      const __m128 live = _mm_castsi128_ps(_mm_cmpgt_epi32(_mm_set1_epi32(n_a[a] - i), _mm_setr_epi32(0, 1, 2, 3)));
+      smallest = _mm_min_ps(smallest, _mm_blendv_ps(_mm_set1_ps(H2), d2, live));
+    }
+    smallest = _mm_min_ps(smallest, _mm_movehl_ps(smallest, smallest));
+    smallest = _mm_min_ss(smallest, _mm_shuffle_ps(smallest, smallest, 1));
+    nearest[a] = _mm_cvtss_f32(smallest);
+  }
+  for (int i = box.n[0]; i < box.n[0] + 8; ++i) box.dx2[i] = H2;
+  box.reached = nearest[0] + (nearest[1] + nearest[2]) < H2;
+  return true;
+}
+
 // splat_block_scalar with AVX2, eight points of a row at a time (gathers from the table): the same
 // operations, no fused multiply-add, so the same bits. The whole loop lives in this
 // one function so that nothing AVX2 is called across a function boundary.
@@ -51,7 +110,7 @@ __attribute__((target("avx2"))) bool splat_block_avx2(const detail::ParticleBloc
   for (int r = 0; r < n_ranges; ++r)
     for (std::uint32_t p = ranges[static_cast<std::size_t>(r)].first; p < ranges[static_cast<std::size_t>(r)].last;
          ++p) {
-      if (!blocks.reaches(ranges[static_cast<std::size_t>(r)], p) || !blocks.support_box(coord, p, box)) continue;
+      if (!blocks.reaches(ranges[static_cast<std::size_t>(r)], p) || !support_box_avx2(blocks, coord, p, box)) continue;
       reached = reached || box.reached;
       const __m256 v = _mm256_set1_ps(volumes[p]);
       for (int z = 0; z < box.n[2]; ++z)
