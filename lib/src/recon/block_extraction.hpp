@@ -356,6 +356,7 @@ class StreamedExtraction {
     w.positions.reserve(count);
     w.normals.reserve(count);
     w.edge_ids.reserve(count);
+    w.cells.reserve(count);  // about one crossed cell per crossing edge
     auto gradient = [&](int x, int y, int z) {
       const auto inv = static_cast<float>(0.5 / c);
       return Vec3f{(sample(x + 1, y, z) - sample(x - 1, y, z)) * inv, (sample(x, y + 1, z) - sample(x, y - 1, z)) * inv,
