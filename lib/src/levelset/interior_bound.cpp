@@ -169,9 +169,6 @@ __attribute__((target("avx2"))) void InteriorBound::accumulate_avx2(const BlockC
                                         static_cast<double>(block[2]) * B * c, 0.0);
   const __m256 h2 = _mm256_set1_ps(H2), inv = _mm256_set1_ps(static_cast<float>(table_.inverse_step)),
                lastv = _mm256_set1_ps(last_table_index_);
-  const __m256i pair_order = _mm256_setr_epi32(0, 1, 4, 5, 2, 3, 6, 7);
-  const auto* const pairs = reinterpret_cast<const double*>(table_pairs_.data());
-  const __m256d zero = _mm256_setzero_pd(), all = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
   alignas(16) float dist[3][4];
   alignas(16) std::int32_t lo[4], hi[4];
   alignas(16) float xr[4];
@@ -214,15 +211,8 @@ __attribute__((target("avx2"))) void InteriorBound::accumulate_avx2(const BlockC
           const __m256 mask = _mm256_cmp_ps(u, h2, _CMP_LT_OQ);
           const __m256 t = _mm256_min_ps(_mm256_mul_ps(u, inv), lastv);
           const __m256i j = _mm256_cvttps_epi32(t);
-          // (T[j], T[j + 1] − T[j]) gathered as pairs, anchors (0, 1, 4, 5) and (2, 3, 6, 7), so
-          // that the shuffles give values and differences in anchor order (as the splat does).
-          const __m256i jp = _mm256_permutevar8x32_epi32(j, pair_order);
-          const __m256 lo_pairs =
-              _mm256_castpd_ps(_mm256_mask_i32gather_pd(zero, pairs, _mm256_castsi256_si128(jp), all, 8));
-          const __m256 hi_pairs =
-              _mm256_castpd_ps(_mm256_mask_i32gather_pd(zero, pairs, _mm256_extracti128_si256(jp, 1), all, 8));
-          const __m256 w0 = _mm256_shuffle_ps(lo_pairs, hi_pairs, _MM_SHUFFLE(2, 0, 2, 0));
-          const __m256 dw = _mm256_shuffle_ps(lo_pairs, hi_pairs, _MM_SHUFFLE(3, 1, 3, 1));
+          __m256 w0, dw;  // T[j] and T[j + 1] − T[j]
+          kernels::detail::gather_value_pairs(table_pairs_.data(), j, w0, dw);
           const __m256 w =
               _mm256_and_ps(_mm256_add_ps(w0, _mm256_mul_ps(_mm256_sub_ps(t, _mm256_cvtepi32_ps(j)), dw)), mask);
           const __m256 slope = _mm256_and_ps(_mm256_mul_ps(dw, inv), mask);

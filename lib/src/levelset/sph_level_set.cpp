@@ -102,9 +102,6 @@ __attribute__((target("avx2"))) bool splat_block_avx2(const detail::ParticleBloc
   const int B = blocks.block_size();
   const __m256 inv = _mm256_set1_ps(k.inverse_step), last = _mm256_set1_ps(k.last_position),
                h2 = _mm256_set1_ps(k.support_squared);
-  const __m256i pair_order = _mm256_setr_epi32(0, 1, 4, 5, 2, 3, 6, 7);
-  const auto* const pairs = reinterpret_cast<const double*>(k.pairs);
-  const __m256d zero = _mm256_setzero_pd(), all = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
   detail::ParticleBlocks::SupportBox box;
   bool reached = false;
   for (int r = 0; r < n_ranges; ++r)
@@ -124,15 +121,8 @@ __attribute__((target("avx2"))) bool splat_block_avx2(const detail::ParticleBloc
             const __m256 x = _mm256_min_ps(_mm256_mul_ps(r2, inv), last);
             const __m256i j = _mm256_cvttps_epi32(x);
             const __m256 t = _mm256_sub_ps(x, _mm256_cvtepi32_ps(j));
-            // Points (0, 1, 4, 5) and (2, 3, 6, 7) gathered as pairs, so that the shuffles below
-            // give the values and differences in point order.
-            const __m256i jp = _mm256_permutevar8x32_epi32(j, pair_order);
-            const __m256 lo =
-                _mm256_castpd_ps(_mm256_mask_i32gather_pd(zero, pairs, _mm256_castsi256_si128(jp), all, 8));
-            const __m256 hi =
-                _mm256_castpd_ps(_mm256_mask_i32gather_pd(zero, pairs, _mm256_extracti128_si256(jp, 1), all, 8));
-            const __m256 a = _mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(2, 0, 2, 0));
-            const __m256 d = _mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(3, 1, 3, 1));
+            __m256 a, d;  // T[j] and T[j + 1] − T[j]
+            kernels::detail::gather_value_pairs(k.pairs, j, a, d);
             const __m256 w = _mm256_add_ps(a, _mm256_mul_ps(t, d));
             const __m256 term = _mm256_and_ps(_mm256_mul_ps(v, w), _mm256_cmp_ps(r2, h2, _CMP_LT_OQ));
             _mm256_storeu_ps(o + i, _mm256_add_ps(_mm256_loadu_ps(o + i), term));
