@@ -49,6 +49,30 @@ void check_sorted(const std::vector<Vec3f>& x, float c, float support) {
   }
   CHECK(covered == x.size());
   for (std::size_t s = 0; s < x.size(); ++s) CHECK(blocks.sorted_positions()[s] == x[blocks.order()[s]]);
+  // The candidates are the bins and their 26 neighbours, unique, in key order (marked in a dense
+  // box or sorted, whichever the bins' box allows).
+  std::vector<std::uint64_t> keys;
+  for (const auto& bin : blocks.bin_ranges())
+    for (int d = 0; d < 27; ++d)
+      keys.push_back(
+          SparseGrid::key({bin.coord[0] + d % 3 - 1, bin.coord[1] + (d / 3) % 3 - 1, bin.coord[2] + d / 9 - 1}));
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  std::vector<std::uint64_t> candidates;
+  for (const auto& coord : blocks.candidates()) candidates.push_back(SparseGrid::key(coord));
+  CHECK(candidates == keys);
+  // surrounded() (through the bins' index) against the list of bins: all 27 around occupied.
+  std::vector<std::uint64_t> bins;
+  for (const auto& bin : blocks.bin_ranges()) bins.push_back(SparseGrid::key(bin.coord));
+  std::sort(bins.begin(), bins.end());
+  for (const auto& coord : blocks.candidates()) {
+    bool all = true;
+    for (int d = 0; d < 27; ++d)
+      all = all && std::binary_search(
+                       bins.begin(), bins.end(),
+                       SparseGrid::key({coord[0] + d % 3 - 1, coord[1] + (d / 3) % 3 - 1, coord[2] + d / 9 - 1}));
+    CHECK(blocks.surrounded(coord) == all);
+  }
 }
 
 }  // namespace
@@ -79,5 +103,7 @@ TEST_CASE("particle_blocks: sorted by block, input order within, dense and spars
     }
     check_sorted(x, c, support);
   }
-  SUBCASE("one particle") { check_sorted({{0.3f, -0.2f, 0.1f}}, c, support); }
+  SUBCASE("one particle") {
+    check_sorted({{0.3f, -0.2f, 0.1f}}, c, support);
+  }
 }

@@ -4,6 +4,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdint>
 
@@ -15,9 +16,10 @@ namespace surfrec::detail {
 /// make_state(). Skips the remaining items once ctx is cancelled and then throws Cancelled.
 template <class MakeState, class Body>
 void parallel_for(std::int64_t n, Context& ctx, MakeState&& make_state, Body&& body, int grain = 4) {
-  // Items finished, counted per thread and published 64 at a time: one shared atomic update per
-  // item made two threads barely faster than one on stages of microsecond items.
-  constexpr std::int64_t kPublish = 64;
+  // Items finished, counted per thread and published in batches (up to 64 items, fewer on short
+  // loops so that progress still moves): one shared atomic update per item made two threads
+  // barely faster than one on stages of microsecond items.
+  const std::int64_t publish = std::clamp<std::int64_t>(n / (16 * std::int64_t{omp_get_max_threads()}), 1, 64);
   std::atomic<std::int64_t> finished{0};
   std::int64_t reported = 0;
 #pragma omp parallel
@@ -29,10 +31,10 @@ void parallel_for(std::int64_t n, Context& ctx, MakeState&& make_state, Body&& b
     for (std::int64_t i = 0; i < n; ++i) {
       if (ctx.cancelled()) continue;
       body(state, i);
-      if (++pending < kPublish) continue;
+      if (++pending < publish) continue;
       const std::int64_t done = finished.fetch_add(pending, std::memory_order_relaxed) + pending;
       pending = 0;
-      if (is_caller && done - reported >= kPublish) {
+      if (is_caller && done - reported >= publish) {
         ctx.advance(static_cast<std::uint64_t>(done - reported));
         reported = done;
       }

@@ -21,7 +21,8 @@ std::string display(const fs::path& path) {
 
 std::string lower_extension(const fs::path& path) {
   std::string name = display(path.filename());
-  std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(name.begin(), name.end(), name.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   const auto last = name.rfind('.');
   if (last == std::string::npos || last == 0) return "";
   if (name.compare(last, std::string::npos, ".gz") == 0) {
@@ -105,11 +106,13 @@ std::vector<std::uint8_t> gunzip(std::span<const std::uint8_t> compressed, const
   // stream of several members or one over 4 GiB, which the loop below grows past). Fresh pages are
   // expensive, so a guess of four times the input is only for streams without that trailer.
   std::uint64_t guess = std::max<std::uint64_t>(compressed.size() * 4ull, 1u << 16);
+  // The trailer is only trusted where it is plausible: a truncated file ends in arbitrary bytes,
+  // and a stream of several members ends with the last one's size (0 for an empty end member).
   if (compressed.size() >= 18 && compressed[0] == 0x1f && compressed[1] == 0x8b) {
     const std::size_t end = compressed.size();
-    guess = std::max<std::uint64_t>(1, std::uint64_t{compressed[end - 4]} | std::uint64_t{compressed[end - 3]} << 8 |
-                                           std::uint64_t{compressed[end - 2]} << 16 |
-                                           std::uint64_t{compressed[end - 1]} << 24);
+    const std::uint64_t trailer = std::uint64_t{compressed[end - 4]} | std::uint64_t{compressed[end - 3]} << 8 |
+                                  std::uint64_t{compressed[end - 2]} << 16 | std::uint64_t{compressed[end - 1]} << 24;
+    if (trailer >= compressed.size() / 2 && trailer <= 64ull * compressed.size()) guess = trailer;
   }
   std::vector<std::uint8_t> out;
   out.resize(static_cast<std::size_t>(std::min<std::uint64_t>(capacity, guess)));
@@ -223,7 +226,11 @@ std::uint16_t ByteReader::be_u16(std::string_view what) {
   const std::uint8_t* p = take(2, what);
   return static_cast<std::uint16_t>((p[0] << 8) | p[1]);
 }
-std::uint32_t ByteReader::be_u32(std::string_view what) { return load_be_u32(take(4, what)); }
-float ByteReader::be_f32(std::string_view what) { return load_be_f32(take(4, what)); }
+std::uint32_t ByteReader::be_u32(std::string_view what) {
+  return load_be_u32(take(4, what));
+}
+float ByteReader::be_f32(std::string_view what) {
+  return load_be_f32(take(4, what));
+}
 
 }  // namespace surfrec::io

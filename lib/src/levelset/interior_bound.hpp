@@ -8,18 +8,19 @@
 // k³ samples with centre x₀ and a sample x = x₀ + v, u_j(x) − u_j(x₀) = 2 (x₀ − x_j)·v + |v|², so
 //     Φ(x) + c = Σ_j V_j T(u_j(x)) ≥ F + G·v + S |v|²,
 //     F = Σ V_j T(u_j(x₀)),  G = 2 Σ V_j s_j (x₀ − x_j),  S = Σ V_j s_j ≤ 0,
-// summed over the particles with u_j(x₀) < H² (the others add ≥ 0). S ≤ 0 makes the right side
-// concave in v, so its minimum over the brick is at a corner: F − Σ_a |G_a| e/2 + S·3(e/2)² for
-// brick edge e. The linear term cancels deep inside the fluid (G ≈ ∇Φ ≈ 0), which is what makes the
-// bound tight there; per-particle minima (kernel at the largest particle-to-brick distance) are not:
-// for the cubic spline at t = 0.6 they fail already on bricks of a quarter of h.
+// summed over any subset of the particles (each one left out adds T ≥ 0 to Φ, which only helps):
+// here, the particles the block gathers for its splat, the terms of those at u ≥ H² masked to 0.
+// S ≤ 0 makes the right side concave in v, so its minimum over the brick is at a corner: F − Σ_a |G_a| e/2 + S·3(e/2)²
+// for brick edge e. The linear term cancels deep inside the fluid (G ≈ ∇Φ ≈ 0), which is what makes the bound tight
+// there; per-particle minima (kernel at the largest particle-to-brick distance) are not: for the cubic spline at t =
+// 0.6 they fail already on bricks of a quarter of h.
 //
 // Outside. T decreases in u, so Φ(x) + c ≤ Σ_j V_j T(d_j²) with d_j the distance from particle j to
 // the block's box.
 //
-// Both are compared with a margin that covers the float rounding of the splat. The brick edge is at
-// most h/2 (and at least one cube): where the quadratic term stays below the interior value 1 − c
-// (bricks of 0.75 h prove nothing on a jittered lattice at c = 0.6).
+// Both are compared with a margin that covers the float rounding of the splat. The brick edge is the
+// largest up to h/2, but at least two samples: where the quadratic term stays below the interior
+// value 1 − c (bricks of 0.75 h prove nothing on a jittered lattice at c = 0.6).
 
 #include <cstdint>
 #include <vector>

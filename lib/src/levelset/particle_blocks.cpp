@@ -413,30 +413,29 @@ double kernel_sum_scalar(const kernels::KernelTable& kernel, const float* d2, st
 }
 
 #ifdef SURFREC_AVX2
-// kernel_sum_scalar eight terms at a time: the same float terms, added into eight double lanes
-// (so the sum's rounding differs from the scalar order in the last bits of the double only).
-// `d2` has room for n + kLanes values.
+// kernel_sum_scalar with the terms eight at a time: the same float terms, added to the double sum
+// one by one in candidate order, so the densities are the scalar ones bit for bit. `d2` has room
+// for n + kLanes values.
 __attribute__((target("avx2"))) double kernel_sum_avx2(const kernels::KernelTable& kernel, const float* d2,
                                                        std::size_t n) {
   const float* const table = kernel.samples();
   const __m256 inv = _mm256_set1_ps(kernel.inverse_step());
   const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-  __m256d low = _mm256_setzero_pd(), high = _mm256_setzero_pd();
+  alignas(32) float terms[kLanes];
+  double sum = 0.0;
   for (std::size_t j = 0; j < n; j += kLanes) {
-    // Lanes past n hold stale values: 0 there (a valid index), and their terms masked.
+    // Lanes past n hold stale values: 0 there (a valid index); they are not added.
     const __m256i live = _mm256_cmpgt_epi32(_mm256_set1_epi32(static_cast<int>(n - j)), lane);
     const __m256 r2 = _mm256_and_ps(_mm256_loadu_ps(d2 + j), _mm256_castsi256_ps(live));
     const __m256 x = _mm256_mul_ps(r2, inv);
     const __m256i i = _mm256_cvttps_epi32(x);
     const __m256 t = _mm256_sub_ps(x, _mm256_cvtepi32_ps(i));
     const __m256 a = _mm256_i32gather_ps(table, i, 4), b = _mm256_i32gather_ps(table + 1, i, 4);
-    const __m256 w = _mm256_and_ps(_mm256_add_ps(a, _mm256_mul_ps(t, _mm256_sub_ps(b, a))), _mm256_castsi256_ps(live));
-    low = _mm256_add_pd(low, _mm256_cvtps_pd(_mm256_castps256_ps128(w)));
-    high = _mm256_add_pd(high, _mm256_cvtps_pd(_mm256_extractf128_ps(w, 1)));
+    _mm256_store_ps(terms, _mm256_add_ps(a, _mm256_mul_ps(t, _mm256_sub_ps(b, a))));
+    const std::size_t live_lanes = std::min(kLanes, n - j);
+    for (std::size_t l = 0; l < live_lanes; ++l) sum += terms[l];
   }
-  alignas(32) double lanes[4];
-  _mm256_store_pd(lanes, _mm256_add_pd(low, high));
-  return (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
+  return sum;
 }
 #endif
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <unordered_set>
 #include <vector>
 
 #include "../builtins.hpp"
@@ -32,6 +33,15 @@ struct RowSplat {
 };
 
 #ifdef SURFREC_AVX2
+// Lanes whose q lies within 1e-9·(1 + |q|) of an integer (as ParticleBlocks::ceil_of_quotient tests).
+__attribute__((target("avx2"))) inline __m256d near_integer(__m256d q) {
+  const __m256d one = _mm256_set1_pd(1.0), sign_mask = _mm256_set1_pd(-0.0);
+  const __m256d f = _mm256_sub_pd(q, _mm256_floor_pd(q));
+  const __m256d tolerance = _mm256_mul_pd(_mm256_set1_pd(1e-9), _mm256_add_pd(one, _mm256_andnot_pd(sign_mask, q)));
+  return _mm256_or_pd(_mm256_cmp_pd(f, tolerance, _CMP_LT_OQ),
+                      _mm256_cmp_pd(f, _mm256_sub_pd(one, tolerance), _CMP_GT_OQ));
+}
+
 // ParticleBlocks::support_box() for one particle, its three axes at once: the same boxes and the
 // same distances bit for bit (the same double operations, rounded to float the same way). Where a
 // box edge's quotient lies within rounding of an integer, support_box() decides.
@@ -46,14 +56,6 @@ __attribute__((target("avx2"))) inline bool support_box_avx2(const detail::Parti
   const __m256d q_lo = _mm256_mul_pd(_mm256_sub_pd(xv, H), inverse),
                 q_hi = _mm256_mul_pd(_mm256_add_pd(xv, H), inverse);
   // Near an integer (|fraction| within 1e-9·(1 + |q|)): the division decides, as in support_box().
-  const __m256d one = _mm256_set1_pd(1.0), tolerance_scale = _mm256_set1_pd(1e-9);
-  const __m256d sign_mask = _mm256_set1_pd(-0.0);
-  auto near_integer = [&](__m256d q) __attribute__((target("avx2"))) {
-    const __m256d f = _mm256_sub_pd(q, _mm256_floor_pd(q));
-    const __m256d tolerance = _mm256_mul_pd(tolerance_scale, _mm256_add_pd(one, _mm256_andnot_pd(sign_mask, q)));
-    return _mm256_or_pd(_mm256_cmp_pd(f, tolerance, _CMP_LT_OQ),
-                        _mm256_cmp_pd(f, _mm256_sub_pd(one, tolerance), _CMP_GT_OQ));
-  };
   if (_mm256_movemask_pd(_mm256_or_pd(near_integer(q_lo), near_integer(q_hi))) & 7)
     return blocks.support_box(coord, p, box);
   const __m128i base = _mm_setr_epi32(coord[0] * B, coord[1] * B, coord[2] * B, 0);
@@ -265,8 +267,8 @@ class SphField final : public Field {
     if (!bound.usable()) return;
     const auto& candidates = blocks_.candidates();
     const std::vector<std::uint32_t> worth = blocks_worth_proving();
-    // Inside: blocks with all 27 bins occupied, proved together bin by bin; outside: the others,
-    // one by one (a single pass over their particles each).
+    // Inside: blocks with all 27 bins occupied, each gathering its particles (in parallel);
+    // outside: the others, one by one (a single pass over their particles each).
     std::vector<std::uint32_t> surrounded, fringe;
     for (std::uint32_t b : worth) (surrounded_[b] ? surrounded : fringe).push_back(b);
     std::vector<BlockCoord> targets;
@@ -313,9 +315,10 @@ class SphField final : public Field {
   // block in b − 1 … b + 2 (per axis) is proven, and proofs of "inside" need all 27 bins around a
   // block occupied. So only blocks within reach of a 4³ run of such blocks are worth the attempt
   // (the rest keep "unknown", which is always correct): separable erosion, then dilation, on a
-  // dense grid over the candidates' box. Blocks next to an empty bin may be provably outside (a
-  // cheap test: the kernel at the smallest particle distance, once per particle), so they are
-  // always kept. Where the box would be large against the number of blocks, every block is kept.
+  // dense grid over the candidates' box (worth_proving_sparse() where that box would be large
+  // against the number of blocks: a stray particle far away). Blocks next to an empty bin may be
+  // provably outside (a cheap test: the kernel at the smallest particle distance, once per
+  // particle), so they are always kept.
   std::vector<std::uint32_t> blocks_worth_proving() const {
     const auto& candidates = blocks_.candidates();
     std::vector<std::uint32_t> out;
@@ -331,11 +334,7 @@ class SphField final : public Field {
       dims[a] = high - low + 1 + 2 * kMargin;
       cells *= static_cast<double>(dims[a]);
     }
-    if (cells > 4.0 * static_cast<double>(candidates.size()) + 65536.0) {
-      out.resize(candidates.size());
-      for (std::uint32_t i = 0; i < out.size(); ++i) out[i] = i;
-      return out;
-    }
+    if (cells > 4.0 * static_cast<double>(candidates.size()) + 65536.0) return worth_proving_sparse();
     const std::array<std::int64_t, 3> stride{1, dims[0], dims[0] * dims[1]};
     auto at = [&](const BlockCoord& c) {
       return static_cast<std::size_t>((c[0] - lo[0]) * stride[0] + (c[1] - lo[1]) * stride[1] +
@@ -365,6 +364,39 @@ class SphField final : public Field {
     for (std::size_t axis = 0; axis < 3; ++axis) pass(axis, -2, 1, false);  // dilation: some of x − 2 … x + 1 in
     for (std::uint32_t i = 0; i < candidates.size(); ++i)
       if (set[at(candidates[i])] || !surrounded_[i]) out.push_back(i);
+    return out;
+  }
+
+  // blocks_worth_proving() on sets of block keys: the same erosion and dilation, for frames whose
+  // blocks are spread too thinly for a dense grid.
+  std::vector<std::uint32_t> worth_proving_sparse() const {
+    const auto& candidates = blocks_.candidates();
+    std::unordered_set<std::uint64_t> set;
+    for (std::size_t i = 0; i < candidates.size(); ++i)
+      if (surrounded_[i]) set.insert(SparseGrid::key(candidates[i]));
+    auto shifted = [](std::uint64_t key, int axis, int d) {
+      BlockCoord c = SparseGrid::coord_from_key(key);
+      c[static_cast<std::size_t>(axis)] += d;
+      return SparseGrid::key(c);
+    };
+    for (int axis = 0; axis < 3; ++axis) {  // erosion: b stays if b − 1 … b + 2 are all in
+      std::unordered_set<std::uint64_t> kept;
+      for (std::uint64_t k : set) {
+        bool all = true;
+        for (int d = -1; d <= 2 && all; ++d) all = set.count(shifted(k, axis, d)) != 0;
+        if (all) kept.insert(k);
+      }
+      set = std::move(kept);
+    }
+    for (int axis = 0; axis < 3; ++axis) {  // dilation: x is in if some b with x ∈ b − 1 … b + 2 is
+      std::unordered_set<std::uint64_t> grown = set;
+      for (std::uint64_t k : set)
+        for (int d = -1; d <= 2; ++d) grown.insert(shifted(k, axis, d));
+      set = std::move(grown);
+    }
+    std::vector<std::uint32_t> out;
+    for (std::uint32_t i = 0; i < candidates.size(); ++i)
+      if (set.count(SparseGrid::key(candidates[i])) || !surrounded_[i]) out.push_back(i);
     return out;
   }
 
