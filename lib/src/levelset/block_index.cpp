@@ -18,8 +18,7 @@ BlockIndex::BlockIndex(const std::vector<BlockCoord>& coords) {
     dims_[a] = hi[a] - lo_[a] + 1;
     box *= static_cast<double>(dims_[a]);
   }
-  // Dense when the box costs at most about four bytes × 4 per block (plus a little).
-  dense_ = box <= 4.0 * static_cast<double>(coords.size()) + 65536.0;
+  dense_ = dense_box_pays(box, coords.size());
   if (dense_) {
     slots_.assign(static_cast<std::size_t>(box), npos);
     for (std::uint32_t i = 0; i < coords.size(); ++i) {

@@ -12,6 +12,12 @@
 
 namespace surfrec::levelset::detail {
 
+/// True if a dense array over a box of `cells` blocks is worth it for `count` blocks: at most
+/// about four cells per block (plus a little). BlockIndex and the other dense-box passes decide so.
+inline bool dense_box_pays(double cells, std::size_t count) {
+  return cells <= 4.0 * static_cast<double>(count) + 65536.0;
+}
+
 class BlockIndex {
  public:
   static constexpr std::uint32_t npos = ~std::uint32_t{0};

@@ -12,6 +12,7 @@
 #include "../core/cpu.hpp"
 #include "../core/parallel.hpp"
 #include "../kernels/value_pairs.hpp"
+#include "block_index.hpp"
 #include "interior_bound.hpp"
 #include "particle_blocks.hpp"
 #include "surfrec/config/param_reader.hpp"
@@ -209,7 +210,7 @@ class SphField final : public Field {
         held_(std::move(held)) {
     signs_.assign(blocks_.candidates().size(), Sign::unknown);
     stats_.blocks = signs_.size();
-    find_surrounded();
+    if (input.budget || skip) find_surrounded();  // what both of these read
     if (input.budget) check_mesh_fits(*input.budget);
     if (skip) classify(*input.kernel, ctx);
   }
@@ -334,7 +335,7 @@ class SphField final : public Field {
       dims[a] = high - low + 1 + 2 * kMargin;
       cells *= static_cast<double>(dims[a]);
     }
-    if (cells > 4.0 * static_cast<double>(candidates.size()) + 65536.0) return worth_proving_sparse();
+    if (!detail::dense_box_pays(cells, candidates.size())) return worth_proving_sparse();
     const std::array<std::int64_t, 3> stride{1, dims[0], dims[0] * dims[1]};
     auto at = [&](const BlockCoord& c) {
       return static_cast<std::size_t>((c[0] - lo[0]) * stride[0] + (c[1] - lo[1]) * stride[1] +
