@@ -421,7 +421,7 @@ __attribute__((target("avx2"))) double kernel_sum_avx2(const kernels::KernelTabl
   const float* const table = kernel.samples();
   const __m256 inv = _mm256_set1_ps(kernel.inverse_step());
   const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-  alignas(32) float terms[kLanes];
+  float terms[kLanes];  // stored unaligned: MinGW-w64's GCC does not align 32-byte stack variables
   double sum = 0.0;
   for (std::size_t j = 0; j < n; j += kLanes) {
     // Lanes past n hold stale values: 0 there (a valid index); they are not added.
@@ -431,7 +431,7 @@ __attribute__((target("avx2"))) double kernel_sum_avx2(const kernels::KernelTabl
     const __m256i i = _mm256_cvttps_epi32(x);
     const __m256 t = _mm256_sub_ps(x, _mm256_cvtepi32_ps(i));
     const __m256 a = _mm256_i32gather_ps(table, i, 4), b = _mm256_i32gather_ps(table + 1, i, 4);
-    _mm256_store_ps(terms, _mm256_add_ps(a, _mm256_mul_ps(t, _mm256_sub_ps(b, a))));
+    _mm256_storeu_ps(terms, _mm256_add_ps(a, _mm256_mul_ps(t, _mm256_sub_ps(b, a))));
     const std::size_t live_lanes = std::min(kLanes, n - j);
     for (std::size_t l = 0; l < live_lanes; ++l) sum += terms[l];
   }
