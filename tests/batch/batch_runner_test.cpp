@@ -376,7 +376,7 @@ TEST_CASE("batch: each frame reports its own peak, not the process's running max
     CAPTURE(large);
     CAPTURE(results[i].peak_bytes);
     CHECK(results[i].stats.peak_rss_bytes >= large);    // the old figure: the large frame's, again
-    CHECK(results[i].peak_bytes + 24 * MB < large);     // the frame's own: smaller by far
+    CHECK(results[i].peak_bytes * 2 < large);           // the frame's own: smaller by far
     CHECK(results[i].accounted_bytes < results[0].accounted_bytes);
   }
 }

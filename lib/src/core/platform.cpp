@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <new>
 #include <string_view>
 
 #if defined(_WIN32)
@@ -16,6 +17,7 @@
 #include <psapi.h>
 #else
 #include <dlfcn.h>
+#include <sys/mman.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -123,6 +125,52 @@ void* library_symbol(void* library, const char* name) {
   return reinterpret_cast<void*>(GetProcAddress(reinterpret_cast<HMODULE>(library), name));
 #else
   return dlsym(library, name);
+#endif
+}
+
+void* allocate_pages(std::size_t bytes) {
+  if (bytes == 0) bytes = 1;
+#if defined(_WIN32)
+  void* pages = VirtualAlloc(nullptr, bytes, MEM_RESERVE | MEM_COMMIT, PAGE_READWRITE);
+  if (!pages) throw std::bad_alloc();
+  return pages;
+#else
+  void* pages = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (pages == MAP_FAILED) throw std::bad_alloc();
+#if defined(MADV_HUGEPAGE)
+  if (bytes >= (std::size_t{4} << 20)) madvise(pages, bytes, MADV_HUGEPAGE);  // a hint: failure is harmless
+#endif
+  return pages;
+#endif
+}
+
+void release_pages(void* pages, std::size_t bytes) {
+  if (!pages) return;
+#if defined(_WIN32)
+  (void)bytes;
+  VirtualFree(pages, 0, MEM_RELEASE);
+#else
+  munmap(pages, bytes == 0 ? 1 : bytes);
+#endif
+}
+
+void discard_pages(void* start, std::size_t bytes) {
+#if defined(_WIN32)
+  SYSTEM_INFO info;
+  GetSystemInfo(&info);
+  const std::size_t page = info.dwPageSize;
+#else
+  const auto page = static_cast<std::size_t>(sysconf(_SC_PAGESIZE));
+#endif
+  const auto first = (reinterpret_cast<std::uintptr_t>(start) + page - 1) / page * page;
+  const auto last = (reinterpret_cast<std::uintptr_t>(start) + bytes) / page * page;
+  if (last <= first) return;
+  void* pages = reinterpret_cast<void*>(first);
+#if defined(_WIN32)
+  // Decommitted and committed again: demand-zero pages, not resident until touched.
+  if (VirtualFree(pages, last - first, MEM_DECOMMIT)) VirtualAlloc(pages, last - first, MEM_COMMIT, PAGE_READWRITE);
+#else
+  madvise(pages, last - first, MADV_DONTNEED);
 #endif
 }
 

@@ -18,12 +18,15 @@
 //   plan_blocks:      which cell blocks may hold surface (their 8 covering blocks are not all proven
 //                     of one sign), and which field blocks their cells and gradients read (the 27
 //                     around each); done once.
-//   evaluate_slab:    the needed field blocks of slab z + 1 (slabs z − 1 and z are already there).
+//   evaluate_slab:    the needed field blocks of slab z + 1 (slab z is already there, and the top
+//                     layer of slab z − 1).
 //   find_vertices:    vertices on the crossing edges each cell block owns, and its crossed cells.
+//   keep_top_layers:  slab z's top layer copied apart (all that slab z + 1's cells read of it); its
+//                     samples' pages are then free for slab z + 2.
 //   number_vertices:  global ids for slab z's vertices, appended to the mesh.
 //   make_triangles:   triangles of slab z − 1 (its upper neighbours' vertices are numbered now).
-//   release:          samples of slab z − 1 and vertex tables of slab z − 1.
-// So at most three slabs of samples and two of vertex tables exist at once.
+//   release_slab:     vertex tables of slab z − 1.
+// So at most two slabs of samples and a layer, and two slabs of vertex tables, exist at once.
 
 #include <algorithm>
 #include <array>
@@ -36,6 +39,7 @@
 #include <string>
 #include <vector>
 
+#include "../core/page_buffer.hpp"
 #include "../core/parallel.hpp"
 #include "../levelset/block_index.hpp"
 #include "surfrec/core/context.hpp"
@@ -85,13 +89,15 @@ class StreamedExtraction {
     reserve_mesh();
     ctx_.begin_stage("extraction", needed_count_ + 2 * cells_.size());
     if (!cells_.empty()) {
-      const std::int32_t z_first = cells_.front().coord[2], z_last = cells_.back().coord[2];
+      const std::int32_t z_first = cells_.front()[2], z_last = cells_.back()[2];
       evaluate_slab(z_first - 1);
+      keep_top_layers(z_first - 1);
       evaluate_slab(z_first);
       for (std::int32_t z = z_first; z <= z_last + 1; ++z) {
         if (z <= z_last) {
           evaluate_slab(z + 1);
           timed(polygonize_seconds_, [&] { find_vertices(z); });
+          keep_top_layers(z);
           number_vertices(z);
         }
         timed(polygonize_seconds_, [&] { make_triangles(z - 1); });
@@ -145,16 +151,11 @@ class StreamedExtraction {
   void plan_blocks() {
     const auto& coords = field_.blocks();
     field_index_ = BlockIndex(coords);
-    std::vector<BlockCoord> cell_coords;
-    for (const BlockCoord& coord : origin_blocks(coords)) {
-      if (!may_hold_surface(coord)) continue;
-      cells_.push_back(Work{});
-      cells_.back().coord = coord;
-      cell_coords.push_back(coord);
-    }
-    cell_index_ = BlockIndex(cell_coords);
+    for (const BlockCoord& coord : origin_blocks(coords))
+      if (may_hold_surface(coord)) cells_.push_back(coord);
+    cell_index_ = BlockIndex(cells_);
     std::vector<char> needed(coords.size(), 0);
-    for (const BlockCoord& coord : cell_coords)
+    for (const BlockCoord& coord : cells_)
       for (int dz = -1; dz <= 1; ++dz)
         for (int dy = -1; dy <= 1; ++dy)
           for (int dx = -1; dx <= 1; ++dx) {
@@ -165,12 +166,23 @@ class StreamedExtraction {
       if (needed[i]) slabs_[coords[i][2]].push_back(i);
     for (auto& [z, list] : slabs_) needed_count_ += list.size();
     for (std::size_t i = 0; i < cells_.size(); ++i) {
-      auto& range = cell_slabs_[cells_[i].coord[2]];
+      auto& range = cell_slabs_[cells_[i][2]];
       if (range.second == 0) range.first = i;
       range.second = i + 1;
     }
-    values_.resize(coords.size());
+    values_.assign(coords.size(), nullptr);
+    top_.assign(coords.size(), nullptr);
+    std::array<std::size_t, 2> largest{};
+    std::size_t widest = 0;
+    for (const auto& [z, list] : slabs_) {
+      largest[static_cast<std::uint32_t>(z) & 1] = std::max(largest[static_cast<std::uint32_t>(z) & 1], list.size());
+      widest = std::max(widest, list.size());
+    }
+    for (std::size_t r = 0; r < 2; ++r) arenas_[r].pages = surfrec::detail::PageBuffer<float>(largest[r] * block_floats());
+    layers_.resize(widest * static_cast<std::size_t>(B_) * B_);
   }
+
+  std::size_t block_floats() const { return static_cast<std::size_t>(B_) * B_ * B_ + levelset::Field::kPadding; }
 
   // Cells with a sign change have a corner in a field block; their origin block is that block or
   // one of its 7 lower neighbours. These origin blocks, unique, in slab order (z, then y, then x):
@@ -237,13 +249,9 @@ class StreamedExtraction {
     const std::vector<std::uint32_t>& list = it->second;
     const std::size_t floats = static_cast<std::size_t>(B_) * B_ * B_ + levelset::Field::kPadding;
     reserve_window(list.size() * floats * sizeof(float));
-    for (std::uint32_t i : list) {
-      if (!spare_.empty()) {
-        values_[i] = std::move(spare_.back());
-        spare_.pop_back();
-      }
-      values_[i].resize(floats);
-    }
+    SampleArena& arena = arena_of(z);  // slab z − 2's, whose top layers are kept apart
+    arena.touched = std::max(arena.touched, list.size() * floats);
+    for (std::size_t k = 0; k < list.size(); ++k) values_[list[k]] = arena.pages.data() + k * floats;
     timed(evaluate_seconds_, [&] {
       surfrec::detail::parallel_for(
           static_cast<std::int64_t>(list.size()), ctx_, [] { return 0; },
@@ -251,9 +259,9 @@ class StreamedExtraction {
             const std::uint32_t i = list[static_cast<std::size_t>(k)];
             const Sign sign = field_.sign(i);
             if (sign != Sign::unknown)
-              field_.evaluate_near(i, neighbours_not(sign, field_.blocks()[i]), values_[i].data());
+              field_.evaluate_near(i, neighbours_not(sign, field_.blocks()[i]), values_[i]);
             else
-              field_.evaluate(i, values_[i].data());
+              field_.evaluate(i, values_[i]);
           },
           1);
     });
@@ -265,7 +273,7 @@ class StreamedExtraction {
     if (budget_ && window_bytes_ > window_held_.bytes()) {
       window_held_.release();
       window_held_ =
-          budget_->reserve(window_bytes_ + window_bytes_ / 2, "the level-set samples of three slabs of blocks",
+          budget_->reserve(window_bytes_ + window_bytes_ / 2, "the level-set samples of two slabs of blocks",
                            "use a larger cube_size or raise memory_budget_mb");
     }
   }
@@ -279,16 +287,18 @@ class StreamedExtraction {
         for (int dx = -1; dx <= 1; ++dx) {
           const std::uint32_t i = field_index_.find({coord[0] + dx, coord[1] + dy, coord[2] + dz});
           if (i == BlockIndex::npos) continue;
-          const std::vector<float>& values = values_[i];
-          if (values.empty()) throw std::logic_error("surface extraction: a needed level-set block was not evaluated");
+          // The slab below is read at its top layer only, which is all that is kept of it.
+          const float* values = dz < 0 ? top_[i] : values_[i];
+          if (!values) throw std::logic_error("surface extraction: a needed level-set block was not evaluated");
           const int lo[3] = {dx < 0 ? B - 1 : 0, dy < 0 ? B - 1 : 0, dz < 0 ? B - 1 : 0};
           const int hi[3] = {dx > 0 ? 1 : B - 1, dy > 0 ? 1 : B - 1, dz > 0 ? 1 : B - 1};
+          const int z_of_values = dz < 0 ? B - 1 : 0;  // the layer values[0] belongs to
           for (int z = lo[2]; z <= hi[2]; ++z)
             for (int y = lo[1]; y <= hi[1]; ++y)
               for (int x = lo[0]; x <= hi[0]; ++x) {
                 const int gx = x + dx * B + 1, gy = y + dy * B + 1, gz = z + dz * B + 1;
                 s[static_cast<std::size_t>((gz * G + gy) * G + gx)] =
-                    values[static_cast<std::size_t>((z * B + y) * B + x)];
+                    values[static_cast<std::size_t>(((z - z_of_values) * B + y) * B + x)];
               }
         }
   }
@@ -298,11 +308,14 @@ class StreamedExtraction {
     auto it = cell_slabs_.find(z);
     if (it == cell_slabs_.end()) return;
     const std::size_t first = it->second.first, last = it->second.second;
+    SlabWork& slab = work_[static_cast<std::uint32_t>(z) & 1];  // slab z − 2's, released
+    slab.z = z;
+    slab.first = first;
+    slab.works.resize(last - first);
+    for (std::size_t i = first; i < last; ++i) slab.works[i - first].coord = cells_[i];
     surfrec::detail::parallel_for(
         static_cast<std::int64_t>(last - first), ctx_, [] { return Scratch(); },
-        [&](Scratch& scratch, std::int64_t k) {
-          find_block_vertices(cells_[first + static_cast<std::size_t>(k)], scratch);
-        },
+        [&](Scratch& scratch, std::int64_t k) { find_block_vertices(slab.works[static_cast<std::size_t>(k)], scratch); },
         1);
   }
 
@@ -414,10 +427,10 @@ class StreamedExtraction {
     if (it == cell_slabs_.end()) return;
     const std::size_t first = it->second.first, last = it->second.second;
     std::size_t added = 0;
-    for (std::size_t i = first; i < last; ++i) added += cells_[i].positions.size();
+    for (std::size_t i = first; i < last; ++i) added += work(i).positions.size();
     grow_mesh(added, 0);
     for (std::size_t i = first; i < last; ++i) {
-      Work& w = cells_[i];
+      Work& w = work(i);
       w.first_vertex = static_cast<std::uint32_t>(mesh_.vertices.size());
       mesh_.vertices.insert(mesh_.vertices.end(), w.positions.begin(), w.positions.end());
       mesh_.normals.insert(mesh_.normals.end(), w.normals.begin(), w.normals.end());
@@ -485,7 +498,7 @@ class StreamedExtraction {
     surfrec::detail::parallel_for(
         static_cast<std::int64_t>(last - first), ctx_, [&] { return std::vector<std::int32_t>(dense_size, -1); },
         [&](std::vector<std::int32_t>& own, std::int64_t k) {
-          make_block_triangles(cells_[first + static_cast<std::size_t>(k)], own);
+          make_block_triangles(work(first + static_cast<std::size_t>(k)), own);
         },
         1);
     append_triangles(first, last);
@@ -508,7 +521,7 @@ class StreamedExtraction {
     for (int d = 1; d < 8; ++d) {
       const std::uint32_t i =
           cell_index_.find({w.coord[0] + (d & 1), w.coord[1] + ((d >> 1) & 1), w.coord[2] + ((d >> 2) & 1)});
-      upper[d] = i == BlockIndex::npos ? nullptr : &cells_[i];
+      upper[d] = i == BlockIndex::npos ? nullptr : &work(i);
     }
     auto vertex_of = [&](int x, int y, int z, EdgeRef e) -> CellVertex {
       if (e.corner & EdgeRef::kCentre) return {kCentreId - (e.corner & 0x0f), false};
@@ -575,12 +588,12 @@ class StreamedExtraction {
   void append_triangles(std::size_t first, std::size_t last) {
     std::size_t vertices = 0, triangles = 0;
     for (std::size_t i = first; i < last; ++i) {
-      vertices += cells_[i].extra_positions.size();
-      triangles += cells_[i].triangles.size();
+      vertices += work(i).extra_positions.size();
+      triangles += work(i).triangles.size();
     }
     grow_mesh(vertices, triangles);
     for (std::size_t i = first; i < last; ++i) {
-      Work& w = cells_[i];
+      Work& w = work(i);
       const auto first_extra = static_cast<std::uint32_t>(mesh_.vertices.size());
       mesh_.vertices.insert(mesh_.vertices.end(), w.extra_positions.begin(), w.extra_positions.end());
       mesh_.normals.insert(mesh_.normals.end(), w.extra_normals.begin(), w.extra_normals.end());
@@ -596,19 +609,51 @@ class StreamedExtraction {
   }
 
   // --- release -------------------------------------------------------------------------------
-  void release_slab(std::int32_t z) {
-    if (auto it = slabs_.find(z); it != slabs_.end()) {
-      const std::size_t floats = static_cast<std::size_t>(B_) * B_ * B_ + levelset::Field::kPadding;
-      for (std::uint32_t i : it->second) {
-        if (spare_.size() < 4096) spare_.push_back(std::move(values_[i]));
-        free_vector(values_[i]);
-      }
-      window_bytes_ -= it->second.size() * floats * sizeof(float);
+  // After find_vertices(z), slab z is read only by the cells of slab z + 1, at its top layer: that
+  // layer is copied apart (in place of slab z − 1's, which only find_vertices(z) read) and the
+  // slab's arena is free for slab z + 2.
+  void keep_top_layers(std::int32_t z) {
+    const std::size_t floats = block_floats(), layer = static_cast<std::size_t>(B_) * B_;
+    if (auto below = slabs_.find(z - 1); below != slabs_.end()) {
+      for (std::uint32_t i : below->second) top_[i] = nullptr;
+      window_bytes_ -= below->second.size() * layer * sizeof(float);
     }
-    // Vertex tables of slab z were read by the triangles of slabs z and z − 1: both done.
-    if (auto it = cell_slabs_.find(z); it != cell_slabs_.end())
-      for (std::size_t i = it->second.first; i < it->second.second; ++i) free_vector(cells_[i].edge_ids);
+    auto it = slabs_.find(z);
+    if (it == slabs_.end()) return;
+    const std::vector<std::uint32_t>& list = it->second;
+    for (std::size_t k = 0; k < list.size(); ++k) {
+      const std::uint32_t i = list[k];
+      float* kept = layers_.data() + k * layer;
+      std::copy_n(values_[i] + (B_ - 1) * layer, layer, kept);
+      top_[i] = kept;
+      values_[i] = nullptr;
+    }
+    window_bytes_ -= list.size() * (floats - layer) * sizeof(float);
+    // The arena's next slab is z + 2: if it needs clearly less, the rest goes back to the system
+    // (the mesh grows meanwhile); a small shrink keeps its pages for reuse.
+    SampleArena& arena = arena_of(z);
+    const auto next = slabs_.find(z + 2);
+    const std::size_t needed = next == slabs_.end() ? 0 : next->second.size() * floats;
+    if (needed + arena.touched / 8 < arena.touched) {
+      arena.pages.discard(needed, arena.touched);
+      arena.touched = needed;
+    }
   }
+
+  void release_slab(std::int32_t z) {
+    // Vertex tables of slab z were read by the triangles of slabs z and z − 1: both done.
+    if (SlabWork& slab = work_[static_cast<std::uint32_t>(z) & 1]; slab.z == z) {
+      slab.works.clear();
+      slab.z = kNoSlab;
+    }
+  }
+
+  // The work of cell block `i` (of a slab in the window).
+  Work& work(std::size_t i) {
+    SlabWork& slab = work_[static_cast<std::uint32_t>(cells_[i][2]) & 1];
+    return slab.works[i - slab.first];
+  }
+  const Work& work(std::size_t i) const { return const_cast<StreamedExtraction*>(this)->work(i); }
 
   const levelset::Field& field_;
   const Polygonizer& polygonizer_;
@@ -619,13 +664,31 @@ class StreamedExtraction {
   const float background_;
 
   BlockIndex field_index_;   // block → index in field_.blocks()
-  std::vector<Work> cells_;  // cell blocks that may hold surface, slab order
-  BlockIndex cell_index_;    // block → index in cells_
+  std::vector<BlockCoord> cells_;  // cell blocks that may hold surface, slab order
+  BlockIndex cell_index_;          // block → index in cells_
+  // The work of the two slabs of cell blocks in the window: slab z at [z & 1].
+  static constexpr std::int32_t kNoSlab = INT32_MIN;
+  struct SlabWork {
+    std::int32_t z = kNoSlab;
+    std::size_t first = 0;  // index in cells_ of works[0]
+    std::vector<Work> works;
+  };
+  std::array<SlabWork, 2> work_;
   std::map<std::int32_t, std::pair<std::size_t, std::size_t>> cell_slabs_;  // z → [first, last) of cells_
   std::map<std::int32_t, std::vector<std::uint32_t>> slabs_;                // z → needed field blocks
   std::size_t needed_count_ = 0;
-  std::vector<std::vector<float>> values_;  // per field block, while its slab is in the window
-  std::vector<std::vector<float>> spare_;   // released buffers, reused
+  std::vector<float*> values_;     // per field block, its samples while its slab is in the window
+  std::vector<const float*> top_;  // per field block, its kept top layer (in layers_)
+  std::vector<float> layers_;      // the top layers of one slab
+  // The samples of the window's two whole slabs: slab z's in arena z mod 2, each sized for its
+  // largest slab (address space; pages are resident only once written), in pages of its own so
+  // that what a smaller slab leaves unused can go back to the system, which the heap would keep.
+  struct SampleArena {
+    surfrec::detail::PageBuffer<float> pages;
+    std::size_t touched = 0;  // floats from the start that may be resident
+  };
+  std::array<SampleArena, 2> arenas_;
+  SampleArena& arena_of(std::int32_t z) { return arenas_[static_cast<std::uint32_t>(z) & 1]; }
   std::uint64_t window_bytes_ = 0, peak_window_bytes_ = 0;
   MemoryBudget::Reservation window_held_, mesh_held_;
   std::size_t budgeted_vertices_ = 0, budgeted_triangles_ = 0;  // the mesh size mesh_held_ covers
