@@ -24,11 +24,12 @@ function(surfrec_add_test name)
   endif()
 endfunction()
 
-surfrec_add_test(core_test core/triangle_mesh_test.cpp core/context_test.cpp core/platform_test.cpp)
+surfrec_add_test(core_test core/triangle_mesh_test.cpp core/context_test.cpp core/platform_test.cpp core/page_buffer_test.cpp)
 add_executable(allocator_restart_probe core/allocator_restart_probe.cpp)
 target_link_libraries(allocator_restart_probe PRIVATE surfrec::core)
 target_compile_definitions(core_test PRIVATE SURFREC_ALLOCATOR_PROBE="$<TARGET_FILE:allocator_restart_probe>")
 add_dependencies(core_test allocator_restart_probe)
+target_include_directories(core_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/src)  # core/page_buffer.hpp
 surfrec_add_test(config_test config/param_reader_test.cpp config/config_test.cpp)
 surfrec_add_test(io_test io/bgeo_format_test.cpp io/ply_format_test.cpp io/xyz_format_test.cpp
                  io/mesh_io_test.cpp io/shared_data_test.cpp io/obj_format_test.cpp)

@@ -148,7 +148,7 @@ TEST_CASE("interior bound: the brick bound lies below every sample of its brick"
       const auto& p = b.settings.pipeline;
       const int B = field.block_size();
       levelset::detail::ParticleBlocks blocks(c.positions, p.params.cube_size, b.table.support(), B, nullptr, null_context());
-      std::vector<float> volumes;
+      std::vector<float> volumes(c.positions.size());
       blocks.densities(b.table, volumes, null_context());
       for (float& v : volumes) v = 1.0f / v;
       const levelset::detail::InteriorBound bound(blocks, volumes, b.table, p.params.iso_value);

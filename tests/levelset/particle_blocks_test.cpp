@@ -1,4 +1,4 @@
-// ParticleBlocks: the particles sorted by block, in input order within a block, whichever sort
+// ParticleBlocks: the particles sorted by block in slab order, in input order within a block, whichever sort
 // (counting over a dense box of blocks, or radix over keys for sparse ones) is taken.
 #include <doctest/doctest.h>
 
@@ -17,14 +17,14 @@ using surfrec::Vec3f;
 using surfrec::levelset::SparseGrid;
 using surfrec::levelset::detail::ParticleBlocks;
 
-// The order by block key, stable: what the sort must give.
+// Slab order of the blocks (z, then y, then x), stable: what the sort must give.
 std::vector<std::uint32_t> expected_order(const std::vector<Vec3f>& x, float c, int B) {
   auto key = [&](const Vec3f& p) {
     surfrec::levelset::BlockCoord b{};
     for (int a = 0; a < 3; ++a)
       b[a] = static_cast<std::int32_t>(
           surfrec::levelset::floor_div(static_cast<std::int64_t>(std::floor(p[a] / static_cast<double>(c))), B));
-    return SparseGrid::key(b);
+    return SparseGrid::key({b[2], b[1], b[0]});
   };
   std::vector<std::uint32_t> order(x.size());
   std::iota(order.begin(), order.end(), 0u);

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cstring>
 #include <random>
+#include <stdexcept>
+#include <string>
 
 #include "helpers/brute_force.hpp"
 #include "helpers/level_set_grid.hpp"
@@ -93,6 +95,46 @@ TEST_CASE("level set: the SIMD splat gives the scalar splat's values bit for bit
   const bool avx2 = __builtin_cpu_supports("avx2");
   MESSAGE((avx2 ? "AVX2 splat compared with the scalar one" : "no AVX2 on this processor: both runs were scalar"));
 #endif
+}
+
+TEST_CASE("level set: a single-pass field gives back the particles behind the extraction, same mesh") {
+  const float r = 0.025f;
+  const ParticleSet particles = test::jittered_sphere(0.3f, r, {0.013f, -0.4f, 1.1f}, 0.2f, 9);
+  for (const char* level_set : {"sph", "zhu_bridson"}) {
+    for (const double cube : {1.0, 0.5}) {
+      CAPTURE(level_set);
+      CAPTURE(cube);
+      const config::Settings s = settings({{"particle_radius", r}, {"cube_size", cube}, {"level_set", {{"type", level_set}}}});
+      const auto& p = s.pipeline;
+      const kernels::KernelTable table = p.kernel->make_table(p.params.smoothing_length);
+      TriangleMesh meshes[2];
+      for (int single = 0; single < 2; ++single) {
+        levelset::LevelSetInput input{particles.positions, &table, nullptr, r, p.params.cube_size, p.params.iso_value};
+        input.densities_wanted = single == 0;
+        input.single_pass = single == 1;
+        const levelset::LevelSetResult level = p.level_set->evaluate(input, null_context());
+        meshes[single] = p.extractor->extract(*level.field, null_context());
+        // The lowest block: a field built for one pass has given back its particles by now.
+        const auto& blocks = level.field->blocks();
+        REQUIRE(!blocks.empty());
+        std::size_t lowest = 0;
+        for (std::size_t i = 0; i < blocks.size(); ++i)
+          if (blocks[i][2] < blocks[lowest][2]) lowest = i;
+        const int B = level.field->block_size();
+        std::vector<float> values(static_cast<std::size_t>(B) * B * B + levelset::Field::kPadding);
+        if (single == 1 && std::string(level_set) == "sph") {
+          CHECK_THROWS_AS(level.field->evaluate(lowest, values.data()), std::logic_error);
+          CHECK(level.field->particle_densities().empty());
+        } else {
+          CHECK_NOTHROW(level.field->evaluate(lowest, values.data()));  // other fields keep theirs
+        }
+      }
+      REQUIRE(meshes[0].vertex_count() > 0);
+      CHECK(meshes[0].vertices == meshes[1].vertices);  // bit for bit
+      CHECK(meshes[0].normals == meshes[1].normals);
+      CHECK(meshes[0].triangles == meshes[1].triangles);
+    }
+  }
 }
 
 TEST_CASE("reconstruction: a jittered sphere is one closed outward component at the radius of Phi = 0") {

@@ -38,8 +38,12 @@ class PageBuffer {
   T* data() { return data_; }
   const T* data() const { return data_; }
   std::size_t size() const { return count_; }
+  bool empty() const { return count_ == 0; }
+  T& operator[](std::size_t i) { return data_[i]; }
+  const T& operator[](std::size_t i) const { return data_[i]; }
   /// Gives back the memory of values [first, last) (whole pages only); they read as zeros after.
-  void discard(std::size_t first, std::size_t last) {
+  /// Const: for buffers whose owner promises that nobody reads those values again.
+  void discard(std::size_t first, std::size_t last) const {
     if (first < last && last <= count_) platform::discard_pages(data_ + first, (last - first) * sizeof(T));
   }
 

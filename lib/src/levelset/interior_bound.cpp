@@ -44,7 +44,7 @@ double InteriorBound::Table::value(double u, double* slope) const {
   return a + (x - static_cast<double>(j)) * (b - a);
 }
 
-InteriorBound::InteriorBound(const ParticleBlocks& blocks, const std::vector<float>& volumes,
+InteriorBound::InteriorBound(const ParticleBlocks& blocks, std::span<const float> volumes,
                              const kernels::KernelTable& kernel, float iso, bool simd)
     : blocks_(blocks),
       volumes_(volumes),

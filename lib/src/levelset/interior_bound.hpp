@@ -23,6 +23,7 @@
 // value 1 − c (bricks of 0.75 h prove nothing on a jittered lattice at c = 0.6).
 
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "../core/cpu.hpp"
@@ -38,7 +39,7 @@ class InteriorBound {
   /// `volumes` per sorted particle of `blocks`; `iso` is c. usable() is false (and nothing is
   /// proven) if the table is not convex, non-negative and zero at the support. `simd` sums with
   /// AVX2 where the processor has it (the same sums bit for bit).
-  InteriorBound(const ParticleBlocks& blocks, const std::vector<float>& volumes, const kernels::KernelTable& kernel,
+  InteriorBound(const ParticleBlocks& blocks, std::span<const float> volumes, const kernels::KernelTable& kernel,
                 float iso, bool simd = true);
 
   bool usable() const { return usable_; }
@@ -86,7 +87,7 @@ class InteriorBound {
 #endif
 
   const ParticleBlocks& blocks_;
-  const std::vector<float>& volumes_;
+  std::span<const float> volumes_;
   Table table_;
   std::vector<float> table_pairs_;  // (T[j], T[j + 1] − T[j]), for the AVX2 rows
   float last_table_index_;          // just below the table's last index

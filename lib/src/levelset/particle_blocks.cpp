@@ -7,6 +7,7 @@
 #include <bit>
 #include <climits>
 #include <optional>
+#include <stdexcept>
 #include <string>
 
 #include "../core/cpu.hpp"
@@ -51,13 +52,22 @@ void radix_sort(std::vector<T>& items, Key key) {
   }
 }
 
-// The particles sorted by block, in input order within a block: `order` holds the particle
-// indices, bin b (in ascending key order) is order[starts[b]] … order[starts[b + 1] − 1].
+// The particles sorted by block in slab order (z, then y, then x), in input order within a block:
+// `order` holds the particle indices, bin b (in ascending slab_key order) is order[starts[b]] …
+// order[starts[b + 1] − 1]. Slab order is the order in which the streamed extraction evaluates
+// blocks, so the particles it no longer needs are a prefix of the sorted copy.
 struct BlockOrder {
   std::vector<std::uint32_t> order;
-  std::vector<std::uint64_t> keys;
+  std::vector<std::uint64_t> keys;  // slab_key() of each bin
   std::vector<std::uint32_t> starts;
 };
+
+// A key whose order is slab order (SparseGrid::key() of the reversed coordinates).
+inline std::uint64_t slab_key(const BlockCoord& b) { return SparseGrid::key({b[2], b[1], b[0]}); }
+inline BlockCoord coord_from_slab_key(std::uint64_t k) {
+  const BlockCoord r = SparseGrid::coord_from_key(k);
+  return {r[2], r[1], r[0]};
+}
 
 // The block coordinates of the lattice point below x; false if x is too far out (or not finite).
 inline bool block_of(const Vec3f& x, double cube_size, int block_size, double limit, BlockCoord& b) {
@@ -70,8 +80,8 @@ inline bool block_of(const Vec3f& x, double cube_size, int block_size, double li
   return ok;
 }
 
-// Sorts by block with a counting sort over the blocks of the particles' bounding box, in x-major
-// order (the order of SparseGrid::key()), when that box has at most half as many blocks as there
+// Sorts by block with a counting sort over the blocks of the particles' bounding box, in slab
+// order, when that box has at most half as many blocks as there
 // are particles: no 16-byte keys, only each particle's block index in the box (4 bytes, so that the
 // divisions that find it run once). The chunks of the input are counted and scattered in parallel,
 // each into its own offsets, which keeps the input order within a block. Returns nothing when the
@@ -129,8 +139,8 @@ std::optional<BlockOrder> counting_sort_by_block(std::span<const Vec3f> position
       BlockCoord b;
       block_of(positions[p], c, block_size, limit, b);
       dense[p] = static_cast<std::uint32_t>(
-          (static_cast<std::size_t>(b[0] - lo[0]) * dims[1] + static_cast<std::size_t>(b[1] - lo[1])) * dims[2] +
-          static_cast<std::size_t>(b[2] - lo[2]));
+          (static_cast<std::size_t>(b[2] - lo[2]) * dims[1] + static_cast<std::size_t>(b[1] - lo[1])) * dims[0] +
+          static_cast<std::size_t>(b[0] - lo[0]));
       ++count[dense[p]];
     }
   }
@@ -144,10 +154,10 @@ std::optional<BlockOrder> counting_sort_by_block(std::span<const Vec3f> position
       next += count;
     }
     if (next == first) continue;
-    const auto x = static_cast<std::int32_t>(d / (dims[1] * dims[2]));
-    const auto y = static_cast<std::int32_t>(d / dims[2] % dims[1]);
-    const auto z = static_cast<std::int32_t>(d % dims[2]);
-    out.keys.push_back(SparseGrid::key({lo[0] + x, lo[1] + y, lo[2] + z}));
+    const auto z = static_cast<std::int32_t>(d / (dims[1] * dims[0]));
+    const auto y = static_cast<std::int32_t>(d / dims[0] % dims[1]);
+    const auto x = static_cast<std::int32_t>(d % dims[0]);
+    out.keys.push_back(slab_key({lo[0] + x, lo[1] + y, lo[2] + z}));
     out.starts.push_back(first);
   }
   out.starts.push_back(next);
@@ -171,7 +181,7 @@ std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed_by_block(std::span<co
   for (std::int64_t p = 0; p < static_cast<std::int64_t>(n); ++p) {
     BlockCoord b{};
     out_of_range = !block_of(positions[static_cast<std::size_t>(p)], cube_size, block_size, limit, b) || out_of_range;
-    keyed[static_cast<std::size_t>(p)] = {SparseGrid::key(b), static_cast<std::uint32_t>(p)};
+    keyed[static_cast<std::size_t>(p)] = {slab_key(b), static_cast<std::uint32_t>(p)};
   }
   if (out_of_range)
     throw InvalidInput("particle coordinates are too far from the origin for cube size " + std::to_string(cube_size) +
@@ -234,7 +244,7 @@ ParticleBlocks::ParticleBlocks(std::span<const Vec3f> positions, float cube_size
     std::vector<BlockCoord> homes;
     for (std::size_t b = 0; b < sorted.keys.size(); ++b) {
       ranges.emplace_back(sorted.starts[b], sorted.starts[b + 1]);
-      homes.push_back(SparseGrid::coord_from_key(sorted.keys[b]));
+      homes.push_back(coord_from_slab_key(sorted.keys[b]));
     }
     fine_cell_.resize(n);
     fine_order_.resize(n);
@@ -270,7 +280,7 @@ ParticleBlocks::ParticleBlocks(std::span<const Vec3f> positions, float cube_size
     find_candidates(homes);
   }
   if (budget) held_ = budget->reserve(memory_bytes() + n * sizeof(Vec3f), "the particles sorted into blocks", kHint);
-  sorted_.resize(n);
+  sorted_ = surfrec::detail::PageBuffer<Vec3f>(n);
 #pragma omp parallel for schedule(static)
   for (std::int64_t si = 0; si < static_cast<std::int64_t>(n); ++si)
     sorted_[static_cast<std::size_t>(si)] = positions[order_[static_cast<std::size_t>(si)]];
@@ -448,9 +458,10 @@ double kernel_sum(const kernels::KernelTable& kernel, const float* d2, std::size
 
 }  // namespace
 
-void ParticleBlocks::densities(const kernels::KernelTable& kernel, std::vector<float>& out, Context& ctx) const {
+void ParticleBlocks::densities(const kernels::KernelTable& kernel, std::span<float> out, Context& ctx) const {
   const int m = fine_, cells = m * m * m;
-  out.assign(sorted_.size(), 0.0f);
+  if (out.size() != sorted_.size()) throw std::logic_error("ParticleBlocks::densities: one value per particle");
+  std::fill(out.begin(), out.end(), 0.0f);
   std::vector<BlockCoord> homes;
   homes.reserve(bins_.size());
   std::vector<std::uint32_t> offsets;

@@ -13,6 +13,7 @@
 #include <span>
 #include <vector>
 
+#include "../core/page_buffer.hpp"
 #include "block_index.hpp"
 #include "surfrec/core/context.hpp"
 #include "surfrec/core/memory_budget.hpp"
@@ -37,7 +38,7 @@ class ParticleBlocks {
   float support() const { return support_; }
   /// Original index of the particle at sorted position s.
   const std::vector<std::uint32_t>& order() const { return order_; }
-  const std::vector<Vec3f>& sorted_positions() const { return sorted_; }
+  std::span<const Vec3f> sorted_positions() const { return {sorted_.data(), sorted_.size()}; }
   /// Blocks that particles may reach (a superset of those they do reach).
   const std::vector<BlockCoord>& candidates() const { return candidates_; }
   /// True if all 27 bins around `block` hold particles.
@@ -50,7 +51,7 @@ class ParticleBlocks {
   }
   /// Bytes held (sorted copy, order, fine cells, bins, candidates).
   std::uint64_t memory_bytes() const {
-    return order_.capacity() * 4 + sorted_.capacity() * sizeof(Vec3f) + fine_cell_.capacity() +
+    return order_.capacity() * 4 + sorted_.size() * sizeof(Vec3f) + fine_cell_.capacity() +
            fine_order_.capacity() * 4 + bins_.capacity() * sizeof(Bin) + bin_index_.memory_bytes() +
            cell_start_.capacity() * 4 + candidates_.capacity() * 12;
   }
@@ -93,9 +94,18 @@ class ParticleBlocks {
   /// Particle ranges of the bins: number of occupied bins.
   std::size_t bin_count() const { return bins_.size(); }
 
-  /// ρ of every particle, in sorted order: Σ_j W(|x_i − x_j|) over the 27 fine cells around i
-  /// (spec eq. 14), summed in double like compute_densities().
-  void densities(const kernels::KernelTable& kernel, std::vector<float>& out, Context& ctx) const;
+  /// ρ of every particle, in sorted order, into `out` (one per particle): Σ_j W(|x_i − x_j|) over
+  /// the 27 fine cells around i (spec eq. 14), summed in double like compute_densities().
+  void densities(const kernels::KernelTable& kernel, std::span<float> out, Context& ctx) const;
+  /// The first sorted particle of the first bin at or above slab `z` (the bins are in slab order).
+  std::uint32_t first_particle_from_slab(std::int32_t z) const {
+    const auto bin = std::lower_bound(bins_.begin(), bins_.end(), z,
+                                      [](const Bin& b, std::int32_t slab) { return b.coord[2] < slab; });
+    return bin == bins_.end() ? static_cast<std::uint32_t>(sorted_.size()) : bin->first;
+  }
+  /// Gives back the sorted positions [first, last) (whole pages only); for a caller that will not
+  /// read them again.
+  void discard_sorted(std::uint32_t first, std::uint32_t last) const { sorted_.discard(first, last); }
   /// Frees the per-cell lists densities() reads (4 bytes a particle); densities() is then unavailable.
   void release_cell_lists() {
     std::vector<std::uint32_t>().swap(fine_order_);
@@ -197,9 +207,9 @@ class ParticleBlocks {
   float cube_size_, support_;
   double inverse_cube_;  // 1 / cube_size_ (in double)
   std::vector<std::uint32_t> order_;
-  std::vector<Vec3f> sorted_;
+  surfrec::detail::PageBuffer<Vec3f> sorted_;  // in pages of its own, so that release_below() can give them back
   MemoryBudget::Reservation held_;
-  // Occupied bins in key order: their sorted particles [first, last) and the offset of their m³ + 1
+  // Occupied bins in slab order (z, then y, then x): their sorted particles [first, last) and the offset of their m³ + 1
   // fine-cell starts in cell_start_, which index fine_order_: the bin's sorted particles grouped by
   // fine cell. fine_cell_ is each sorted particle's cell.
   struct Bin {

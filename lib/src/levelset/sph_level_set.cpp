@@ -98,7 +98,7 @@ __attribute__((target("avx2"))) inline bool support_box_avx2(const detail::Parti
 // operations, no fused multiply-add, so the same bits. The whole loop lives in this
 // one function so that nothing AVX2 is called across a function boundary.
 __attribute__((target("avx2"))) bool splat_block_avx2(const detail::ParticleBlocks& blocks, const BlockCoord& coord,
-                                                      const std::vector<float>& volumes, const RowSplat& k,
+                                                      std::span<const float> volumes, const RowSplat& k,
                                                       const std::uint64_t* rows, float* out) {
   detail::ParticleBlocks::Ranges ranges;
   const int n_ranges = blocks.source_ranges(coord, ranges);
@@ -154,11 +154,11 @@ bool exact_rows(int B, std::uint32_t exact, std::uint64_t* rows) {
 // Fills one block's values (zeroed, with at least 8 floats of padding) from the particles around
 // it; returns false if none reached it.
 // `rows`, if not null, says which rows to fill: bit y of rows[z] (the others are left as they are).
-using SplatBlock = bool (*)(const detail::ParticleBlocks&, const BlockCoord&, const std::vector<float>&,
+using SplatBlock = bool (*)(const detail::ParticleBlocks&, const BlockCoord&, std::span<const float>,
                             const RowSplat&, const std::uint64_t* rows, float*);
 
 bool splat_block_scalar(const detail::ParticleBlocks& blocks, const BlockCoord& coord,
-                        const std::vector<float>& volumes, const RowSplat& k, const std::uint64_t* rows, float* out) {
+                        std::span<const float> volumes, const RowSplat& k, const std::uint64_t* rows, float* out) {
   bool reached = false;
   const int B = blocks.block_size();
   blocks.for_each_source_particle(coord, [&](std::uint32_t p) {
@@ -196,7 +196,7 @@ SplatBlock choose_splat_block(bool simd) {
 class SphField final : public Field {
  public:
   /// `volumes` per sorted particle of `blocks`; `held` reserves them.
-  SphField(const LevelSetInput& input, detail::ParticleBlocks blocks, std::vector<float> volumes,
+  SphField(const LevelSetInput& input, detail::ParticleBlocks blocks, surfrec::detail::PageBuffer<float> volumes,
            MemoryBudget::Reservation held, bool simd, bool skip, Context& ctx)
       : blocks_(std::move(blocks)),
         iso_(input.iso_value),
@@ -206,6 +206,7 @@ class SphField final : public Field {
                    input.kernel->support() * input.kernel->support()},
         splat_block_(choose_splat_block(simd)),
         simd_(simd),
+        single_pass_(input.single_pass),
         volumes_(std::move(volumes)),
         held_(std::move(held)) {
     signs_.assign(blocks_.candidates().size(), Sign::unknown);
@@ -221,6 +222,16 @@ class SphField final : public Field {
   const std::vector<BlockCoord>& blocks() const override { return blocks_.candidates(); }
   Sign sign(std::size_t index) const override { return signs_[index]; }
   void evaluate(std::size_t index, float* out) const override { splat(index, nullptr, out); }
+  // The particles below slab z − 1 reach no block at or above z: their positions and volumes go.
+  void release_below(std::int32_t z) const override {
+    if (!single_pass_ || z <= released_below_) return;
+    released_below_ = z;
+    const std::uint32_t first = released_particles_, last = blocks_.first_particle_from_slab(z - 1);
+    if (last <= first) return;
+    blocks_.discard_sorted(first, last);
+    volumes_.discard(first, last);
+    released_particles_ = last;
+  }
   // Only the rows (y, z) that hold a sample within two steps of a flagged neighbour are splatted.
   void evaluate_near(std::size_t index, std::uint32_t exact, float* out) const override {
     std::uint64_t rows[64] = {};
@@ -228,11 +239,11 @@ class SphField final : public Field {
     splat(index, every_row ? nullptr : rows, out);
   }
   std::uint64_t memory_bytes() const override {
-    return blocks_.memory_bytes() + volumes_.capacity() * sizeof(float) + signs_.capacity();
+    return blocks_.memory_bytes() + volumes_.size() * sizeof(float) + signs_.capacity();
   }
   FieldStats stats() const override { return stats_; }
   std::vector<float> particle_densities() const override {
-    if (blocks_.order().size() != volumes_.size()) return {};  // released: nobody asks
+    if (blocks_.order().size() != volumes_.size() || released_particles_ > 0) return {};  // released: nobody asks
     std::vector<float> rho(volumes_.size());
     for (std::size_t s = 0; s < volumes_.size(); ++s) rho[blocks_.order()[s]] = 1.0f / volumes_[s];
     return rho;
@@ -243,10 +254,12 @@ class SphField final : public Field {
   // block proven inside and to the background (< 0) in one proven outside: right in sign, which is
   // all evaluate_near promises for them.
   void splat(std::size_t index, const std::uint64_t* rows, float* out) const {
+    if (blocks_.candidates()[index][2] < released_below_)
+      throw std::logic_error("sph level set: a block below the released slabs was evaluated");
     const int B = block_size();
     const std::size_t points = static_cast<std::size_t>(B) * B * B;
     std::fill(out, out + points + kPadding, 0.0f);
-    splat_block_(blocks_, blocks_.candidates()[index], volumes_, row_splat_, rows, out);
+    splat_block_(blocks_, blocks_.candidates()[index], {volumes_.data(), volumes_.size()}, row_splat_, rows, out);
     if (!rows) {
       for (std::size_t i = 0; i < points; ++i) out[i] -= iso_;
       return;
@@ -264,7 +277,7 @@ class SphField final : public Field {
 
   void classify(const kernels::KernelTable& kernel, Context& ctx) {
     const auto start = std::chrono::steady_clock::now();
-    const detail::InteriorBound bound(blocks_, volumes_, kernel, iso_, simd_);
+    const detail::InteriorBound bound(blocks_, {volumes_.data(), volumes_.size()}, kernel, iso_, simd_);
     if (!bound.usable()) return;
     const auto& candidates = blocks_.candidates();
     const std::vector<std::uint32_t> worth = blocks_worth_proving();
@@ -407,7 +420,11 @@ class SphField final : public Field {
   RowSplat row_splat_;
   SplatBlock splat_block_;
   bool simd_;                     // the splat's and the proof's AVX2 loops
-  std::vector<float> volumes_;    // per sorted particle
+  bool single_pass_;              // release_below() may give back particles
+  surfrec::detail::PageBuffer<float> volumes_;  // per sorted particle, in pages of its own
+  // What release_below() gave back: blocks below this slab, particles below this sorted index.
+  mutable std::int32_t released_below_ = INT32_MIN;
+  mutable std::uint32_t released_particles_ = 0;
   std::vector<Sign> signs_;       // per candidate block
   std::vector<char> surrounded_;  // per candidate block: all 27 bins around it occupied
   MemoryBudget::Reservation held_;
@@ -446,19 +463,18 @@ class SphLevelSet final : public LevelSet {
     if (!densities_from_search_ && input.positions_done) input.positions_done();
     MemoryBudget::Reservation held;
     if (input.budget) held = input.budget->reserve(n * sizeof(float), "the particle volumes", "raise memory_budget_mb");
-    std::vector<float> volumes;  // densities first, per sorted particle
+    surfrec::detail::PageBuffer<float> volumes(n);  // densities first, per sorted particle
     if (densities_from_search_) {
       const std::vector<float> rho =
           compute_densities(input.positions, *input.search, *input.kernel, ctx, input.budget);
-      volumes.resize(n);
       for (std::size_t s = 0; s < n; ++s) volumes[s] = rho[blocks.order()[s]];
     } else {
-      blocks.densities(*input.kernel, volumes, ctx);
+      blocks.densities(*input.kernel, {volumes.data(), n}, ctx);
     }
     blocks.release_cell_lists();
     if (densities_from_search_ && input.positions_done) input.positions_done();  // only the sorted copy is read now
     if (!input.densities_wanted) blocks.release_order();
-    for (float& v : volumes) v = 1.0f / v;
+    for (std::size_t s = 0; s < n; ++s) volumes[s] = 1.0f / volumes[s];
     lap("densities");
     result.field =
         std::make_unique<SphField>(input, std::move(blocks), std::move(volumes), std::move(held), simd_, skip_, ctx);

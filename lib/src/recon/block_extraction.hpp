@@ -96,6 +96,7 @@ class StreamedExtraction {
       for (std::int32_t z = z_first; z <= z_last + 1; ++z) {
         if (z <= z_last) {
           evaluate_slab(z + 1);
+          field_.release_below(z + 2);  // the next slab evaluated is z + 2 or above
           timed(polygonize_seconds_, [&] { find_vertices(z); });
           keep_top_layers(z);
           number_vertices(z);

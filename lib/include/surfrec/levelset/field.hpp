@@ -57,6 +57,11 @@ class Field {
     (void)exact;
     evaluate(index, out);
   }
+  /// \brief Says that no block below slab `z` (block coordinate z < `z`) will be evaluated again,
+  /// so that a field built for a single pass (LevelSetInput::single_pass) may give back what only
+  /// those blocks read (the sorted particles and volumes below them). Called between evaluations,
+  /// never during one; with growing `z`. The default does nothing.
+  virtual void release_below(std::int32_t z) const { (void)z; }
   /// \brief Bytes the field holds (particle copies, densities, classification).
   virtual std::uint64_t memory_bytes() const = 0;
   virtual FieldStats stats() const { return {}; }

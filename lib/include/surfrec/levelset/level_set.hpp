@@ -38,6 +38,9 @@ struct LevelSetInput {
   /// False if the caller will not ask for the particles' densities (LevelSetResult::densities,
   /// Field::particle_densities()): a level set may then drop what only they need.
   bool densities_wanted = true;
+  /// True if the field will be read once, by the streamed extraction in slab order, and by nothing
+  /// after it: the field may then give back particle data as Field::release_below() passes it.
+  bool single_pass = false;
 };
 
 /// \brief Outputs of a level set: the field, and per-particle densities if it computes them.
