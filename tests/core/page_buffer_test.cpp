@@ -1,5 +1,5 @@
-// PageBuffer and the platform's page calls: zero-filled buffers, moved without copies, whose
-// discarded pages read as zeros and stay usable.
+// PageBuffer and platform::discard_pages: buffers moved without copies, whose discarded pages read
+// as zeros and stay usable, with the values around them kept.
 #include <doctest/doctest.h>
 
 #include <cstdint>
@@ -9,16 +9,14 @@
 
 using surfrec::detail::PageBuffer;
 
-TEST_CASE("page buffer: zero-filled, writable, moved without copies") {
+TEST_CASE("page buffer: writable, moved without copies") {
   PageBuffer<std::uint32_t> empty;
   CHECK(empty.empty());
   CHECK(empty.data() == nullptr);
-  const std::size_t n = (std::size_t{5} << 20) / sizeof(std::uint32_t) + 3;  // above the huge-page hint, not whole pages
+  const std::size_t n = (std::size_t{5} << 20) / sizeof(std::uint32_t) + 3;  // not whole pages
   PageBuffer<std::uint32_t> a(n);
   REQUIRE(a.size() == n);
-  std::size_t nonzero = 0;
-  for (std::size_t i = 0; i < n; ++i) nonzero += a[i] != 0;
-  CHECK(nonzero == 0);
+  REQUIRE(a.data() != nullptr);
   for (std::size_t i = 0; i < n; ++i) a[i] = static_cast<std::uint32_t>(i) | 1u;
   const std::uint32_t* before = a.data();
   PageBuffer<std::uint32_t> b(std::move(a));
@@ -30,25 +28,27 @@ TEST_CASE("page buffer: zero-filled, writable, moved without copies") {
 }
 
 TEST_CASE("page buffer: discarded whole pages read as zeros, the rest is kept, and all stays writable") {
-  const std::size_t n = 1 << 20;  // 4 MB of values
-  PageBuffer<std::uint32_t> a(n);
-  for (std::size_t i = 0; i < n; ++i) a[i] = 7;
-  const std::size_t first = 1000, last = n - 1000;  // not page boundaries: only the whole pages inside go
-  a.discard(first, last);
-  std::size_t kept_outside = 0, zero_inside = 0, other_inside = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (i < first || i >= last) kept_outside += a[i] == 7;
-    else if (a[i] == 0) ++zero_inside;
-    else other_inside += a[i] != 7;
+  for (const std::size_t n : {std::size_t{1} << 20, std::size_t{3} << 14}) {  // 4 MB (a mapping), 192 KB (the heap)
+    CAPTURE(n);
+    PageBuffer<std::uint32_t> a(n);
+    for (std::size_t i = 0; i < n; ++i) a[i] = 7;
+    const std::size_t first = 1000, last = n - 1000;  // not page boundaries: only the whole pages inside go
+    a.discard(first, last);
+    std::size_t kept_outside = 0, zero_inside = 0, other_inside = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (i < first || i >= last) kept_outside += a[i] == 7;
+      else if (a[i] == 0) ++zero_inside;
+      else other_inside += a[i] != 7;
+    }
+    CHECK(kept_outside == n - (last - first));  // values outside the range are untouched
+    CHECK(other_inside == 0);                   // inside: zero where a whole page went, else as written
+    CHECK(zero_inside > (last - first) / 2);
+    for (std::size_t i = first; i < last; ++i) a[i] = 9;  // usable again
+    std::size_t nines = 0;
+    for (std::size_t i = first; i < last; ++i) nines += a[i] == 9;
+    CHECK(nines == last - first);
+    a.discard(0, 0);  // empty ranges and ranges past the end do nothing
+    a.discard(5, n + 1);
+    CHECK(a[6] == 7);
   }
-  CHECK(kept_outside == n - (last - first));  // values outside the range are untouched
-  CHECK(other_inside == 0);                   // inside: zero where a whole page went, else as written
-  CHECK(zero_inside > (last - first) / 2);
-  for (std::size_t i = first; i < last; ++i) a[i] = 9;  // usable again
-  std::size_t nines = 0;
-  for (std::size_t i = first; i < last; ++i) nines += a[i] == 9;
-  CHECK(nines == last - first);
-  a.discard(0, 0);  // empty ranges and ranges past the end do nothing
-  a.discard(5, n + 1);
-  CHECK(a[6] == 7);
 }

@@ -1,10 +1,13 @@
 #pragma once
-// A fixed-size array of trivially copyable values in pages of its own (platform::allocate_pages):
-// its memory goes back to the system when it is destroyed, not to the C allocator's heap, where a
-// freed buffer stays resident until whatever lies above it is freed too. For large buffers that
-// live for part of a stage. Private to the library.
+// A fixed-size array of trivially copyable values, uninitialized, whose memory can be given back
+// page by page while the array lives (discard()): for large buffers read once front to back, such
+// as a frame's sorted particles behind the streamed extraction. The storage comes from the C++
+// allocator, so small buffers reuse the heap from frame to frame (fresh pages cost a fault each)
+// and large ones are mappings of their own that go back to the system when freed.
+// Private to the library.
 
 #include <cstddef>
+#include <new>
 #include <type_traits>
 #include <utility>
 
@@ -18,9 +21,10 @@ class PageBuffer {
 
  public:
   PageBuffer() = default;
-  /// `count` zero-filled values.
+  /// `count` values, not initialized.
   explicit PageBuffer(std::size_t count)
-      : data_(count ? static_cast<T*>(platform::allocate_pages(count * sizeof(T))) : nullptr), count_(count) {}
+      : data_(count ? static_cast<T*>(::operator new(count * sizeof(T), std::align_val_t{kAlignment})) : nullptr),
+        count_(count) {}
   PageBuffer(PageBuffer&& other) noexcept
       : data_(std::exchange(other.data_, nullptr)), count_(std::exchange(other.count_, 0)) {}
   PageBuffer& operator=(PageBuffer&& other) noexcept {
@@ -41,15 +45,21 @@ class PageBuffer {
   bool empty() const { return count_ == 0; }
   T& operator[](std::size_t i) { return data_[i]; }
   const T& operator[](std::size_t i) const { return data_[i]; }
-  /// Gives back the memory of values [first, last) (whole pages only); they read as zeros after.
-  /// Const: for buffers whose owner promises that nobody reads those values again.
+  /// Gives back the memory of the whole pages within values [first, last); those values are
+  /// unspecified afterwards (zeros where a page went) and may be written again. Const: for buffers
+  /// whose owner promises that nobody reads them again.
   void discard(std::size_t first, std::size_t last) const {
     if (first < last && last <= count_) platform::discard_pages(data_ + first, (last - first) * sizeof(T));
   }
+  /// Bytes below which a discard is not worth its cost: each one is a system call that interrupts
+  /// the process's other threads (a TLB flush), and the pages are faulted in again when the memory
+  /// is reused (the next frame of a batch). Callers gather smaller ranges until they reach it.
+  static constexpr std::size_t kWorthDiscarding = std::size_t{1} << 20;
 
  private:
+  static constexpr std::size_t kAlignment = 64;
   void release() {
-    platform::release_pages(data_, count_ * sizeof(T));
+    if (data_) ::operator delete(data_, std::align_val_t{kAlignment});
     data_ = nullptr;
     count_ = 0;
   }

@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
-#include <new>
 #include <string_view>
 
 #if defined(_WIN32)
@@ -125,32 +124,6 @@ void* library_symbol(void* library, const char* name) {
   return reinterpret_cast<void*>(GetProcAddress(reinterpret_cast<HMODULE>(library), name));
 #else
   return dlsym(library, name);
-#endif
-}
-
-void* allocate_pages(std::size_t bytes) {
-  if (bytes == 0) bytes = 1;
-#if defined(_WIN32)
-  void* pages = VirtualAlloc(nullptr, bytes, MEM_RESERVE | MEM_COMMIT, PAGE_READWRITE);
-  if (!pages) throw std::bad_alloc();
-  return pages;
-#else
-  void* pages = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
-  if (pages == MAP_FAILED) throw std::bad_alloc();
-#if defined(MADV_HUGEPAGE)
-  if (bytes >= (std::size_t{4} << 20)) madvise(pages, bytes, MADV_HUGEPAGE);  // a hint: failure is harmless
-#endif
-  return pages;
-#endif
-}
-
-void release_pages(void* pages, std::size_t bytes) {
-  if (!pages) return;
-#if defined(_WIN32)
-  (void)bytes;
-  VirtualFree(pages, 0, MEM_RELEASE);
-#else
-  munmap(pages, bytes == 0 ? 1 : bytes);
 #endif
 }
 

@@ -222,7 +222,7 @@ int fine_cells_for(int block_size, double cube_size, double support) {
 }  // namespace
 
 ParticleBlocks::ParticleBlocks(std::span<const Vec3f> positions, float cube_size, float support, int block_size,
-                               MemoryBudget* budget, Context& ctx)
+                               MemoryBudget* budget, Context& ctx, const std::function<void()>& positions_done)
     : block_size_(block_size),
       cube_size_(cube_size),
       support_(support),
@@ -246,6 +246,17 @@ ParticleBlocks::ParticleBlocks(std::span<const Vec3f> positions, float cube_size
       ranges.emplace_back(sorted.starts[b], sorted.starts[b + 1]);
       homes.push_back(coord_from_slab_key(sorted.keys[b]));
     }
+    // The sorted copy first, so that the caller can free the input before the fine-cell lists
+    // exist (the input, its copy and the lists at once were a frame's peak on deep pools).
+    if (budget)
+      held_ = budget->reserve(n * (sizeof(Vec3f) + 2 * sizeof(std::uint32_t) + 1) +
+                                  homes.size() * ((cells + 1) * sizeof(std::uint32_t) + sizeof(Bin)),
+                              "the particles sorted into blocks", kHint);
+    sorted_ = surfrec::detail::PageBuffer<Vec3f>(n);
+#pragma omp parallel for schedule(static)
+    for (std::int64_t si = 0; si < static_cast<std::int64_t>(n); ++si)
+      sorted_[static_cast<std::size_t>(si)] = positions[order_[static_cast<std::size_t>(si)]];
+    if (positions_done) positions_done();
     fine_cell_.resize(n);
     fine_order_.resize(n);
     cell_start_.resize(homes.size() * static_cast<std::size_t>(cells + 1));
@@ -263,7 +274,7 @@ ParticleBlocks::ParticleBlocks(std::span<const Vec3f> positions, float cube_size
       std::uint32_t* start = cell_start_.data() + b * static_cast<std::size_t>(cells + 1);
       std::vector<std::uint32_t> count(static_cast<std::size_t>(cells) + 1, 0);
       for (std::uint32_t s = first; s < last; ++s) {
-        const Vec3f x = positions[order_[s]];
+        const Vec3f x = sorted_[s];
         int f[3];
         for (int a = 0; a < 3; ++a) {
           const auto lattice = static_cast<std::int64_t>(std::floor(x[a] / c));
@@ -279,11 +290,6 @@ ParticleBlocks::ParticleBlocks(std::span<const Vec3f> positions, float cube_size
     }
     find_candidates(homes);
   }
-  if (budget) held_ = budget->reserve(memory_bytes() + n * sizeof(Vec3f), "the particles sorted into blocks", kHint);
-  sorted_ = surfrec::detail::PageBuffer<Vec3f>(n);
-#pragma omp parallel for schedule(static)
-  for (std::int64_t si = 0; si < static_cast<std::int64_t>(n); ++si)
-    sorted_[static_cast<std::size_t>(si)] = positions[order_[static_cast<std::size_t>(si)]];
 }
 
 // The bins and their 26 neighbours, unique, in key order (x, then y, then z): marked in a dense box

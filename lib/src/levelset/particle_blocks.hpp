@@ -10,6 +10,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -30,8 +31,9 @@ class ParticleBlocks {
   /// Bins `positions` (a sorted copy, 16 bytes a particle, reserved in `budget` if given); throws
   /// InvalidInput if coordinates are too far out for the cube size, if the kernel support covers
   /// implausibly many particles (a particle radius in the wrong unit), or if the budget is exceeded.
+  /// `positions_done`, if given, is called as soon as `positions` is no longer read (the copy exists).
   ParticleBlocks(std::span<const Vec3f> positions, float cube_size, float support, int block_size, MemoryBudget* budget,
-                 Context& ctx);
+                 Context& ctx, const std::function<void()>& positions_done = {});
 
   int block_size() const { return block_size_; }
   float cube_size() const { return cube_size_; }

@@ -227,7 +227,7 @@ class SphField final : public Field {
     if (!single_pass_ || z <= released_below_) return;
     released_below_ = z;
     const std::uint32_t first = released_particles_, last = blocks_.first_particle_from_slab(z - 1);
-    if (last <= first) return;
+    if (last <= first || (last - first) * sizeof(Vec3f) < surfrec::detail::PageBuffer<Vec3f>::kWorthDiscarding) return;
     blocks_.discard_sorted(first, last);
     volumes_.discard(first, last);
     released_particles_ = last;
@@ -449,8 +449,11 @@ class SphLevelSet final : public LevelSet {
       clock = now;
     };
     const float support = input.kernel->support();
+    // The densities below read the sorted copy, unless they come from the neighbour search: then
+    // the input is freed only after them.
     detail::ParticleBlocks blocks(input.positions, input.cube_size, support,
-                                  detail::block_size_for(support, input.cube_size), input.budget, ctx);
+                                  detail::block_size_for(support, input.cube_size), input.budget, ctx,
+                                  densities_from_search_ ? std::function<void()>() : input.positions_done);
     const double neighbors = blocks.estimated_mean_neighbors();
     if (neighbors > kMaxMeanNeighbors)
       throw InvalidInput("the kernel support (radius " + std::to_string(support) + ") holds about " +
@@ -459,8 +462,6 @@ class SphLevelSet final : public LevelSet {
                          "the simulation's length unit?) and smoothing_length");
     lap("sorting");
     const std::size_t n = input.positions.size();
-    // The densities below read the sorted copy, unless they come from the neighbour search.
-    if (!densities_from_search_ && input.positions_done) input.positions_done();
     MemoryBudget::Reservation held;
     if (input.budget) held = input.budget->reserve(n * sizeof(float), "the particle volumes", "raise memory_budget_mb");
     surfrec::detail::PageBuffer<float> volumes(n);  // densities first, per sorted particle

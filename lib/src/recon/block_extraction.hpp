@@ -635,7 +635,8 @@ class StreamedExtraction {
     SampleArena& arena = arena_of(z);
     const auto next = slabs_.find(z + 2);
     const std::size_t needed = next == slabs_.end() ? 0 : next->second.size() * floats;
-    if (needed + arena.touched / 8 < arena.touched) {
+    const std::size_t spare = arena.touched > needed ? arena.touched - needed : 0;
+    if (spare > arena.touched / 8 && spare * sizeof(float) >= surfrec::detail::PageBuffer<float>::kWorthDiscarding) {
       arena.pages.discard(needed, arena.touched);
       arena.touched = needed;
     }

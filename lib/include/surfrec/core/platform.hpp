@@ -36,16 +36,10 @@ void* load_library(const std::filesystem::path& path, std::string& error);
 /// \brief The address of an exported C function of a loaded library, or nullptr.
 void* library_symbol(void* library, const char* name);
 
-/// \brief Memory straight from the system for a large buffer that is freed as a whole soon: unlike
-/// the C allocator's heap, the pages go back to the system when release_pages() is called, so they
-/// stop counting in the resident size. Zero-filled, page-aligned; buffers of 4 MB and more ask for
-/// transparent huge pages (fewer page faults). Throws std::bad_alloc when the system refuses.
-void* allocate_pages(std::size_t bytes);
-/// \brief Gives back a buffer of allocate_pages(); `bytes` is the size it was allocated with.
-void release_pages(void* pages, std::size_t bytes);
-/// \brief Gives back the memory of the whole pages within [start, start + bytes) of a buffer of
-/// allocate_pages() while keeping the range usable: it reads as zeros and is resident again only
-/// where it is written.
+/// \brief Gives back the memory of the whole pages within [start, start + bytes) of an allocated
+/// buffer while keeping the range usable: its contents are lost (it reads as zeros), and it is
+/// resident again only where it is written. The caller owns the range; heap memory is fine, since
+/// only pages entirely inside the range are touched.
 void discard_pages(void* start, std::size_t bytes);
 
 /// \brief Restarts the program once with the C allocator tuned for a reconstruction's large,
