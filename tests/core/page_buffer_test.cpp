@@ -1,5 +1,5 @@
-// PageBuffer and platform::discard_pages: buffers moved without copies, whose discarded pages read
-// as zeros and stay usable, with the values around them kept.
+// PageBuffer and platform::discard_pages: buffers moved without copies, whose discarded pages stay
+// usable (and read as zeros on Linux), with the values around them kept.
 #include <doctest/doctest.h>
 
 #include <cstdint>
@@ -27,8 +27,8 @@ TEST_CASE("page buffer: writable, moved without copies") {
   CHECK(a[n - 1] == (static_cast<std::uint32_t>(n - 1) | 1u));
 }
 
-TEST_CASE("page buffer: discarded whole pages read as zeros, the rest is kept, and all stays writable") {
-  for (const std::size_t n : {std::size_t{1} << 20, std::size_t{3} << 14}) {  // 4 MB (a mapping), 192 KB (the heap)
+TEST_CASE("page buffer: discarded whole pages read as zeros (Linux), the rest is kept, and all stays writable") {
+  for (const std::size_t n : {std::size_t{1} << 20, std::size_t{3} << 14}) {  // 4 MB and 192 KB
     CAPTURE(n);
     PageBuffer<std::uint32_t> a(n);
     for (std::size_t i = 0; i < n; ++i) a[i] = 7;
@@ -41,8 +41,13 @@ TEST_CASE("page buffer: discarded whole pages read as zeros, the rest is kept, a
       else other_inside += a[i] != 7;
     }
     CHECK(kept_outside == n - (last - first));  // values outside the range are untouched
-    CHECK(other_inside == 0);                   // inside: zero where a whole page went, else as written
+#if defined(__linux__)
+    CHECK(other_inside == 0);  // inside: zero where a whole page went, else as written
     CHECK(zero_inside > (last - first) / 2);
+#else
+    (void)other_inside;  // elsewhere the discarded values are unspecified
+    (void)zero_inside;
+#endif
     for (std::size_t i = first; i < last; ++i) a[i] = 9;  // usable again
     std::size_t nines = 0;
     for (std::size_t i = first; i < last; ++i) nines += a[i] == 9;

@@ -98,8 +98,18 @@ TEST_CASE("level set: the SIMD splat gives the scalar splat's values bit for bit
 }
 
 TEST_CASE("level set: a single-pass field gives back the particles behind the extraction, same mesh") {
+  // A tall jittered column, 110k particles over 200 layers: the sorted copy (1.3 MB) is given back
+  // in steps of 1 MB as the slabs pass, so a read of a particle given back (its volume would read
+  // as zero) would change the mesh.
   const float r = 0.025f;
-  const ParticleSet particles = test::jittered_sphere(0.3f, r, {0.013f, -0.4f, 1.1f}, 0.2f, 9);
+  ParticleSet particles;
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<float> jitter(-0.2f * r, 0.2f * r);
+  for (int z = 0; z < 200; ++z)
+    for (int y = 0; y < 24; ++y)
+      for (int x = 0; x < 24; ++x)
+        particles.positions.push_back(Vec3f{0.013f + 2 * r * x, -0.4f + 2 * r * y, 1.1f + 2 * r * z} +
+                                      Vec3f{jitter(rng), jitter(rng), jitter(rng)});
   for (const char* level_set : {"sph", "zhu_bridson"}) {
     for (const double cube : {1.0, 0.5}) {
       CAPTURE(level_set);
@@ -124,8 +134,9 @@ TEST_CASE("level set: a single-pass field gives back the particles behind the ex
         std::vector<float> values(static_cast<std::size_t>(B) * B * B + levelset::Field::kPadding);
         if (single == 1 && std::string(level_set) == "sph") {
           CHECK_THROWS_AS(level.field->evaluate(lowest, values.data()), std::logic_error);
-          CHECK(level.field->particle_densities().empty());
+          CHECK(level.field->stats().released_particles > particles.positions.size() / 2);
         } else {
+          CHECK(level.field->stats().released_particles == 0);
           CHECK_NOTHROW(level.field->evaluate(lowest, values.data()));  // other fields keep theirs
         }
       }

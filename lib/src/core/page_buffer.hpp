@@ -46,7 +46,7 @@ class PageBuffer {
   T& operator[](std::size_t i) { return data_[i]; }
   const T& operator[](std::size_t i) const { return data_[i]; }
   /// Gives back the memory of the whole pages within values [first, last); those values are
-  /// unspecified afterwards (zeros where a page went) and may be written again. Const: for buffers
+  /// unspecified afterwards and may be written again. Const: for buffers
   /// whose owner promises that nobody reads them again.
   void discard(std::size_t first, std::size_t last) const {
     if (first < last && last <= count_) platform::discard_pages(data_ + first, (last - first) * sizeof(T));

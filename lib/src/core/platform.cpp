@@ -140,8 +140,10 @@ void discard_pages(void* start, std::size_t bytes) {
   if (last <= first) return;
   void* pages = reinterpret_cast<void*>(first);
 #if defined(_WIN32)
-  // Decommitted and committed again: demand-zero pages, not resident until touched.
-  if (VirtualFree(pages, last - first, MEM_DECOMMIT)) VirtualAlloc(pages, last - first, MEM_COMMIT, PAGE_READWRITE);
+  // The pages stay committed (no window in which they could not be committed again); their
+  // contents become disposable, and unlocking pages that are not locked takes them out of the
+  // working set (the call reports an error for that, which is expected).
+  if (VirtualAlloc(pages, last - first, MEM_RESET, PAGE_READWRITE)) VirtualUnlock(pages, last - first);
 #else
   madvise(pages, last - first, MADV_DONTNEED);
 #endif

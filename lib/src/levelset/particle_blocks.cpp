@@ -238,6 +238,7 @@ ParticleBlocks::ParticleBlocks(std::span<const Vec3f> positions, float cube_size
     MemoryBudget::Reservation sorting;
     if (budget) sorting = budget->reserve(n * 16, "sorting the particles into blocks", kHint);
     BlockOrder sorted = sort_by_block(positions, cube_size, block_size);
+    sorting.release();  // the sort's keys are gone
     ctx.throw_if_cancelled();
     order_ = std::move(sorted.order);
     std::vector<std::pair<std::uint32_t, std::uint32_t>> ranges;  // per occupied bin
@@ -289,6 +290,10 @@ ParticleBlocks::ParticleBlocks(std::span<const Vec3f> positions, float cube_size
       for (std::uint32_t s = first; s < last; ++s) fine_order_[first + count[fine_cell_[s]]++] = s;
     }
     find_candidates(homes);
+  }
+  if (budget) {  // what is held now, candidates and the bins' index included
+    held_.release();
+    held_ = budget->reserve(memory_bytes(), "the particles sorted into blocks", kHint);
   }
 }
 

@@ -209,7 +209,7 @@ class ParticleBlocks {
   float cube_size_, support_;
   double inverse_cube_;  // 1 / cube_size_ (in double)
   std::vector<std::uint32_t> order_;
-  surfrec::detail::PageBuffer<Vec3f> sorted_;  // in pages of its own, so that release_below() can give them back
+  surfrec::detail::PageBuffer<Vec3f> sorted_;  // a PageBuffer, so that release_below() can give its pages back
   MemoryBudget::Reservation held_;
   // Occupied bins in slab order (z, then y, then x): their sorted particles [first, last) and the offset of their m³ + 1
   // fine-cell starts in cell_start_, which index fine_order_: the bin's sorted particles grouped by

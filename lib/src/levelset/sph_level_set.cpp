@@ -228,8 +228,10 @@ class SphField final : public Field {
     released_below_ = z;
     const std::uint32_t first = released_particles_, last = blocks_.first_particle_from_slab(z - 1);
     if (last <= first || (last - first) * sizeof(Vec3f) < surfrec::detail::PageBuffer<Vec3f>::kWorthDiscarding) return;
-    blocks_.discard_sorted(first, last);
-    volumes_.discard(first, last);
+    // From a page before the last step's end: the page across that end is whole now.
+    const std::uint32_t from = first > 1024 ? first - 1024 : 0;
+    blocks_.discard_sorted(from, last);
+    volumes_.discard(from, last);
     released_particles_ = last;
   }
   // Only the rows (y, z) that hold a sample within two steps of a flagged neighbour are splatted.
@@ -241,7 +243,11 @@ class SphField final : public Field {
   std::uint64_t memory_bytes() const override {
     return blocks_.memory_bytes() + volumes_.size() * sizeof(float) + signs_.capacity();
   }
-  FieldStats stats() const override { return stats_; }
+  FieldStats stats() const override {
+    FieldStats s = stats_;
+    s.released_particles = released_particles_;
+    return s;
+  }
   std::vector<float> particle_densities() const override {
     if (blocks_.order().size() != volumes_.size() || released_particles_ > 0) return {};  // released: nobody asks
     std::vector<float> rho(volumes_.size());
@@ -421,7 +427,7 @@ class SphField final : public Field {
   SplatBlock splat_block_;
   bool simd_;                     // the splat's and the proof's AVX2 loops
   bool single_pass_;              // release_below() may give back particles
-  surfrec::detail::PageBuffer<float> volumes_;  // per sorted particle, in pages of its own
+  surfrec::detail::PageBuffer<float> volumes_;  // per sorted particle; pages given back by release_below()
   // What release_below() gave back: blocks below this slab, particles below this sorted index.
   mutable std::int32_t released_below_ = INT32_MIN;
   mutable std::uint32_t released_particles_ = 0;

@@ -683,8 +683,8 @@ class StreamedExtraction {
   std::vector<const float*> top_;  // per field block, its kept top layer (in layers_)
   std::vector<float> layers_;      // the top layers of one slab
   // The samples of the window's two whole slabs: slab z's in arena z mod 2, each sized for its
-  // largest slab (address space; pages are resident only once written), in pages of its own so
-  // that what a smaller slab leaves unused can go back to the system, which the heap would keep.
+  // largest slab (pages are resident only once written); what a smaller slab leaves unused goes
+  // back to the system (PageBuffer::discard) instead of staying resident to the end.
   struct SampleArena {
     surfrec::detail::PageBuffer<float> pages;
     std::size_t touched = 0;  // floats from the start that may be resident

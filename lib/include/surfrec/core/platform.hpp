@@ -37,9 +37,9 @@ void* load_library(const std::filesystem::path& path, std::string& error);
 void* library_symbol(void* library, const char* name);
 
 /// \brief Gives back the memory of the whole pages within [start, start + bytes) of an allocated
-/// buffer while keeping the range usable: its contents are lost (it reads as zeros), and it is
-/// resident again only where it is written. The caller owns the range; heap memory is fine, since
-/// only pages entirely inside the range are touched.
+/// buffer while keeping the range usable: its contents are lost (Linux: it reads as zeros;
+/// Windows: unspecified), and it is resident again only where it is written. The caller owns the
+/// range; heap memory is fine, since only pages entirely inside the range are touched.
 void discard_pages(void* start, std::size_t bytes);
 
 /// \brief Restarts the program once with the C allocator tuned for a reconstruction's large,

@@ -18,6 +18,7 @@ struct FieldStats {
   std::size_t blocks = 0;          ///< blocks particles may reach
   std::size_t proven_inside = 0;   ///< blocks proven inside without evaluating a sample
   std::size_t proven_outside = 0;  ///< blocks proven outside (reached, but Φ < 0 everywhere)
+  std::size_t released_particles = 0;  ///< particles whose memory release_below() gave back so far
   double classification_seconds = 0;
 };
 
