@@ -244,7 +244,7 @@ std::vector<FrameResult> run_batch(const std::vector<io::FrameFile>& frames, con
       FrameResult& r = results[i];
       detail::JobContext frame_ctx(ctx);
       detail::run_guarded(r, ctx, [&] {
-        const Frame frame = reconstruct_frame(r.input, *reconstructor, frame_ctx, peak);
+        const Frame frame = reconstruct_frame(r.input, *reconstructor, frame_ctx, peak, false, /*more_frames=*/true);
         return write_frame(frame, r.mesh, *reconstructor, frame_ctx);
       });
       report(r);

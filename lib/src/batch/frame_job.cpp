@@ -160,7 +160,7 @@ json metrics_json(const FrameResult& r) {
 }
 
 Frame reconstruct_frame(const fs::path& input, recon::Reconstructor& reconstructor, Context& ctx, PeakKind peak,
-                        bool keep_particles) {
+                        bool keep_particles, bool more_frames) {
   Frame frame;
   frame.input = input;
   frame.peak = peak;
@@ -176,6 +176,7 @@ Frame reconstruct_frame(const fs::path& input, recon::Reconstructor& reconstruct
   if (!keep_particles) {
     release.particles = [&frame] { frame.particles = ParticleSet{}; };
     release.densities = true;
+    release.pages = !more_frames;
   }
   frame.reconstruction = reconstructor.reconstruct(frame.particles, release, ctx);
   return frame;

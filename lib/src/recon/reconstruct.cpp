@@ -109,7 +109,7 @@ Reconstruction reconstruct_surface(const ParticleView& input_particles, const Pi
       !release.densities || read_after_extraction(pipeline, [](const post::PostStep& s) { return s.uses_densities(); });
   input.densities_wanted = densities_read;
   // Nothing but the extraction reads the field: it may give back particles as the slabs pass.
-  input.single_pass = !densities_read && !pipeline.keep_level_set;
+  input.single_pass = release.pages && !densities_read && !pipeline.keep_level_set;
   if (pipeline.level_set->needs_neighbor_search()) {
     clock.run("neighbor_search", [&] {
       ctx.begin_stage("neighbor search", 0);

@@ -110,10 +110,12 @@ struct Frame {
 /// after writing (call it only when no other frame runs; where the reset is unsupported the
 /// result is PeakKind::accounted instead), PeakKind::accounted sums the frame's reserved working
 /// set, particles and mesh, PeakKind::process (default) reports the process's high-water mark
-/// without resetting it.
+/// without resetting it. `more_frames` (a batch) keeps the level set's particle copies to the end
+/// of the extraction instead of giving their pages back (recon::EarlyRelease::pages): the next
+/// frame reuses them.
 /// \throw whatever reading or reconstruction throws (IoError, InvalidInput, Cancelled …)
 Frame reconstruct_frame(const std::filesystem::path& input, recon::Reconstructor& reconstructor, Context& ctx,
-                        PeakKind peak = PeakKind::process, bool keep_particles = false);
+                        PeakKind peak = PeakKind::process, bool keep_particles = false, bool more_frames = false);
 
 /// \brief Writes a reconstructed frame's mesh to `mesh` and then its sidecar, both atomically (a
 /// crash never leaves a partial file; a mesh without sidecar counts as not done), in the format of

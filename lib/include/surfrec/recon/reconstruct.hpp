@@ -97,6 +97,12 @@ struct EarlyRelease {
   std::function<void()> particles;
   /// Leave Reconstruction::densities empty unless a post step or a volume output reads them.
   bool densities = false;
+  /// With `densities`: give the level set's particle copies back to the system as the extraction
+  /// passes them (LevelSetInput::single_pass), so that they and the mesh do not peak together.
+  /// A caller that reconstructs more frames in the same process may turn it off: the next frame
+  /// reuses that memory and pays a page fault for every page given back (a batch of ten
+  /// 318k-particle frames ran 4 % slower with it).
+  bool pages = true;
 };
 
 /// \brief Reconstructs the surface of one frame.
