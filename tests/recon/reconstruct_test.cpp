@@ -99,7 +99,7 @@ TEST_CASE("level set: the SIMD splat gives the scalar splat's values bit for bit
 
 TEST_CASE("level set: a single-pass field gives back the particles behind the extraction, same mesh") {
   // A tall jittered column, 110k particles over 200 layers: the sorted copy (1.3 MB) is given back
-  // in steps of 1 MB as the slabs pass, so a read of a particle given back (its volume would read
+  // in steps of 256 KB as the slabs pass, so a read of a particle given back (its volume would read
   // as zero) would change the mesh.
   const float r = 0.025f;
   ParticleSet particles;

@@ -227,7 +227,9 @@ class SphField final : public Field {
     if (!single_pass_ || z <= released_below_) return;
     released_below_ = z;
     const std::uint32_t first = released_particles_, last = blocks_.first_particle_from_slab(z - 1);
-    if (last <= first || (last - first) * sizeof(Vec3f) < surfrec::detail::PageBuffer<Vec3f>::kWorthDiscarding) return;
+    // Steps of 256 KB of positions: only single frames give pages back (EarlyRelease::pages), so
+    // no later frame pays for them, and the last step's remainder is what stays at the peak.
+    if (last <= first || (last - first) * sizeof(Vec3f) < (std::size_t{256} << 10)) return;
     // From a page before the last step's end: the page across that end is whole now.
     const std::uint32_t from = first > 1024 ? first - 1024 : 0;
     blocks_.discard_sorted(from, last);
