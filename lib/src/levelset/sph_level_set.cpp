@@ -506,8 +506,8 @@ std::unique_ptr<levelset::LevelSet> make_sph_level_set(config::ParamReader& read
   const bool skip = reader.boolean("skip_interior", true,
                                    "classify blocks deep inside (or outside) the fluid by a proven bound on Φ "
                                    "instead of evaluating their samples; the mesh is the same bit for bit either way. "
-                                   "On deep fluids it saves a quarter to a half of a frame's time and 4-12 % of its "
-                                   "peak memory (docs/benchmarks.md)");
+                                   "On deep fluids it saves a quarter to a half of a frame's time "
+                                   "(docs/benchmarks.md)");
   const std::string densities = reader.choice(
       "densities", "blocks", {"blocks", "neighbor_search"},
       "how particle densities are found: over the level set's own sorted fine cells (no neighbour lists), or "
