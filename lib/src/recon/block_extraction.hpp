@@ -176,12 +176,15 @@ class StreamedExtraction {
     std::array<std::size_t, 2> largest{};
     std::size_t widest = 0;
     for (const auto& [z, list] : slabs_) {
-      largest[static_cast<std::uint32_t>(z) & 1] = std::max(largest[static_cast<std::uint32_t>(z) & 1], list.size());
+      largest[parity(z)] = std::max(largest[parity(z)], list.size());
       widest = std::max(widest, list.size());
     }
     for (std::size_t r = 0; r < 2; ++r) arenas_[r].pages = surfrec::detail::PageBuffer<float>(largest[r] * block_floats());
     layers_.resize(widest * static_cast<std::size_t>(B_) * B_);
   }
+
+  // Which of the two per-slab buffers (samples, work) slab z uses; z may be negative.
+  static std::size_t parity(std::int32_t z) { return static_cast<std::uint32_t>(z) & 1u; }
 
   std::size_t block_floats() const { return static_cast<std::size_t>(B_) * B_ * B_ + levelset::Field::kPadding; }
 
@@ -248,7 +251,7 @@ class StreamedExtraction {
     auto it = slabs_.find(z);
     if (it == slabs_.end()) return;
     const std::vector<std::uint32_t>& list = it->second;
-    const std::size_t floats = static_cast<std::size_t>(B_) * B_ * B_ + levelset::Field::kPadding;
+    const std::size_t floats = block_floats();
     reserve_window(list.size() * floats * sizeof(float));
     SampleArena& arena = arena_of(z);  // slab z − 2's, whose top layers are kept apart
     arena.touched = std::max(arena.touched, list.size() * floats);
@@ -309,7 +312,7 @@ class StreamedExtraction {
     auto it = cell_slabs_.find(z);
     if (it == cell_slabs_.end()) return;
     const std::size_t first = it->second.first, last = it->second.second;
-    SlabWork& slab = work_[static_cast<std::uint32_t>(z) & 1];  // slab z − 2's, released
+    SlabWork& slab = work_[parity(z)];  // slab z − 2's, released
     slab.z = z;
     slab.first = first;
     slab.works.resize(last - first);
@@ -644,7 +647,7 @@ class StreamedExtraction {
 
   void release_slab(std::int32_t z) {
     // Vertex tables of slab z were read by the triangles of slabs z and z − 1: both done.
-    if (SlabWork& slab = work_[static_cast<std::uint32_t>(z) & 1]; slab.z == z) {
+    if (SlabWork& slab = work_[parity(z)]; slab.z == z) {
       slab.works.clear();
       slab.z = kNoSlab;
     }
@@ -652,7 +655,7 @@ class StreamedExtraction {
 
   // The work of cell block `i` (of a slab in the window).
   Work& work(std::size_t i) {
-    SlabWork& slab = work_[static_cast<std::uint32_t>(cells_[i][2]) & 1];
+    SlabWork& slab = work_[parity(cells_[i][2])];
     return slab.works[i - slab.first];
   }
   const Work& work(std::size_t i) const { return const_cast<StreamedExtraction*>(this)->work(i); }
@@ -690,7 +693,7 @@ class StreamedExtraction {
     std::size_t touched = 0;  // floats from the start that may be resident
   };
   std::array<SampleArena, 2> arenas_;
-  SampleArena& arena_of(std::int32_t z) { return arenas_[static_cast<std::uint32_t>(z) & 1]; }
+  SampleArena& arena_of(std::int32_t z) { return arenas_[parity(z)]; }
   std::uint64_t window_bytes_ = 0, peak_window_bytes_ = 0;
   MemoryBudget::Reservation window_held_, mesh_held_;
   std::size_t budgeted_vertices_ = 0, budgeted_triangles_ = 0;  // the mesh size mesh_held_ covers
