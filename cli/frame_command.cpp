@@ -46,6 +46,10 @@ int run_frame(const FrameOptions& o) {
   } else {
     output = batch::mesh_path_for(input, "", reconstructor.config_hash(), reconstructor.settings().output.format);
   }
+  // The metrics go beside the mesh as <mesh>.json: never over the configuration just read.
+  if (std::error_code ec; !o.config_path.empty() && fs::equivalent(batch::sidecar_path_for(output), o.config_path, ec))
+    throw IoError(output, "its metrics file " + io::display(batch::sidecar_path_for(output)) +
+                              " would overwrite the configuration " + o.config_path + "; choose another mesh name");
   // Fail early on an unwritable extension, or a volume format that cannot write here.
   if (const io::VolumeFormat* volume = io::volume_formats().find(output))
     volume->check_available(output);

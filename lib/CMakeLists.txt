@@ -5,6 +5,7 @@ add_library(surfrec_core
   src/core/attribute.cpp
   src/core/triangle_mesh.cpp
   src/core/platform.cpp
+  src/core/plugin.cpp
   src/core/memory_budget.cpp
   src/io/file_util.cpp
   src/io/particle_io.cpp

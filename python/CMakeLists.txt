@@ -23,11 +23,13 @@ endforeach()
 target_precompile_headers(surfrec_python PRIVATE <pybind11/pybind11.h> <pybind11/numpy.h> <pybind11/stl.h>
                           <nlohmann/json.hpp>)
 
-# The OpenVDB plugin beside the module, so that an installed copy of the package writes .vdb too
-# (surfrec/__init__.py points SURFREC_VDB_PLUGIN at it).
-if(TARGET surfrec_vdb)
-  add_dependencies(surfrec_python surfrec_vdb)
-  add_custom_command(TARGET surfrec_python POST_BUILD
-    COMMAND ${CMAKE_COMMAND} -E copy_if_different $<TARGET_FILE:surfrec_vdb> ${SURFREC_PYTHON_PACKAGE}/
-    VERBATIM)
-endif()
+# The plugins (OpenVDB, OpenMesh) beside the module, so that an installed copy of the package has
+# them too (surfrec/__init__.py points SURFREC_VDB_PLUGIN and SURFREC_OPENMESH_PLUGIN at them).
+foreach(plugin surfrec_vdb surfrec_openmesh)
+  if(TARGET ${plugin})
+    add_dependencies(surfrec_python ${plugin})
+    add_custom_command(TARGET surfrec_python POST_BUILD
+      COMMAND ${CMAKE_COMMAND} -E copy_if_different $<TARGET_FILE:${plugin}> ${SURFREC_PYTHON_PACKAGE}/
+      VERBATIM)
+  endif()
+endforeach()

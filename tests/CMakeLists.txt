@@ -24,7 +24,8 @@ function(surfrec_add_test name)
   endif()
 endfunction()
 
-surfrec_add_test(core_test core/triangle_mesh_test.cpp core/context_test.cpp core/platform_test.cpp core/page_buffer_test.cpp)
+surfrec_add_test(core_test core/triangle_mesh_test.cpp core/context_test.cpp core/platform_test.cpp core/page_buffer_test.cpp
+                 core/plugin_test.cpp)
 add_executable(allocator_restart_probe core/allocator_restart_probe.cpp)
 target_link_libraries(allocator_restart_probe PRIVATE surfrec::core)
 target_compile_definitions(core_test PRIVATE SURFREC_ALLOCATOR_PROBE="$<TARGET_FILE:allocator_restart_probe>")

@@ -10,11 +10,13 @@ See docs/python.md for the whole API.
 
 import os as _os
 
-# The .vdb writer is a plugin loaded on first use; an installed package carries it beside the module.
-for _name in ("libsurfrec_vdb.so", "surfrec_vdb.dll", "libsurfrec_vdb.dylib"):
-    _plugin = _os.path.join(_os.path.dirname(__file__), _name)
-    if _os.path.isfile(_plugin):
-        _os.environ.setdefault("SURFREC_VDB_PLUGIN", _plugin)
+# The .vdb writer and OpenMesh's decimator are plugins loaded on first use; an installed package
+# carries them beside the module.
+for _stem, _variable in (("surfrec_vdb", "SURFREC_VDB_PLUGIN"), ("surfrec_openmesh", "SURFREC_OPENMESH_PLUGIN")):
+    for _name in ("lib" + _stem + ".so", _stem + ".dll", "lib" + _stem + ".dylib"):
+        _plugin = _os.path.join(_os.path.dirname(__file__), _name)
+        if _os.path.isfile(_plugin):
+            _os.environ.setdefault(_variable, _plugin)
 
 from ._surfrec import (  # noqa: F401,E402
     Cancelled,

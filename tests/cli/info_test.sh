@@ -13,6 +13,13 @@ for ext in vtk ply vtp obj; do
   "$surfrec" info --json "$work/mesh.$ext" > "$work/info_$ext.json"
 done
 "$surfrec" info --json "$work/splash_1.bgeo" > "$work/info_particles.json"
+# A mesh named like the configuration (its metrics would be mesh.json): refused, the file untouched.
+echo '{"cube_size": 0.75}' > "$work/same.json"
+if "$surfrec" frame "$work/same.json" -i "$work/splash_1.bgeo" -o "$work/same.ply" 2> "$work/same.err"; then
+  echo "a mesh whose metrics would overwrite the configuration was written" >&2; exit 1
+fi
+grep -q "would overwrite the configuration" "$work/same.err"
+[ "$(cat "$work/same.json")" = '{"cube_size": 0.75}' ] && [ ! -e "$work/same.ply" ]
 /usr/bin/python3 - "$work" <<'PY'
 import json, sys
 from pathlib import Path

@@ -1,23 +1,13 @@
 // The `decimate` step, two implementations behind one set of parameters:
 //  - "qem" (default): surfrec's own quadric-error decimator, parallel over cache-sized tiles
 //    (qem_decimate.hpp), bounding the distance of the removed vertices from the result.
-//  - "openmesh": OpenMesh's Decimater: half-edge collapses ordered by the quadric error
-//    (Garland & Heckbert 1997; ModQuadric, area-weighted planes), with binary modules that refuse
-//    collapses moving the surface too far from the original vertices (ModHausdorff), creating badly
-//    shaped triangles (ModAspectRatio), bending normals too much (ModNormalDeviation) or folding a
-//    triangle over (ModNormalFlipping).
+//  - "openmesh": OpenMesh's Decimater, run by the OpenMesh plugin (openmesh_decimate.cpp), which
+//    is loaded the first time it is asked for.
 // Both keep the link condition, so a closed manifold mesh stays closed and manifold.
-#include <OpenMesh/Tools/Decimater/DecimaterT.hh>
-#include <OpenMesh/Tools/Decimater/ModAspectRatioT.hh>
-#include <OpenMesh/Tools/Decimater/ModHausdorffT.hh>
-#include <OpenMesh/Tools/Decimater/ModNormalDeviationT.hh>
-#include <OpenMesh/Tools/Decimater/ModNormalFlippingT.hh>
-#include <OpenMesh/Tools/Decimater/ModQuadricT.hh>
-#include <OpenMesh/Tools/Decimater/Observer.hh>
 #include <cmath>
 
 #include "mesh_util.hpp"
-#include "openmesh_adapter.hpp"
+#include "openmesh_plugin.hpp"
 #include "post_detail.hpp"
 #include "qem_decimate.hpp"
 #include "surfrec/core/error.hpp"
@@ -33,18 +23,6 @@ struct DecimateParams {
   double aspect_ratio = 10;      // longest edge / its height; 0: off
   double normal_deviation = 0;   // degrees; 0: off
   double max_normal_flip = 60;   // degrees
-};
-
-// Forwards the Decimater's progress to the Context and stops it when cancelled.
-class CancelObserver final : public OpenMesh::Decimater::Observer {
- public:
-  CancelObserver(Context& ctx, std::size_t interval) : Observer(interval), ctx_(ctx), interval_(interval) {}
-  void notify(std::size_t) override { ctx_.advance(interval_); }
-  bool abort() const override { return ctx_.cancelled(); }
-
- private:
-  Context& ctx_;
-  std::size_t interval_;
 };
 
 class Decimate final : public PostStep {
@@ -77,49 +55,15 @@ class Decimate final : public PostStep {
   }
 
   void decimate_openmesh(TriangleMesh& mesh, std::size_t target, const PostInput& input, Context& ctx) const {
-    OmMesh om;
-    const OmConversion conversion = to_openmesh(mesh, om);
-    if (conversion.detached > 0)
-      ctx.warn("decimate: " + std::to_string(conversion.detached) +
-               " triangles at non-manifold edges or vertices were kept apart on their own vertices");
-    om.request_vertex_status();
-    om.request_edge_status();
-    om.request_face_status();
-    om.request_face_normals();
-    om.update_face_normals();
-
-    using Decimater = OpenMesh::Decimater::DecimaterT<OmMesh>;
-    Decimater decimater(om);
-    OpenMesh::Decimater::ModQuadricT<OmMesh>::Handle quadric;
-    decimater.add(quadric);
-    decimater.module(quadric).unset_max_err();  // priority only
-    OpenMesh::Decimater::ModHausdorffT<OmMesh>::Handle hausdorff;
-    if (p_.max_error > 0) {
-      decimater.add(hausdorff);
-      decimater.module(hausdorff).set_tolerance(static_cast<float>(p_.max_error * input.cube_size));
-    }
-    OpenMesh::Decimater::ModAspectRatioT<OmMesh>::Handle aspect;
-    if (p_.aspect_ratio > 0) {
-      decimater.add(aspect);
-      decimater.module(aspect).set_aspect_ratio(static_cast<float>(p_.aspect_ratio));
-    }
-    OpenMesh::Decimater::ModNormalDeviationT<OmMesh>::Handle deviation;
-    if (p_.normal_deviation > 0) {
-      decimater.add(deviation);
-      decimater.module(deviation).set_normal_deviation(static_cast<float>(p_.normal_deviation));
-    }
-    OpenMesh::Decimater::ModNormalFlippingT<OmMesh>::Handle flipping;
-    decimater.add(flipping);
-    decimater.module(flipping).set_max_normal_deviation(p_.max_normal_flip);
-    if (!decimater.initialize()) throw InvalidInput("decimate: OpenMesh could not set up the decimater");
-
-    CancelObserver observer(ctx, 10000);
-    decimater.set_observer(&observer);
-    decimater.decimate_to_faces(0, target);
-    decimater.set_observer(nullptr);
-    ctx.throw_if_cancelled();
-
-    from_openmesh(om, conversion, mesh);
+    OpenMeshDecimation request;
+    request.mesh = &mesh;
+    request.target_triangles = target;
+    request.max_error = static_cast<float>(p_.max_error * input.cube_size);
+    request.aspect_ratio = static_cast<float>(p_.aspect_ratio);
+    request.normal_deviation = static_cast<float>(p_.normal_deviation);
+    request.max_normal_flip = p_.max_normal_flip;
+    request.ctx = &ctx;
+    decimate_with_openmesh(request);
   }
 
   DecimateParams p_;

@@ -1,21 +1,15 @@
 // The one place where the post-processing steps are registered, keyed by their JSON "type".
-#include <OpenMesh/Core/System/omstream.hh>
-
 #include "post_detail.hpp"
 #include "surfrec/post/openmesh_steps.hpp"
 
 namespace surfrec::post {
 
 void register_post_steps(Registry<PostStep>& registry) {
-  // The library never prints: OpenMesh's log, output and error streams are switched off.
-  ::omlog().disable();
-  ::omout().disable();
-  ::omerr().disable();
   registry.add("laplacian", "umbrella-operator Laplacian smoothing (shrinks a little per iteration)",
                detail::make_laplacian);
   registry.add("taubin", "Taubin lambda|mu smoothing: removes Marching Cubes bumps, keeps the volume",
                detail::make_taubin);
-  registry.add("decimate", "quadric-error edge collapses (OpenMesh Decimater) to a triangle count or ratio",
+  registry.add("decimate", "quadric-error edge collapses to a triangle count or ratio (surfrec's parallel decimator or OpenMesh's)",
                detail::make_decimate);
   registry.add("cleanup", "merge duplicate vertices, drop degenerate triangles, optionally remove small components",
                detail::make_cleanup);

@@ -178,15 +178,23 @@ class ObjMeshFormat final : public MeshFormat {
   void write(const TriangleMesh& mesh, const std::filesystem::path& path, const MeshWriteOptions&) const override {
     check_mesh_for_writing(mesh, path);
     const bool normals = mesh.normals.size() == mesh.vertices.size() && !mesh.normals.empty();
-    std::string text = "# surfrec\n";
-    text.reserve(mesh.vertices.size() * (normals ? 80 : 40) + (mesh.triangles.size() + mesh.quads.size()) * 40);
-    for (const Vec3f& v : mesh.vertices) append_vec3(text, "v", v);
-    if (normals)
-      for (const Vec3f& n : mesh.normals) append_vec3(text, "vn", n);
-    for (const auto& t : mesh.triangles) append_face(text, t, normals);
-    for (const auto& q : mesh.quads) append_face(text, q, normals);
     std::ofstream out(path, std::ios::binary);
     if (!out) throw IoError(path, "cannot be opened for writing");
+    // The text goes out in pieces of about 256 KB: a string of the whole file would be two to
+    // three times the mesh's own memory.
+    constexpr std::size_t kChunk = std::size_t{1} << 18;
+    std::string text = "# surfrec\n";
+    text.reserve(kChunk + 256);
+    auto flush_if_full = [&] {
+      if (text.size() < kChunk) return;
+      out.write(text.data(), static_cast<std::streamsize>(text.size()));
+      text.clear();
+    };
+    for (const Vec3f& v : mesh.vertices) append_vec3(text, "v", v), flush_if_full();
+    if (normals)
+      for (const Vec3f& n : mesh.normals) append_vec3(text, "vn", n), flush_if_full();
+    for (const auto& t : mesh.triangles) append_face(text, t, normals), flush_if_full();
+    for (const auto& q : mesh.quads) append_face(text, q, normals), flush_if_full();
     out.write(text.data(), static_cast<std::streamsize>(text.size()));
     out.flush();
     if (!out) throw IoError(path, "write failed (disk full?)");

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <sstream>
 
 #include "formats.hpp"
@@ -409,17 +410,18 @@ class PlyMeshFormat final : public MeshFormat {
     out << "element face " << mesh.triangles.size() + mesh.quads.size()
         << "\nproperty list uchar uint vertex_indices\nend_header\n";
     if (options.binary) {
-      // The body goes out in chunks of 1 MB built in memory: one stream call per value costs more
+      // The body goes out in chunks of 256 KB built in memory: one stream call per value costs more
       // than the rest of the writing, and a buffer of the whole file would double the mesh's memory.
+      // The chunk is left uninitialised, so a small mesh touches only the pages it fills.
       std::size_t vertex_bytes = normals ? 24 : 12;
       for (const auto& a : mesh.attributes) vertex_bytes += 4 * static_cast<std::size_t>(a.components);
-      constexpr std::size_t kChunk = std::size_t{1} << 20;
-      std::vector<char> chunk(kChunk + std::max<std::size_t>(vertex_bytes, 17));
-      char* at = chunk.data();
+      constexpr std::size_t kChunk = std::size_t{1} << 18;
+      const std::unique_ptr<char[]> chunk(new char[kChunk + std::max<std::size_t>(vertex_bytes, 17)]);
+      char* at = chunk.get();
       auto flush_if_full = [&] {
-        if (static_cast<std::size_t>(at - chunk.data()) < kChunk) return;
-        out.write(chunk.data(), at - chunk.data());
-        at = chunk.data();
+        if (static_cast<std::size_t>(at - chunk.get()) < kChunk) return;
+        out.write(chunk.get(), at - chunk.get());
+        at = chunk.get();
       };
       for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
         at = put_binary(at, mesh.vertices[i].x); at = put_binary(at, mesh.vertices[i].y); at = put_binary(at, mesh.vertices[i].z);
@@ -442,7 +444,7 @@ class PlyMeshFormat final : public MeshFormat {
         for (std::uint32_t v : q) at = put_binary(at, v);
         flush_if_full();
       }
-      out.write(chunk.data(), at - chunk.data());
+      out.write(chunk.get(), at - chunk.get());
     } else {
       out.precision(9);
       for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {

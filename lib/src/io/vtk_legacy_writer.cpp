@@ -38,8 +38,8 @@ class VtkLegacyMeshWriter final : public MeshFormat {
     const std::size_t nv = mesh.vertices.size(), nt = mesh.triangles.size(), nq = mesh.quads.size();
     out << "# vtk DataFile Version 3.0\nsurfrec surface mesh\n" << (binary ? "BINARY" : "ASCII")
         << "\nDATASET POLYDATA\nPOINTS " << nv << " float\n";
-    // Binary sections go out through a buffer of about 1 MB (not a copy of the whole section).
-    constexpr std::size_t kChunk = std::size_t{1} << 20;
+    // Binary sections go out through a buffer of about 256 KB (not a copy of the whole section).
+    constexpr std::size_t kChunk = std::size_t{1} << 18;
     std::vector<char> buffer;
     buffer.reserve(kChunk + 16);
     auto flush_if_full = [&] {

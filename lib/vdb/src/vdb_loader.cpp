@@ -1,9 +1,7 @@
-#include <cstdlib>
-#include <mutex>
 #include <string>
 
 #include "surfrec/core/error.hpp"
-#include "surfrec/core/platform.hpp"
+#include "surfrec/core/plugin.hpp"
 #include "surfrec/vdb/vdb_format.hpp"
 
 namespace surfrec::vdb {
@@ -18,26 +16,9 @@ struct Plugin {
 
 const Plugin& plugin() {
   static const Plugin loaded = [] {
-    Plugin p;
-    std::string tried;
-    for (const auto& candidate : plugin_candidates()) {
-      std::error_code ec;
-      if (!std::filesystem::is_regular_file(candidate, ec)) {
-        tried += (tried.empty() ? "" : ", ") + candidate.string();
-        continue;
-      }
-      std::string reason;
-      void* library = platform::load_library(candidate, reason);
-      if (!library) {
-        p.error = "the OpenVDB plugin " + candidate.string() + " could not be loaded: " + reason;
-        return p;
-      }
-      p.write = reinterpret_cast<PluginWrite>(platform::library_symbol(library, plugin_write_symbol));
-      if (!p.write) p.error = "the OpenVDB plugin " + candidate.string() + " has no " + plugin_write_symbol;
-      return p;
-    }
-    p.error = "the OpenVDB plugin was not found (looked for " + tried + "); set SURFREC_VDB_PLUGIN to its path";
-    return p;
+    const PluginFunction found =
+        load_plugin_function("the OpenVDB plugin", plugin_candidates(), plugin_write_symbol, "SURFREC_VDB_PLUGIN");
+    return Plugin{reinterpret_cast<PluginWrite>(found.address), found.error};
   }();
   return loaded;
 }
@@ -59,13 +40,7 @@ class VdbFormat final : public io::VolumeFormat {
 }  // namespace
 
 std::vector<std::filesystem::path> plugin_candidates() {
-  std::vector<std::filesystem::path> out;
-  if (const char* env = std::getenv("SURFREC_VDB_PLUGIN"); env && *env) out.emplace_back(env);
-  const std::filesystem::path built = SURFREC_VDB_PLUGIN_FILE;
-  out.push_back(built);
-  const auto exe = platform::executable_path();
-  if (!exe.empty()) out.push_back(exe.parent_path() / built.filename());
-  return out;
+  return surfrec::plugin_candidates("SURFREC_VDB_PLUGIN", SURFREC_VDB_PLUGIN_FILE);
 }
 
 std::unique_ptr<io::VolumeFormat> make_vdb_format() { return std::make_unique<VdbFormat>(); }

@@ -92,8 +92,9 @@ namespace surfrec::post {
 /// "clip_box", "quads" (and the others listed above)
 /// to `registry` (normally post_step_registry()).
 ///
-/// Call once at start-up, before building settings from a configuration. Also silences
-/// OpenMesh's own console output, since the library never prints.
+/// Call once at start-up, before building settings from a configuration. OpenMesh itself is
+/// loaded only when a `decimate` step with method "openmesh" first runs (a plugin, silenced:
+/// the library never prints).
 /// \ingroup post
 void register_post_steps(Registry<PostStep>& registry);
 
