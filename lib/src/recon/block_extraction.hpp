@@ -44,6 +44,7 @@
 #include "../levelset/block_index.hpp"
 #include "surfrec/core/context.hpp"
 #include "surfrec/core/memory_budget.hpp"
+#include "surfrec/core/platform.hpp"
 #include "surfrec/core/triangle_mesh.hpp"
 #include "surfrec/levelset/field.hpp"
 #include "surfrec/levelset/sparse_grid.hpp"
@@ -458,7 +459,22 @@ class StreamedExtraction {
     mesh_.vertices.reserve(most);
     mesh_.normals.reserve(most);
     mesh_.triangles.reserve(2 * most);
+    advise_huge_mesh_pages();
   }
+
+  // The mesh's arrays are filled once, front to back: where they are large, 2 MB pages make that
+  // first touch several times cheaper than 4 KB page faults (hilbert at c = 0.5: 20 MB of mesh).
+  // Smaller arrays are left alone: a huge page is resident whole, up to 2 MB of it unused.
+  void advise_huge_mesh_pages() {
+    auto advise = [](auto& v) {
+      const std::size_t bytes = v.capacity() * sizeof(v[0]);
+      if (bytes >= kHugePageArrayBytes) platform::advise_huge_pages(v.data(), bytes);
+    };
+    advise(mesh_.vertices);
+    advise(mesh_.normals);
+    advise(mesh_.triangles);
+  }
+  static constexpr std::size_t kHugePageArrayBytes = std::size_t{4} << 20;
 
   // Makes room (in the arrays and in the budget) before `vertices` and `triangles` more are appended.
   void grow_mesh(std::size_t vertices, std::size_t triangles) {
@@ -473,6 +489,7 @@ class StreamedExtraction {
     mesh_.vertices.reserve(grown(nv, mesh_.vertices.capacity()));
     mesh_.normals.reserve(grown(nv, mesh_.normals.capacity()));
     mesh_.triangles.reserve(grown(nt, mesh_.triangles.capacity()));
+    advise_huge_mesh_pages();
     budget_mesh(budgeted_vertices_, budgeted_triangles_, false);  // the old arrays are gone
   }
 

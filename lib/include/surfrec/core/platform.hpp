@@ -42,6 +42,14 @@ void* library_symbol(void* library, const char* name);
 /// range; heap memory is fine, since only pages entirely inside the range are touched.
 void discard_pages(void* start, std::size_t bytes);
 
+/// \brief Asks for the whole 2 MB pages within [start, start + bytes) to be backed by huge pages
+/// when first touched (Linux: `madvise(MADV_HUGEPAGE)`, which transparent huge pages in mode
+/// `madvise` or `always` honour; elsewhere nothing). For large arrays filled once from start to
+/// end: a 4 KB page fault costs as much as writing tens of kilobytes, so first-touching such an
+/// array is mostly faults; with 2 MB pages it is mostly the writing. Each huge page is resident
+/// whole once touched, so an array's last page may hold up to 2 MB it does not use.
+void advise_huge_pages(void* start, std::size_t bytes);
+
 /// \brief Restarts the program once with the C allocator tuned for a reconstruction's large,
 /// short-lived buffers, if that helps on this system; returns if it does not.
 ///
