@@ -65,11 +65,7 @@ std::string plan_text(const batch::BatchPlan& plan, bool limit_given) {
                 megabytes(plan.memory_limit_bytes).c_str(),
                 limit_given ? " (--memory)" : " (default: 80 % of RAM or of the Slurm job)",
                 megabytes(plan.frame_budget_bytes).c_str(), plan.config_sets_budget ? " (from the configuration)" : "");
-  std::string line = text;
-  if (plan.tail_frames > 0)
-    line += "; the last " + std::to_string(plan.tail_frames) + (plan.tail_frames == 1 ? " frame" : " frames") + " x " +
-            std::to_string(plan.tail_threads_per_frame) + " threads";
-  return line;
+  return text;
 }
 
 int run_batch_command(const BatchCliOptions& o) {

@@ -103,11 +103,7 @@ int run_folder(const PostCliOptions& o, const nlohmann::json& config, const conf
                         (plan.concurrent_frames == 1 ? " mesh" : " meshes") + " at a time x " +
                         std::to_string(plan.threads_per_frame) + (plan.threads_per_frame == 1 ? " thread" : " threads") +
                         " each; per-mesh estimate " +
-                        megabytes(plan.frame_estimate_bytes) + " (" + plan.estimate_source + ")" +
-                        (plan.tail_frames > 0 ? "; the last " + std::to_string(plan.tail_frames) +
-                                                    (plan.tail_frames == 1 ? " mesh x " : " meshes x ") +
-                                                    std::to_string(plan.tail_threads_per_frame) + " threads"
-                                              : std::string()));
+                        megabytes(plan.frame_estimate_bytes) + " (" + plan.estimate_source + ")");
   };
   Context ctx;
   cancel_on_interrupt(ctx);

@@ -251,33 +251,6 @@ TEST_CASE("batch plan: frames at a time from threads, remaining frames and the m
   CHECK(plan.concurrent_frames == 4);
   CHECK(plan.memory_limit_bytes == 1000 * GB);
   CHECK(plan.frame_estimate_bytes == MB);
-  CHECK(plan.tail_frames == 0);  // 100 frames, 4 at a time: no remainder
-}
-
-TEST_CASE("batch plan: the frames left over after the last full round share all threads") {
-  const std::uint64_t GB = 1024 * MB;
-  auto plan = batch::plan_frames(2, 9, 100 * GB, GB);  // 2 at a time, the ninth alone on both threads
-  CHECK(plan.concurrent_frames == 2);
-  CHECK(plan.threads_per_frame == 1);
-  CHECK(plan.tail_frames == 1);
-  CHECK(plan.tail_threads_per_frame == 2);
-  plan = batch::plan_frames(8, 10, 100 * GB, GB);  // 8 at a time, then 2 with 4 threads each
-  CHECK(plan.concurrent_frames == 8);
-  CHECK(plan.tail_frames == 2);
-  CHECK(plan.tail_threads_per_frame == 4);
-  plan = batch::plan_frames(4, 7, 3 * 1.25 * GB, GB);  // memory for 3: 3 at a time, the seventh on 4 threads
-  CHECK(plan.concurrent_frames == 3);
-  CHECK(plan.threads_per_frame == 1);
-  CHECK(plan.tail_frames == 1);
-  CHECK(plan.tail_threads_per_frame == 4);
-  plan = batch::plan_frames(8, 100, 5 * GB, GB);  // 4 at a time, no remainder
-  CHECK(plan.tail_frames == 0);
-  CHECK(plan.tail_threads_per_frame == 0);
-  plan = batch::plan_frames(8, 100, 2 * GB, GB);  // one at a time already has every thread
-  CHECK(plan.tail_frames == 0);
-  plan = batch::plan_frames(8, 13, 100 * GB, GB);  // 8 at a time, 5 left: 8 / 5 = 1 thread each, no gain
-  CHECK(plan.concurrent_frames == 8);
-  CHECK(plan.tail_frames == 0);
 }
 
 namespace {
@@ -304,15 +277,11 @@ TEST_CASE("batch plan: a memory limit that fits one frame runs them one at a tim
   CHECK(plan.concurrent_frames == 4);
   CHECK(plan.threads_per_frame == 1);
   CHECK(plan.frame_budget_bytes == options.memory_limit_bytes / 4);
-  // Four of the five ran four at a time; the fifth after them, alone with the four threads.
-  CHECK(plan.tail_frames == 1);
-  CHECK(plan.tail_threads_per_frame == 4);
   // Each frame's own MemoryBudget is its share of the limit (the first one had all of it).
   CHECK(sidecar_budget_mb(results[0]) == doctest::Approx(64.0 * 1024));
   for (std::size_t i = 1; i < results.size(); ++i) CHECK(sidecar_budget_mb(results[i]) == doctest::Approx(16.0 * 1024));
   CHECK(results[0].peak_kind == alone_kind());
-  for (std::size_t i = 1; i + 1 < results.size(); ++i) CHECK(results[i].peak_kind == batch::PeakKind::accounted);
-  CHECK(results.back().peak_kind == alone_kind());
+  for (std::size_t i = 1; i < results.size(); ++i) CHECK(results[i].peak_kind == batch::PeakKind::accounted);
 
   // memory_budget_mb set in the configuration is the user's, whatever the plan. (It also keeps the
   // frames' reservations, which depend on the budget, the same in the two runs below.)
@@ -450,20 +419,13 @@ TEST_CASE("batch: ten equal frames have equal own peaks, one at a time and concu
     const auto results = batch::run_batch(io::find_frames(dir), small_config(), options, ctx, {}, &plan);
     CHECK(plan.concurrent_frames == 2);
     CHECK(results[0].peak_kind == alone_kind());
-    // Nine after the first: eight two at a time, the ninth alone with both threads.
-    CHECK(plan.tail_frames == 1);
-    CHECK(plan.tail_threads_per_frame == 2);
-    REQUIRE(results.back().status == batch::FrameResult::Status::done);
-    CHECK(results.back().peak_kind == alone_kind());
-    auto concurrent = results;
-    concurrent.pop_back();
-    for (std::size_t i = 1; i < concurrent.size(); ++i) {
-      REQUIRE(concurrent[i].status == batch::FrameResult::Status::done);
-      CHECK(concurrent[i].peak_kind == batch::PeakKind::accounted);
-      CHECK(concurrent[i].peak_bytes == concurrent[i].accounted_bytes);
-      CHECK(concurrent[i].peak_bytes > concurrent[i].stats.working_peak_bytes);  // + particles + mesh
+    for (std::size_t i = 1; i < results.size(); ++i) {
+      REQUIRE(results[i].status == batch::FrameResult::Status::done);
+      CHECK(results[i].peak_kind == batch::PeakKind::accounted);
+      CHECK(results[i].peak_bytes == results[i].accounted_bytes);
+      CHECK(results[i].peak_bytes > results[i].stats.working_peak_bytes);  // + particles + mesh
     }
-    check_equal(concurrent, 1, 1.25);
+    check_equal(results, 1, 1.25);
   }
 }
 

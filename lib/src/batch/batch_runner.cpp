@@ -119,26 +119,6 @@ void remove_stale_temporaries(const std::vector<fs::path>& outputs) {
     }
 }
 
-namespace {
-// Jobs todo[first, last), `outer` at a time with `inner` threads each, taken in order.
-void run_concurrently(const std::vector<std::size_t>& todo, std::size_t first, std::size_t last, int outer, int inner,
-                      std::uint64_t job_budget_bytes, const WorkerFactory& make_worker, const Context& ctx) {
-  if (first >= last || outer < 1 || ctx.cancelled()) return;
-  std::atomic<std::size_t> cursor{first};
-  // One job at a time: the process's high-water mark is that job's; otherwise it is shared.
-  const PeakKind peak = outer == 1 ? PeakKind::rss : PeakKind::accounted;
-  const int saved_levels = omp_get_max_active_levels();
-  omp_set_max_active_levels(inner > 1 ? 2 : 1);
-#pragma omp parallel num_threads(outer)
-  {
-    omp_set_num_threads(inner);
-    const JobRun worker = make_worker(job_budget_bytes);  // searches keep per-frame state
-    for (std::size_t k = cursor++; k < last; k = cursor++) worker(todo[k], peak);
-  }
-  omp_set_max_active_levels(saved_levels);
-}
-}  // namespace
-
 BatchPlan run_jobs(const std::vector<std::size_t>& todo, const std::vector<FrameResult>& results, int threads,
                    std::uint64_t limit, const WorkerFactory& make_worker,
                    const std::function<void(BatchPlan&)>& before_start, Context& ctx) {
@@ -164,12 +144,21 @@ BatchPlan run_jobs(const std::vector<std::size_t>& todo, const std::vector<Frame
   note_estimate_source(plan, measured, todo.empty());
   if (before_start && !todo.empty()) before_start(plan);
 
-  // The jobs in the plan's shape, then its tail: the last jobs with the threads the others leave.
-  const std::size_t tail_start = todo.size() - std::min(todo.size() - next, static_cast<std::size_t>(plan.tail_frames));
-  run_concurrently(todo, next, tail_start, plan.concurrent_frames, plan.threads_per_frame, plan.frame_budget_bytes,
-                   make_worker, ctx);
-  run_concurrently(todo, tail_start, todo.size(), plan.tail_frames, plan.tail_threads_per_frame,
-                   plan.frame_budget_bytes, make_worker, ctx);
+  if (next < todo.size() && !ctx.cancelled()) {
+    std::atomic<std::size_t> cursor{next};
+    const int outer = plan.concurrent_frames, inner = plan.threads_per_frame;
+    // One job at a time: the process's high-water mark is that job's; otherwise it is shared.
+    const PeakKind peak = outer == 1 ? PeakKind::rss : PeakKind::accounted;
+    const int saved_levels = omp_get_max_active_levels();
+    omp_set_max_active_levels(inner > 1 ? 2 : 1);
+#pragma omp parallel num_threads(outer)
+    {
+      omp_set_num_threads(inner);
+      const JobRun worker = make_worker(plan.frame_budget_bytes);  // searches keep per-frame state
+      for (std::size_t k = cursor++; k < todo.size(); k = cursor++) worker(todo[k], peak);
+    }
+    omp_set_max_active_levels(saved_levels);
+  }
   omp_set_num_threads(threads);
   plan.process_peak_rss_bytes = process_peak_rss_bytes();
   return plan;
@@ -191,12 +180,6 @@ BatchPlan plan_frames(int threads, std::size_t remaining, std::uint64_t memory_l
   plan.concurrent_frames = static_cast<int>(frames);
   plan.threads_per_frame = std::max(1, plan.threads / plan.concurrent_frames);
   plan.frame_budget_bytes = memory_limit_bytes / frames;
-  // With 9 frames on 2 at a time, the ninth would run on 1 thread beside an idle one.
-  const auto tail = static_cast<int>(remaining % frames);
-  if (tail > 0 && plan.threads / tail > plan.threads_per_frame) {
-    plan.tail_frames = tail;
-    plan.tail_threads_per_frame = plan.threads / tail;
-  }
   return plan;
 }
 
@@ -204,8 +187,6 @@ json plan_json(const BatchPlan& plan) {
   return {{"threads", plan.threads},
           {"concurrent_frames", plan.concurrent_frames},
           {"threads_per_frame", plan.threads_per_frame},
-          {"tail_frames", plan.tail_frames},
-          {"tail_threads_per_frame", plan.tail_threads_per_frame},
           {"memory_limit_bytes", plan.memory_limit_bytes},
           {"frame_estimate_bytes", plan.frame_estimate_bytes},
           {"estimate_source", plan.estimate_source},

@@ -36,13 +36,6 @@ struct BatchPlan {
   int threads = 1;             ///< total
   int concurrent_frames = 1;   ///< frames reconstructed at the same time
   int threads_per_frame = 1;   ///< OpenMP threads inside each frame
-  /// The last frames, when fewer are left than concurrent_frames (the remainder of the frames
-  /// after the one measured alone, divided by concurrent_frames): they run after the others,
-  /// tail_frames at a time with tail_threads_per_frame threads each, so that no thread idles
-  /// while the last of them runs. 0 when there is no such remainder or it would not get more
-  /// threads.
-  int tail_frames = 0;
-  int tail_threads_per_frame = 0;  ///< threads / tail_frames
   std::uint64_t memory_limit_bytes = 0;    ///< for all concurrent frames together
   std::uint64_t frame_estimate_bytes = 0;  ///< one frame's peak memory the plan assumes (before headroom)
   /// Where frame_estimate_bytes comes from: "rss" (the measured peak of frame `estimate_frame`,
@@ -62,8 +55,7 @@ inline constexpr double plan_headroom = 1.25;
 
 /// \brief Frames at a time and threads per frame for `remaining` frames that each need
 /// `frame_estimate_bytes`: min(threads, remaining, floor(limit / (plan_headroom × estimate))),
-/// at least 1; threads_per_frame = threads / concurrent_frames; tail_frames = remaining mod
-/// concurrent_frames when that leaves them more threads each. Sets those and memory_limit_bytes,
+/// at least 1; threads_per_frame = threads / concurrent_frames. Sets those and memory_limit_bytes,
 /// frame_estimate_bytes, threads and frame_budget_bytes (= limit / concurrent_frames) of the result.
 BatchPlan plan_frames(int threads, std::size_t remaining, std::uint64_t memory_limit_bytes,
                       std::uint64_t frame_estimate_bytes);
