@@ -109,7 +109,10 @@ std::filesystem::path executable_path() {
 
 void* load_library(const std::filesystem::path& path, std::string& error) {
 #if defined(_WIN32)
-  HMODULE library = LoadLibraryW(path.wstring().c_str());
+  // The plugin's own folder is searched for the libraries it links (OpenMesh's, OpenVDB's DLLs
+  // beside it), not only the executable's.
+  HMODULE library = LoadLibraryExW(std::filesystem::absolute(path).wstring().c_str(), nullptr,
+                                   LOAD_WITH_ALTERED_SEARCH_PATH);
   if (!library) error = "LoadLibrary failed with error " + std::to_string(GetLastError());
   return reinterpret_cast<void*>(library);
 #else
