@@ -25,11 +25,21 @@ target_precompile_headers(surfrec_python PRIVATE <pybind11/pybind11.h> <pybind11
 
 # The plugins (OpenVDB, OpenMesh) beside the module, so that an installed copy of the package has
 # them too (surfrec/__init__.py points SURFREC_VDB_PLUGIN and SURFREC_OPENMESH_PLUGIN at them).
+# Each copy depends on its plugin's file, so a rebuilt plugin is copied again even when the module
+# itself is not relinked.
+set(plugin_copies "")
 foreach(plugin surfrec_vdb surfrec_openmesh)
   if(TARGET ${plugin})
-    add_dependencies(surfrec_python ${plugin})
-    add_custom_command(TARGET surfrec_python POST_BUILD
-      COMMAND ${CMAKE_COMMAND} -E copy_if_different $<TARGET_FILE:${plugin}> ${SURFREC_PYTHON_PACKAGE}/
+    set(copy ${SURFREC_PYTHON_PACKAGE}/${CMAKE_SHARED_MODULE_PREFIX}${plugin}${CMAKE_SHARED_MODULE_SUFFIX})
+    add_custom_command(OUTPUT ${copy}
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${SURFREC_PYTHON_PACKAGE}
+      COMMAND ${CMAKE_COMMAND} -E copy $<TARGET_FILE:${plugin}> ${copy}
+      DEPENDS ${plugin} $<TARGET_FILE:${plugin}>
       VERBATIM)
+    list(APPEND plugin_copies ${copy})
   endif()
 endforeach()
+if(plugin_copies)
+  add_custom_target(surfrec_python_plugins ALL DEPENDS ${plugin_copies})
+  add_dependencies(surfrec_python surfrec_python_plugins)
+endif()

@@ -19,7 +19,8 @@ if "$surfrec" frame "$work/same.json" -i "$work/splash_1.bgeo" -o "$work/same.pl
   echo "a mesh whose metrics would overwrite the configuration was written" >&2; exit 1
 fi
 grep -q "would overwrite the configuration" "$work/same.err"
-[ "$(cat "$work/same.json")" = '{"cube_size": 0.75}' ] && [ ! -e "$work/same.ply" ]
+[ "$(cat "$work/same.json")" = '{"cube_size": 0.75}' ] || { echo "the configuration was overwritten" >&2; exit 1; }
+[ ! -e "$work/same.ply" ] || { echo "a mesh was written" >&2; exit 1; }
 /usr/bin/python3 - "$work" <<'PY'
 import json, sys
 from pathlib import Path

@@ -13,6 +13,7 @@
 #include <OpenMesh/Tools/Decimater/ModQuadricT.hh>
 #include <OpenMesh/Tools/Decimater/Observer.hh>
 #include <exception>
+#include <new>
 #include <string>
 
 #include "openmesh_adapter.hpp"
@@ -105,7 +106,7 @@ extern "C"
 #else
     __attribute__((visibility("default")))
 #endif
-    const char* surfrec_openmesh_decimate(const surfrec::post::detail::OpenMeshDecimation* request) {
+    const char* surfrec_openmesh_decimate_v1(surfrec::post::detail::OpenMeshDecimation* request) {
   thread_local std::string failure;
   if (!request || !request->mesh || !request->ctx) {
     failure = "decimate: the OpenMesh plugin was called without a mesh";
@@ -117,8 +118,13 @@ extern "C"
     failure = "decimate: OpenMesh could not set up the decimater";
   } catch (const surfrec::Cancelled&) {
     return nullptr;  // the caller sees the cancelled context
+  } catch (const std::bad_alloc&) {
+    request->out_of_memory = true;
+    failure = "out of memory";
   } catch (const std::exception& e) {
     failure = std::string("decimate: ") + e.what();
+  } catch (...) {
+    failure = "decimate: OpenMesh failed with an unknown error";
   }
   return failure.c_str();
 }

@@ -1,4 +1,5 @@
 // Loads the OpenMesh plugin on first use (see openmesh_plugin.hpp).
+#include <new>
 #include <string>
 
 #include "openmesh_plugin.hpp"
@@ -11,13 +12,14 @@ std::vector<std::filesystem::path> openmesh_plugin_candidates() {
   return plugin_candidates("SURFREC_OPENMESH_PLUGIN", SURFREC_OPENMESH_PLUGIN_FILE);
 }
 
-void decimate_with_openmesh(const OpenMeshDecimation& request) {
+void decimate_with_openmesh(OpenMeshDecimation request) {
   static const PluginFunction plugin = load_plugin_function("the OpenMesh plugin", openmesh_plugin_candidates(),
                                                             openmesh_decimate_symbol, "SURFREC_OPENMESH_PLUGIN");
   if (!plugin.address) throw InvalidInput("decimate: method \"openmesh\" is not available: " + plugin.error);
   const auto decimate = reinterpret_cast<OpenMeshDecimate>(plugin.address);
   const char* failure = decimate(&request);
   request.ctx->throw_if_cancelled();
+  if (request.out_of_memory) throw std::bad_alloc();
   if (failure) throw InvalidInput(failure);
 }
 

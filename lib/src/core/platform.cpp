@@ -111,8 +111,13 @@ void* load_library(const std::filesystem::path& path, std::string& error) {
 #if defined(_WIN32)
   // The plugin's own folder is searched for the libraries it links (OpenMesh's, OpenVDB's DLLs
   // beside it), not only the executable's.
-  HMODULE library = LoadLibraryExW(std::filesystem::absolute(path).wstring().c_str(), nullptr,
-                                   LOAD_WITH_ALTERED_SEARCH_PATH);
+  std::error_code ec;
+  const std::filesystem::path full = std::filesystem::absolute(path, ec);
+  if (ec) {
+    error = "its path cannot be made absolute: " + ec.message();
+    return nullptr;
+  }
+  HMODULE library = LoadLibraryExW(full.wstring().c_str(), nullptr, LOAD_WITH_ALTERED_SEARCH_PATH);
   if (!library) error = "LoadLibrary failed with error " + std::to_string(GetLastError());
   return reinterpret_cast<void*>(library);
 #else

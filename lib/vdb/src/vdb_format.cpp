@@ -183,7 +183,7 @@ extern "C"
 #else
     __attribute__((visibility("default")))
 #endif
-    const char* surfrec_vdb_write(const surfrec::io::LevelSetVolume* volume, const char* path) {
+    const char* surfrec_vdb_write_v2(const surfrec::io::LevelSetVolume* volume, const char* path) {
   thread_local std::string failure;
   try {
     if (!volume || !volume->phi) {

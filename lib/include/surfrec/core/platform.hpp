@@ -47,7 +47,9 @@ void discard_pages(void* start, std::size_t bytes);
 /// `madvise` or `always` honour; elsewhere nothing). For large arrays filled once from start to
 /// end: a 4 KB page fault costs as much as writing tens of kilobytes, so first-touching such an
 /// array is mostly faults; with 2 MB pages it is mostly the writing. Each huge page is resident
-/// whole once touched, so an array's last page may hold up to 2 MB it does not use.
+/// whole once touched, so an array's last page may hold up to 2 MB it does not use. The advice
+/// stays with the address range: where the allocator reuses it after the array is freed (heap
+/// memory rather than a mapping of its own), later allocations there get huge pages too.
 void advise_huge_pages(void* start, std::size_t bytes);
 
 /// \brief Restarts the program once with the C allocator tuned for a reconstruction's large,

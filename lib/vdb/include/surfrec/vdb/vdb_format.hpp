@@ -30,8 +30,10 @@ inline constexpr float surface_half_width = 3.0f;
 /// \brief The C function the plugin exports: writes `volume` into `path` (UTF-8) and returns
 /// nullptr, or a message saying what failed (valid until the next call on the same thread).
 using PluginWrite = const char* (*)(const io::LevelSetVolume* volume, const char* path);
-/// \brief Its exported name.
-inline constexpr const char* plugin_write_symbol = "surfrec_vdb_write";
+/// \brief Its exported name. The suffix is the interface's version: raise it whenever
+/// io::LevelSetVolume or this signature changes, so that a plugin left from another build is
+/// refused ("has no surfrec_vdb_write_v2") instead of misreading the volume.
+inline constexpr const char* plugin_write_symbol = "surfrec_vdb_write_v2";
 
 /// \brief Where the plugin is looked for, in order: `$SURFREC_VDB_PLUGIN`, the file this build
 /// made, and a file of the same name beside the running executable.
