@@ -10,7 +10,7 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(SURFREC_WITH_VTK "Build the VTK reference readers that the tests compare surfrec's VTK formats with" ON)
-option(SURFREC_WITH_OPENMESH "Build the OpenMesh post-processing module" ON)
+option(SURFREC_WITH_OPENMESH "Build the OpenMesh plugin (the decimate step's method \"openmesh\")" ON)
 option(SURFREC_WITH_OPENVDB "Build the OpenVDB volume output (.vdb)" ON)
 option(SURFREC_WITH_VIEWER "Build the ImGui/GLFW viewer" ON)
 option(SURFREC_BUILD_TESTS "Build the doctest unit tests" ON)

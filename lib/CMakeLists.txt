@@ -59,17 +59,15 @@ if(WIN32)
   target_link_libraries(surfrec_core PRIVATE psapi)
 endif()
 
-# surfrec_post: mesh post-processing (smoothing, decimation, cleanup, attribute transfer); the only
-# target that sees OpenMesh.
-if(SURFREC_WITH_OPENMESH)
-  add_subdirectory(post)
-endif()
+# surfrec_post: mesh post-processing (smoothing, decimation, cleanup, attribute transfer), and with
+# OpenMesh its plugin surfrec_openmesh, the only target that sees OpenMesh.
+add_subdirectory(post)
 
 # surfrec_vdb: the OpenVDB volume format; the only target that sees OpenVDB.
 if(SURFREC_WITH_OPENVDB)
   add_subdirectory(vdb)
 endif()
 
-# surfrec_components: registers whichever optional modules this build has (the OpenMesh steps), so
+# surfrec_components: registers whichever optional modules this build has (post steps, .vdb), so
 # the CLI and the viewer accept the same configurations.
 add_subdirectory(components)

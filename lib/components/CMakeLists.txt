@@ -4,7 +4,7 @@ target_include_directories(surfrec_components PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 target_link_libraries(surfrec_components PUBLIC surfrec::core)
 if(TARGET surfrec::post)
   target_link_libraries(surfrec_components PUBLIC surfrec::post)
-  target_compile_definitions(surfrec_components PRIVATE SURFREC_HAVE_OPENMESH=1)
+  target_compile_definitions(surfrec_components PRIVATE SURFREC_HAVE_POST=1)
 endif()
 if(TARGET surfrec::vdb)
   target_link_libraries(surfrec_components PUBLIC surfrec::vdb)

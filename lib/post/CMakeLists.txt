@@ -1,13 +1,8 @@
-# surfrec_post: mesh post-processing steps (smoothing, decimation, cleanup, attribute transfer).
-# OpenMesh is seen only by surfrec_openmesh, a plugin module that surfrec_post loads when a step
-# first asks for OpenMesh (decimate's method "openmesh"): other processes never load OpenMesh.
-find_package(OpenMesh QUIET)
-if(NOT OpenMesh_FOUND OR NOT TARGET OpenMeshCore OR NOT TARGET OpenMeshTools)
-  message(WARNING "OpenMesh (targets OpenMeshCore, OpenMeshTools) not found: surfrec_post is not built. "
-                  "Set SURFREC_WITH_OPENMESH=OFF to silence this.")
-  return()
-endif()
-
+# surfrec_post: mesh post-processing steps (smoothing, decimation, cleanup, attribute transfer),
+# built everywhere. OpenMesh is seen only by surfrec_openmesh, a plugin module that surfrec_post
+# loads when a step first asks for OpenMesh (decimate's method "openmesh"): other processes never
+# load OpenMesh, and builds without it (MinGW, a Windows build without the vcpkg feature) have
+# every step but that method.
 add_library(surfrec_post
   src/mesh_util.cpp
   src/point_grid.cpp
@@ -32,6 +27,15 @@ target_link_libraries(surfrec_post PUBLIC surfrec::core PRIVATE OpenMP::OpenMP_C
 # surfrec_openmesh: OpenMesh's Decimater behind decimate's method "openmesh", loaded on first use.
 # It compiles the one helper it shares with surfrec_post (mesh_util.cpp) itself: surfrec_post
 # depends on the plugin being built, so the plugin cannot link surfrec_post.
+if(NOT SURFREC_WITH_OPENMESH)
+  return()
+endif()
+find_package(OpenMesh QUIET)
+if(NOT OpenMesh_FOUND OR NOT TARGET OpenMeshCore OR NOT TARGET OpenMeshTools)
+  message(WARNING "OpenMesh (targets OpenMeshCore, OpenMeshTools) not found: the OpenMesh plugin (decimate's "
+                  "method \"openmesh\") is not built. Set SURFREC_WITH_OPENMESH=OFF to silence this.")
+  return()
+endif()
 add_library(surfrec_openmesh MODULE src/openmesh_decimate.cpp src/openmesh_adapter.cpp src/mesh_util.cpp)
 set_target_properties(surfrec_core PROPERTIES POSITION_INDEPENDENT_CODE ON)  # linked into the plugin
 target_link_libraries(surfrec_openmesh PRIVATE surfrec::core OpenMeshCore OpenMeshTools OpenMP::OpenMP_CXX)

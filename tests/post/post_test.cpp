@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "helpers/synthetic.hpp"
 #include "helpers/test_data.hpp"
@@ -20,6 +22,17 @@
 
 using namespace surfrec;
 using nlohmann::json;
+
+namespace {
+// The decimators this build has: OpenMesh's only where its plugin was built.
+std::vector<std::string> decimate_methods() {
+#if SURFREC_TEST_OPENMESH_PLUGIN
+  return {"qem", "openmesh"};
+#else
+  return {"qem"};
+#endif
+}
+}  // namespace
 
 namespace {
 
@@ -207,6 +220,8 @@ TEST_CASE("post: decimation to 10 % lands near the target, every original vertex
   for (const json& params : {json{{"method", "openmesh"}, {"ratio", 0.1}},
                              json{{"method", "qem"}, {"ratio", 0.1}},
                              json{{"method", "qem"}, {"triangles", raw.triangle_count() / 10}}}) {
+    const auto methods = decimate_methods();
+    if (std::find(methods.begin(), methods.end(), params["method"].get<std::string>()) == methods.end()) continue;
     CAPTURE(params.dump());
     TriangleMesh mesh = raw;
     run_steps({{{"type", "decimate"}, {"params", params}}}, mesh, scene);
@@ -232,7 +247,7 @@ TEST_CASE("post: decimation stops at max_error, measured from the original verti
   const Scene scene = sphere_scene(0.4f, 0.025f, 0.75);
   const TriangleMesh& raw = scene.rec.mesh;
   const float cube = scene.settings.pipeline.params.cube_size;
-  for (const std::string method : {"qem", "openmesh"}) {
+  for (const std::string& method : decimate_methods()) {
     CAPTURE(method);
     TriangleMesh loose = raw, tight = raw;
     run_steps({{{"type", "decimate"}, {"params", {{"method", method}, {"ratio", 0.01}, {"max_error", 0}}}}}, loose, scene);
@@ -253,7 +268,7 @@ TEST_CASE("post: decimation stops at max_error, measured from the original verti
 TEST_CASE("post: both decimators keep a reconstructed sphere's volume within 1 % at a quarter of its triangles") {
   const Scene scene = sphere_scene(0.4f, 0.025f, 0.75);
   const TriangleMesh& raw = scene.rec.mesh;
-  for (const std::string method : {"qem", "openmesh"}) {
+  for (const std::string& method : decimate_methods()) {
     CAPTURE(method);
     TriangleMesh mesh = raw;
     run_steps({{{"type", "decimate"}, {"params", {{"method", method}, {"ratio", 0.25}}}}}, mesh, scene);
@@ -453,7 +468,7 @@ TEST_CASE("post: decimating a pinched vertex: OpenMesh warns and keeps going, qe
   } ctx;
   const post::PostInput input{nullptr, {}, nullptr, 0.025f, 0.025f};
   const TriangleMesh pinched = mesh;
-  for (const std::string method : {"openmesh", "qem"}) {
+  for (const std::string& method : decimate_methods()) {
     CAPTURE(method);
     mesh = pinched;
     ctx.warnings.clear();
@@ -608,3 +623,12 @@ TEST_CASE("post: a step that reads the particles keeps them through an early rel
   CHECK(smoothed.mesh.triangles == reference.mesh.triangles);
   CHECK(smoothed.mesh.vertices == reference.mesh.vertices);
 }
+
+#if !SURFREC_TEST_OPENMESH_PLUGIN
+TEST_CASE("post: a build without the OpenMesh plugin says so when decimate's method \"openmesh\" runs") {
+  const Scene scene = sphere_scene(0.4f, 0.025f, 0.75);
+  TriangleMesh mesh = scene.rec.mesh;
+  CHECK_THROWS_WITH_AS(run_steps({{{"type", "decimate"}, {"params", {{"method", "openmesh"}, {"ratio", 0.5}}}}}, mesh, scene),
+                       doctest::Contains("this build has no OpenMesh plugin"), InvalidInput);
+}
+#endif

@@ -2,7 +2,7 @@
 
 #include <mutex>
 
-#if SURFREC_HAVE_OPENMESH
+#if SURFREC_HAVE_POST
 #include "surfrec/post/openmesh_steps.hpp"
 #include "surfrec/post/post_step.hpp"
 #endif
@@ -16,7 +16,7 @@ namespace surfrec {
 void register_optional_components() {
   static std::once_flag once;
   std::call_once(once, [] {
-#if SURFREC_HAVE_OPENMESH
+#if SURFREC_HAVE_POST
     post::register_post_steps(post::post_step_registry());
 #endif
 #if SURFREC_HAVE_OPENVDB

@@ -1,4 +1,5 @@
 // Loads the OpenMesh plugin on first use (see openmesh_plugin.hpp).
+#include <cstdlib>
 #include <new>
 #include <string>
 
@@ -8,13 +9,30 @@
 
 namespace surfrec::post::detail {
 
+namespace {
+constexpr const char* kVariable = "SURFREC_OPENMESH_PLUGIN";
+}
+
 std::vector<std::filesystem::path> openmesh_plugin_candidates() {
-  return plugin_candidates("SURFREC_OPENMESH_PLUGIN", SURFREC_OPENMESH_PLUGIN_FILE);
+#ifdef SURFREC_OPENMESH_PLUGIN_FILE
+  return plugin_candidates(kVariable, SURFREC_OPENMESH_PLUGIN_FILE);
+#else
+  // This build made no plugin: only one the user points at.
+  std::vector<std::filesystem::path> out;
+  if (const char* env = std::getenv(kVariable); env && *env) out.emplace_back(env);
+  return out;
+#endif
 }
 
 void decimate_with_openmesh(OpenMeshDecimation request) {
-  static const PluginFunction plugin = load_plugin_function("the OpenMesh plugin", openmesh_plugin_candidates(),
-                                                            openmesh_decimate_symbol, "SURFREC_OPENMESH_PLUGIN");
+  static const PluginFunction plugin = [] {
+    const auto candidates = openmesh_plugin_candidates();
+    if (candidates.empty())
+      return PluginFunction{nullptr, std::string("this build has no OpenMesh plugin (it was built without OpenMesh); "
+                                                 "use method \"qem\", or set ") +
+                                         kVariable + " to a plugin's path"};
+    return load_plugin_function("the OpenMesh plugin", candidates, openmesh_decimate_symbol, kVariable);
+  }();
   if (!plugin.address) throw InvalidInput("decimate: method \"openmesh\" is not available: " + plugin.error);
   const auto decimate = reinterpret_cast<OpenMeshDecimate>(plugin.address);
   const char* failure = decimate(&request);

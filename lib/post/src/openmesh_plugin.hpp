@@ -35,7 +35,7 @@ using OpenMeshDecimate = const char* (*)(OpenMeshDecimation* request);
 inline constexpr const char* openmesh_decimate_symbol = "surfrec_openmesh_decimate_v1";
 
 /// Where the plugin is looked for: `$SURFREC_OPENMESH_PLUGIN`, the file this build made, a file of
-/// the same name beside the running executable.
+/// the same name beside the running executable (a build without OpenMesh: the variable's file only).
 std::vector<std::filesystem::path> openmesh_plugin_candidates();
 
 /// Runs OpenMesh's Decimater through the plugin (loaded on the first call). Throws InvalidInput

@@ -311,7 +311,7 @@ Settings build_settings(const json& config) {
   for (std::size_t k = 0; k < steps.size(); ++k) {
     if (post::post_step_registry().names().empty())
       throw ConfigError("/postprocess/" + std::to_string(k) + "/type",
-                        "post-processing steps are not available in this build (built without OpenMesh)");
+                        "post-processing steps are not available in this build (built without the surfrec_post module)");
     p.post_steps.push_back(build_component(post::post_step_registry(), steps[k], "postprocess/" + std::to_string(k)));
   }
 

@@ -4,7 +4,7 @@
 
 namespace surfrec {
 
-/// \brief Adds the OpenMesh post-processing steps (if built with OpenMesh) to their registry.
+/// \brief Adds the post-processing steps (and, if built with OpenVDB, the `.vdb` format) to their registries.
 /// (Every file format, VTK's included, is built into the core library.) Safe to call more than once and from any thread;
 /// only the first call registers.
 /// \ingroup core
