@@ -19,6 +19,7 @@
 #include "openmesh_adapter.hpp"
 #include "openmesh_plugin.hpp"
 #include "surfrec/core/error.hpp"
+#include "surfrec/core/plugin.hpp"
 
 namespace surfrec::post::detail {
 namespace {
@@ -100,13 +101,7 @@ bool decimate(const OpenMeshDecimation& r) {
 }  // namespace surfrec::post::detail
 
 /// The plugin's entry point (detail::OpenMeshDecimate): nothing is thrown across the library boundary.
-extern "C"
-#if defined(_WIN32)
-    __declspec(dllexport)
-#else
-    __attribute__((visibility("default")))
-#endif
-    const char* surfrec_openmesh_decimate_v1(surfrec::post::detail::OpenMeshDecimation* request) {
+SURFREC_PLUGIN_EXPORT const char* surfrec_openmesh_decimate_v1(surfrec::post::detail::OpenMeshDecimation* request) {
   thread_local std::string failure;
   if (!request || !request->mesh || !request->ctx) {
     failure = "decimate: the OpenMesh plugin was called without a mesh";

@@ -1,4 +1,5 @@
 #include "surfrec/vdb/vdb_format.hpp"
+#include "surfrec/core/plugin.hpp"
 
 #include <algorithm>
 #include <array>
@@ -177,13 +178,7 @@ void write_grids(const io::LevelSetVolume& volume, const std::string& path) {
 }  // namespace surfrec::vdb
 
 /// The plugin's entry point (vdb::PluginWrite): nothing is thrown across the library boundary.
-extern "C"
-#if defined(_WIN32)
-    __declspec(dllexport)
-#else
-    __attribute__((visibility("default")))
-#endif
-    const char* surfrec_vdb_write_v2(const surfrec::io::LevelSetVolume* volume, const char* path) {
+SURFREC_PLUGIN_EXPORT const char* surfrec_vdb_write_v2(const surfrec::io::LevelSetVolume* volume, const char* path) {
   thread_local std::string failure;
   try {
     if (!volume || !volume->phi) {

@@ -12,6 +12,14 @@
 #include <string_view>
 #include <vector>
 
+/// \brief Marks a plugin's entry point, an exported C function:
+/// `SURFREC_PLUGIN_EXPORT const char* surfrec_example_v1(...)`. Nothing may be thrown across it.
+#if defined(_WIN32)
+#define SURFREC_PLUGIN_EXPORT extern "C" __declspec(dllexport)
+#else
+#define SURFREC_PLUGIN_EXPORT extern "C" __attribute__((visibility("default")))
+#endif
+
 namespace surfrec {
 
 /// \brief Where a plugin is looked for, in order: the file named by the environment variable
