@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <random>
 #include <set>
 
@@ -64,7 +65,7 @@ std::vector<double> min_angles(const TriangleMesh& m) {
     for (int k = 0; k < 3; ++k) {
       const Vec3f a = m.vertices[t[k]], b = m.vertices[t[(k + 1) % 3]], c = m.vertices[t[(k + 2) % 3]];
       const double cosine = dot(b - a, c - a) / (norm(b - a) * norm(c - a));
-      smallest = std::min(smallest, std::acos(std::clamp(cosine, -1.0, 1.0)) * 180 / M_PI);
+      smallest = std::min(smallest, std::acos(std::clamp(cosine, -1.0, 1.0)) * 180 / std::numbers::pi);
     }
     out.push_back(smallest);
   }
@@ -85,7 +86,7 @@ void check_closed_sphere(const TriangleMesh& m) {
 }
 
 double angle_deg(Vec3f a, Vec3f b) {
-  return std::acos(std::clamp(static_cast<double>(dot(normalized(a), normalized(b))), -1.0, 1.0)) * 180 / M_PI;
+  return std::acos(std::clamp(static_cast<double>(dot(normalized(a), normalized(b))), -1.0, 1.0)) * 180 / std::numbers::pi;
 }
 
 }  // namespace
@@ -168,11 +169,11 @@ TEST_CASE("barnacles: a valence-4 star is collapsed into its centre; a reconstru
   TriangleMesh m;
   m.vertices.push_back({0, 0, 1});
   for (int i = 0; i < 4; ++i) {
-    const double a = M_PI / 2 * i;
+    const double a = std::numbers::pi / 2 * i;
     m.vertices.push_back({static_cast<float>(std::cos(a)), static_cast<float>(std::sin(a)), 0.9f});
   }
   for (int i = 0; i < 4; ++i) {
-    const double a = M_PI / 2 * i + M_PI / 4;
+    const double a = std::numbers::pi / 2 * i + std::numbers::pi / 4;
     m.vertices.push_back({static_cast<float>(2 * std::cos(a)), static_cast<float>(2 * std::sin(a)), 0.5f});
   }
   m.vertices.push_back({0, 0, -2});
