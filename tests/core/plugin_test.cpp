@@ -38,8 +38,13 @@ TEST_CASE("plugin_candidates: the variable's file, then the built file, then bes
   CHECK(candidates[0] == std::filesystem::path("/chosen/libexample.so"));
   CHECK(candidates[1] == built);
 
+  // No built file (the build made no such plugin): only the variable's file.
+  CHECK(plugin_candidates("SURFREC_EXAMPLE_PLUGIN", {}) ==
+        std::vector<std::filesystem::path>{std::filesystem::path("/chosen/libexample.so")});
+
   set_variable("SURFREC_EXAMPLE_PLUGIN", "");  // empty: as if unset
   CHECK(plugin_candidates("SURFREC_EXAMPLE_PLUGIN", built)[0] == built);
+  CHECK(plugin_candidates("SURFREC_EXAMPLE_PLUGIN", {}).empty());
   set_variable("SURFREC_EXAMPLE_PLUGIN", nullptr);
 }
 

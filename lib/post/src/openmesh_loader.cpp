@@ -1,5 +1,4 @@
 // Loads the OpenMesh plugin on first use (see openmesh_plugin.hpp).
-#include <cstdlib>
 #include <new>
 #include <string>
 
@@ -13,15 +12,12 @@ namespace {
 constexpr const char* kVariable = "SURFREC_OPENMESH_PLUGIN";
 }
 
-std::vector<std::filesystem::path> openmesh_plugin_candidates() {
-#ifdef SURFREC_OPENMESH_PLUGIN_FILE
-  return plugin_candidates(kVariable, SURFREC_OPENMESH_PLUGIN_FILE);
-#else
-  // This build made no plugin: only one the user points at.
-  std::vector<std::filesystem::path> out;
-  if (const char* env = std::getenv(kVariable); env && *env) out.emplace_back(env);
-  return out;
+#ifndef SURFREC_OPENMESH_PLUGIN_FILE
+#define SURFREC_OPENMESH_PLUGIN_FILE ""  // this build made no plugin
 #endif
+
+std::vector<std::filesystem::path> openmesh_plugin_candidates() {
+  return plugin_candidates(kVariable, SURFREC_OPENMESH_PLUGIN_FILE);
 }
 
 void decimate_with_openmesh(OpenMeshDecimation request) {

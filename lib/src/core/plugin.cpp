@@ -9,6 +9,7 @@ namespace surfrec {
 std::vector<std::filesystem::path> plugin_candidates(const char* env_var, const std::filesystem::path& built_file) {
   std::vector<std::filesystem::path> out;
   if (const char* env = std::getenv(env_var); env && *env) out.emplace_back(env);
+  if (built_file.empty()) return out;  // the build made none: only the one the variable names
   out.push_back(built_file);
   const auto exe = platform::executable_path();
   if (!exe.empty()) out.push_back(exe.parent_path() / built_file.filename());

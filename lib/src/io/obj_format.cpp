@@ -180,9 +180,9 @@ class ObjMeshFormat final : public MeshFormat {
     const bool normals = mesh.normals.size() == mesh.vertices.size() && !mesh.normals.empty();
     std::ofstream out(path, std::ios::binary);
     if (!out) throw IoError(path, "cannot be opened for writing");
-    // The text goes out in pieces of about 256 KB: a string of the whole file would be two to
-    // three times the mesh's own memory.
-    constexpr std::size_t kChunk = std::size_t{1} << 18;
+    // The text goes out in chunks (a string of the whole file would be two to three times the
+    // mesh's own memory).
+    constexpr std::size_t kChunk = kWriteChunkBytes;
     std::string text = "# surfrec\n";
     text.reserve(kChunk + 256);
     auto flush_if_full = [&] {

@@ -415,7 +415,7 @@ class PlyMeshFormat final : public MeshFormat {
       // The chunk is left uninitialised, so a small mesh touches only the pages it fills.
       std::size_t vertex_bytes = normals ? 24 : 12;
       for (const auto& a : mesh.attributes) vertex_bytes += 4 * static_cast<std::size_t>(a.components);
-      constexpr std::size_t kChunk = std::size_t{1} << 18;
+      constexpr std::size_t kChunk = kWriteChunkBytes;
       const std::unique_ptr<char[]> chunk(new char[kChunk + std::max<std::size_t>(vertex_bytes, 17)]);
       char* at = chunk.get();
       auto flush_if_full = [&] {

@@ -39,7 +39,7 @@ class VtkLegacyMeshWriter final : public MeshFormat {
     out << "# vtk DataFile Version 3.0\nsurfrec surface mesh\n" << (binary ? "BINARY" : "ASCII")
         << "\nDATASET POLYDATA\nPOINTS " << nv << " float\n";
     // Binary sections go out through a buffer of about 256 KB (not a copy of the whole section).
-    constexpr std::size_t kChunk = std::size_t{1} << 18;
+    constexpr std::size_t kChunk = kWriteChunkBytes;
     std::vector<char> buffer;
     buffer.reserve(kChunk + 16);
     auto flush_if_full = [&] {

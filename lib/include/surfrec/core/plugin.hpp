@@ -24,7 +24,8 @@ namespace surfrec {
 
 /// \brief Where a plugin is looked for, in order: the file named by the environment variable
 /// `env_var` (if set and not empty), `built_file` (the path the build made), and a file of the same
-/// name beside the running executable (where an installed surfrec keeps its plugins).
+/// name beside the running executable (where an installed surfrec keeps its plugins). An empty
+/// `built_file` (a build that made no such plugin) leaves only the variable's file.
 std::vector<std::filesystem::path> plugin_candidates(const char* env_var, const std::filesystem::path& built_file);
 
 /// \brief An exported function of a loaded plugin, or why it could not be had.
