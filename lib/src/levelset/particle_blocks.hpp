@@ -126,7 +126,8 @@ class ParticleBlocks {
     int lo[3], n[3];
     float dx2[64 + 8];  // dx2[n[0] … n[0]+7] hold H² (outside the support), for 8-wide loops
     float dy2[64 + 8], dz2[64 + 8];  // (room for four-wide fills past n)
-    bool reached;  // some point of the box is strictly within the support
+    float nearest_dx2;  // the smallest of dx2[0 … n[0]−1]
+    bool reached;       // some point of the box is strictly within the support
   };
   /// Fills `box` for sorted particle s; false if its bounding range misses `block`.
   bool support_box(const BlockCoord& block, std::uint32_t s, SupportBox& box) const {
@@ -156,6 +157,7 @@ class ParticleBlocks {
     }
     for (int i = box.n[0]; i < box.n[0] + 8; ++i) box.dx2[i] = H2;
     // Float addition is monotone, so the smallest sum is the sum of the smallest terms.
+    box.nearest_dx2 = nearest[0];
     box.reached = nearest[0] + (nearest[1] + nearest[2]) < H2;
     return true;
   }

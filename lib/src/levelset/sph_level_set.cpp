@@ -90,6 +90,7 @@ __attribute__((target("avx2"))) inline bool support_box_avx2(const detail::Parti
     nearest[a] = _mm_cvtss_f32(smallest);
   }
   for (int i = box.n[0]; i < box.n[0] + 8; ++i) box.dx2[i] = H2;
+  box.nearest_dx2 = nearest[0];
   box.reached = nearest[0] + (nearest[1] + nearest[2]) < H2;
   return true;
 }
@@ -111,12 +112,21 @@ __attribute__((target("avx2"))) bool splat_block_avx2(const detail::ParticleBloc
     for (std::uint32_t p = ranges[static_cast<std::size_t>(r)].first; p < ranges[static_cast<std::size_t>(r)].last;
          ++p) {
       if (!blocks.reaches(ranges[static_cast<std::size_t>(r)], p) || !support_box_avx2(blocks, coord, p, box)) continue;
-      reached = reached || box.reached;
+      if (!box.reached) continue;
+      reached = true;
       const __m256 v = _mm256_set1_ps(volumes[p]);
-      for (int z = 0; z < box.n[2]; ++z)
-        for (int y = 0; y < box.n[1]; ++y) {
-          const float dyz = box.dy2[y] + box.dz2[z];
-          if (dyz >= k.support_squared || (rows && !((rows[box.lo[2] + z] >> (box.lo[1] + y)) & 1))) continue;
+      const float nearest_x = box.nearest_dx2;
+      for (int z = 0; z < box.n[2]; ++z) {
+        // The rows of this plane that the support reaches in x: nearest_x + dyz < H². dy2 falls then
+        // rises along y and float addition is monotone, so they are one run of y; every point of
+        // the rows outside it has r2 ≥ nearest_x + dyz ≥ H² and would add exactly 0.
+        const float dz2 = box.dz2[z];
+        int first = 0, end = box.n[1];
+        while (first < end && !(nearest_x + (box.dy2[first] + dz2) < k.support_squared)) ++first;
+        while (end > first && !(nearest_x + (box.dy2[end - 1] + dz2) < k.support_squared)) --end;
+        for (int y = first; y < end; ++y) {
+          const float dyz = box.dy2[y] + dz2;
+          if (rows && !((rows[box.lo[2] + z] >> (box.lo[1] + y)) & 1)) continue;
           float* const o = out + ((box.lo[2] + z) * B + box.lo[1] + y) * B + box.lo[0];
           const __m256 yz = _mm256_set1_ps(dyz);
           for (int i = 0; i < box.n[0]; i += 8) {  // writes past the row add 0 (dx2 is padded with H²)
@@ -131,6 +141,7 @@ __attribute__((target("avx2"))) bool splat_block_avx2(const detail::ParticleBloc
             _mm256_storeu_ps(o + i, _mm256_add_ps(_mm256_loadu_ps(o + i), term));
           }
         }
+      }
     }
   return reached;
 }
