@@ -173,7 +173,10 @@ TEST_CASE("interior bound: the brick bound lies below every sample of its brick"
                     smallest = std::min(smallest, values[static_cast<std::size_t>(((bz * k + z) * B + by * k + y) * B + bx * k + x)]);
               const double lower = bound.brick_lower_bound(coord, bx, by, bz);
               differing += lower != scalar.brick_lower_bound(coord, bx, by, bz);
-              worst = std::min(worst, smallest - lower);
+              // The first try's bound, from the particles within reach() of the anchor only.
+              const double reduced = bound.brick_lower_bound(coord, bx, by, bz, /*reduced=*/true);
+              differing += reduced != scalar.brick_lower_bound(coord, bx, by, bz, true);
+              worst = std::min({worst, smallest - lower, smallest - reduced});
               tightest = std::max(tightest, lower);
               ++bricks;
             }
@@ -183,6 +186,17 @@ TEST_CASE("interior bound: the brick bound lies below every sample of its brick"
       CHECK(worst > -1e-5);
       CHECK(differing == 0);
     }
+}
+
+TEST_CASE("interior bound: the first try sums the particles within 0.85 of the cubic spline's support") {
+  // The cubic spline's volume integral beyond q = 1.7 (of 2) is 0.63 % of the whole, beyond 1.6
+  // 1.8 %: the first share of the support whose tail is at most 1 % is 0.85.
+  const std::vector<Vec3f> one{{0, 0, 0}};
+  const Built b = build(one, {{"particle_radius", 0.01}});
+  levelset::detail::ParticleBlocks blocks(one, 0.01f, b.table.support(), 8, nullptr, null_context());
+  const std::vector<float> volumes{1.0f};
+  const levelset::detail::InteriorBound bound(blocks, volumes, b.table, 0.6f);
+  CHECK(bound.reach() == doctest::Approx(0.85 * b.table.support()).epsilon(1e-6));
 }
 
 TEST_CASE("interior bound: degenerate and non-convex inputs fall back to evaluation") {

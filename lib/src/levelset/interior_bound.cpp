@@ -34,6 +34,33 @@ int brick_size_for(int block_size, double cube_size, double support) {
   return k;
 }
 
+// The smallest share f of the support (in steps of 0.05) such that the kernel's volume integral
+// beyond f·H is at most kTailShare of the whole: ∫ T(r²) r² dr over [fH, H] against [0, H], from the
+// table (u = r², so r² dr = √u du / 2). Particles farther than f·H from an anchor are left out of
+// its sums: each one left out is a term T ≥ 0 dropped, so the bound stays a lower bound, and deep
+// inside it loses about that share of Φ + c (the cubic spline: 0.85, 0.6 %).
+double reach_share(const kernels::KernelTable& kernel) {
+  constexpr double kTailShare = 0.01;
+  const float* t = kernel.samples();
+  const std::size_t n = kernel.size();
+  const double step = 1.0 / kernel.inverse_step();  // in u
+  std::vector<double> beyond(n + 1, 0.0);           // ∫ from sample i to the end
+  for (std::size_t i = n - 1; i-- > 0;) {
+    const double u0 = static_cast<double>(i) * step, u1 = u0 + step;
+    const double mid = 0.5 * (t[i] + t[i + 1]) * std::sqrt(0.5 * (u0 + u1));
+    beyond[i] = beyond[i + 1] + std::max(mid, 0.0) * step;
+  }
+  if (!(beyond[0] > 0)) return 1.0;
+  const double H2 = static_cast<double>(kernel.support_squared());
+  double share = 1.0;
+  for (double f = 0.95; f > 0.5; f -= 0.05) {
+    const auto i = std::min(static_cast<std::size_t>(f * f * H2 / step), n - 1);
+    if (beyond[i] > kTailShare * beyond[0]) break;
+    share = f;
+  }
+  return share;
+}
+
 }  // namespace
 
 double InteriorBound::Table::value(double u, double* slope) const {
@@ -56,6 +83,8 @@ InteriorBound::InteriorBound(const ParticleBlocks& blocks, std::span<const float
       bricks_((blocks.block_size() + brick_ - 1) / brick_),
       row_(bricks_ <= 4 ? 4 : bricks_),
       usable_(table_is_convex(kernel)) {
+  support_ = static_cast<float>(blocks.support());
+  reach_ = support_ * static_cast<float>(reach_share(kernel));
 #ifdef SURFREC_AVX2
   use_avx2_ = simd && surfrec::detail::cpu_has_avx2();
 #else
@@ -65,32 +94,32 @@ InteriorBound::InteriorBound(const ParticleBlocks& blocks, std::span<const float
 
 // Coordinates relative to the block's first lattice point (small numbers: no cancellation in G).
 // Anchor i (brick centre) is at a_i = (k·i + (k − 1)/2)·c on each axis.
-void InteriorBound::accumulate(const BlockCoord& block, float* sums) const {
+void InteriorBound::accumulate(const BlockCoord& block, float reach, float* sums) const {
   const int B = blocks_.block_size();
   const double c = blocks_.cube_size();
   const auto& x = blocks_.sorted_positions();
   std::fill(sums, sums + 5 * field_size(), 0.0f);
 #ifdef SURFREC_AVX2
   if (row_ == 4 && use_avx2_) {  // rows of four anchors: two rows at a time in eight lanes
-    accumulate_avx2(block, sums);
+    accumulate_avx2(block, reach, sums);
     return;
   }
 #endif
   blocks_.for_each_source_particle(block, [&](std::uint32_t p) {
     float xr[3];
     for (int a = 0; a < 3; ++a) xr[a] = static_cast<float>(x[p][a] - static_cast<double>(block[a]) * B * c);
-    add_particle(xr, volumes_[p], sums);
+    add_particle(xr, volumes_[p], reach, sums);
   });
 }
 
 // Per anchor the sums F = Σ v T(u), S = Σ v s and M = Σ v s x_j, from which G = 2 (a·S − M). Float
 // sums of at most a few hundred terms of size ≤ 1: their rounding (~1e-5) is far below kMargin.
-void InteriorBound::add_particle(const float* xr, float v, float* sums) const {
+void InteriorBound::add_particle(const float* xr, float v, float reach, float* sums) const {
   const int k = brick_, nb = bricks_;
   const double c = blocks_.cube_size();
   const auto step = static_cast<float>(k * c), inverse_step = static_cast<float>(1.0 / (k * c));
-  const auto H = static_cast<float>(blocks_.support());
-  const auto H2 = static_cast<float>(table_.support_squared);
+  const float H = reach;  // the particles within `reach` of an anchor
+  const float H2 = reach >= support_ ? static_cast<float>(table_.support_squared) : reach * reach;
   const auto first = static_cast<float>(0.5 * (k - 1) * c);
   // Per axis the anchors within the support (one more either side is harmless: u ≥ H² adds 0) and
   // their squared distances along that axis; d[a][i] = H² outside that range.
@@ -147,7 +176,8 @@ void InteriorBound::add_particle(const float* xr, float v, float* sums) const {
 // consecutive anchors; the same float operations per anchor as the scalar loop, anchors outside
 // the support (or outside the particle's range) masked to 0. The whole loop lives in this one
 // function so that nothing AVX2 is called across a function boundary.
-__attribute__((target("avx2"))) void InteriorBound::accumulate_avx2(const BlockCoord& block, float* sums) const {
+__attribute__((target("avx2"))) void InteriorBound::accumulate_avx2(const BlockCoord& block, float reach,
+                                                                    float* sums) const {
   const int B = blocks_.block_size(), k = brick_;
   const double c = blocks_.cube_size();
   const auto& x = blocks_.sorted_positions();
@@ -158,8 +188,8 @@ __attribute__((target("avx2"))) void InteriorBound::accumulate_avx2(const BlockC
   float* const M1 = M0 + n;
   float* const M2 = M1 + n;
   const auto step = static_cast<float>(k * c), inverse_step = static_cast<float>(1.0 / (k * c));
-  const auto H = static_cast<float>(blocks_.support());
-  const auto H2 = static_cast<float>(table_.support_squared);
+  const float H = reach;  // the particles within `reach` of an anchor
+  const float H2 = reach >= support_ ? static_cast<float>(table_.support_squared) : reach * reach;
   const auto first = static_cast<float>(0.5 * (k - 1) * c);
   const __m128 first4 = _mm_set1_ps(first), inverse_step4 = _mm_set1_ps(inverse_step), H4 = _mm_set1_ps(H),
                H2_4 = _mm_set1_ps(H2);
@@ -239,12 +269,24 @@ double InteriorBound::lower_bound(const float* sums, int ix, int iy, int iz) con
   return F - g * half + S * 3.0 * half * half - iso_;
 }
 
-bool InteriorBound::all_bricks_inside(const float* sums) const {
+double InteriorBound::smallest_bound(const float* sums, double stop_below) const {
+  double smallest = 1e30;
   for (int iz = 0; iz < bricks_; ++iz)
     for (int iy = 0; iy < bricks_; ++iy)
-      for (int ix = 0; ix < bricks_; ++ix)
-        if (!(lower_bound(sums, ix, iy, iz) > kMargin)) return false;
-  return true;
+      for (int ix = 0; ix < bricks_; ++ix) {
+        smallest = std::min(smallest, lower_bound(sums, ix, iy, iz));
+        if (!(smallest >= stop_below)) return smallest;
+      }
+  return smallest;
+}
+
+bool InteriorBound::proves_inside(const BlockCoord& block, float* sums) const {
+  accumulate(block, reach_, sums);
+  const double smallest = smallest_bound(sums, kMargin - kRetryBelow);
+  if (smallest > kMargin) return true;
+  if (!(smallest >= kMargin - kRetryBelow) || reach_ >= support_) return false;
+  accumulate(block, support_, sums);  // a near miss: every particle within the support
+  return smallest_bound(sums, kMargin) > kMargin;
 }
 
 std::vector<char> InteriorBound::prove_inside(const std::vector<BlockCoord>& targets, Context& ctx) const {
@@ -267,15 +309,14 @@ std::vector<char> InteriorBound::prove_inside(const std::vector<BlockCoord>& tar
         return scratch;
       },
       [&](Scratch& scratch, std::int64_t t) {
-        accumulate(targets[static_cast<std::size_t>(t)], scratch.sums);
-        inside[static_cast<std::size_t>(t)] = all_bricks_inside(scratch.sums);
+        inside[static_cast<std::size_t>(t)] = proves_inside(targets[static_cast<std::size_t>(t)], scratch.sums);
       });
   return inside;
 }
 
-double InteriorBound::brick_lower_bound(const BlockCoord& block, int bx, int by, int bz) const {
+double InteriorBound::brick_lower_bound(const BlockCoord& block, int bx, int by, int bz, bool reduced) const {
   std::vector<float> sums(5 * field_size());
-  accumulate(block, sums.data());
+  accumulate(block, reduced ? reach_ : support_, sums.data());
   return lower_bound(sums.data(), bx, by, bz);
 }
 double InteriorBound::block_upper_bound(const BlockCoord& block) const {

@@ -15,6 +15,10 @@
 // there; per-particle minima (kernel at the largest particle-to-brick distance) are not: for the cubic spline at t =
 // 0.6 they fail already on bricks of a quarter of h.
 //
+// Each anchor first sums only the particles within reach() < H of it (the kernel's tail beyond holds
+// at most 1 % of its volume integral): fewer terms, the same proofs in practice; a block that falls
+// just short is summed again with every particle within the support.
+//
 // Outside. T decreases in u, so Φ(x) + c ≤ Σ_j V_j T(d_j²) with d_j the distance from particle j to
 // the block's box.
 //
@@ -53,13 +57,19 @@ class InteriorBound {
   /// For each of `targets`, whether every brick is proven inside: each target gathers the particles
   /// that may reach it and sums them at its brick centres (targets in parallel, no shared writes).
   std::vector<char> prove_inside(const std::vector<BlockCoord>& targets, Context& ctx) const;
-  /// The lower bound of Φ over brick (bx, by, bz) (brick indices within `block`), for tests.
-  double brick_lower_bound(const BlockCoord& block, int bx, int by, int bz) const;
+  /// The lower bound of Φ over brick (bx, by, bz) (brick indices within `block`), from the
+  /// particles within reach() of its anchor if `reduced`, else within the support; for tests.
+  double brick_lower_bound(const BlockCoord& block, int bx, int by, int bz, bool reduced = false) const;
+  /// How far from an anchor particles are summed on the first try (at most the support).
+  float reach() const { return reach_; }
   /// The upper bound of Φ over `block`, for tests.
   double block_upper_bound(const BlockCoord& block) const;
 
   /// Absolute safety margin on Φ (the splat's float rounding is far below it).
   static constexpr double kMargin = 2e-3;
+  /// A block whose first bound (particles within reach()) falls short of kMargin by less than
+  /// this is tried again with every particle within the support.
+  static constexpr double kRetryBelow = 0.05;
 
  private:
   struct Table {
@@ -74,15 +84,19 @@ class InteriorBound {
   /// (iz·row_ + iy)·row_ + ix. Rows are padded to four anchors when bricks_ ≤ 4 (for eight-lane
   /// pairs of rows).
   std::size_t field_size() const { return static_cast<std::size_t>(row_) * row_ * bricks_; }
-  /// Adds to `sums` every particle that may reach `block`.
-  void accumulate(const BlockCoord& block, float* sums) const;
+  /// Sums (from zero) every particle of `block`'s sources at the anchors within `reach` of it.
+  void accumulate(const BlockCoord& block, float reach, float* sums) const;
   /// Adds one particle at `xr` (relative to the block's first lattice point) with volume v.
-  void add_particle(const float* xr, float v, float* sums) const;
+  void add_particle(const float* xr, float v, float reach, float* sums) const;
   /// Lower bound of Φ (iso subtracted) at the brick of anchor (ix, iy, iz).
   double lower_bound(const float* sums, int ix, int iy, int iz) const;
-  bool all_bricks_inside(const float* sums) const;
+  /// The smallest brick bound of `sums`, or the first one found below `stop_below`.
+  double smallest_bound(const float* sums, double stop_below) const;
+  /// Whether every brick of `block` is proven inside: first from the particles within reach_, then,
+  /// for a near miss, from all within the support (`sums` is scratch).
+  bool proves_inside(const BlockCoord& block, float* sums) const;
 #ifdef SURFREC_AVX2
-  void accumulate_avx2(const BlockCoord& block, float* sums) const;
+  void accumulate_avx2(const BlockCoord& block, float reach, float* sums) const;
   bool use_avx2_ = false;
 #endif
 
@@ -92,6 +106,8 @@ class InteriorBound {
   std::vector<float> table_pairs_;  // (T[j], T[j + 1] − T[j]), for the AVX2 rows
   float last_table_index_;          // just below the table's last index
   double iso_;
+  float support_;  // H
+  float reach_;    // the particles each anchor sums first (see reach_share() in the .cpp)
   int brick_, bricks_, row_;
   bool usable_;
 };
