@@ -7,10 +7,23 @@
 #include <algorithm>
 #include <atomic>
 #include <cstdint>
+#include <cstdlib>
 
 #include "surfrec/core/context.hpp"
 
 namespace surfrec::detail {
+
+/// Starts OpenMP's threads and has each of them allocate once, so that its malloc arena exists
+/// before the first stage. Made inside a stage, a new thread's arena (an mmap) waits until the
+/// other threads' page faults let go of the process's memory map: up to 20 ms on a virtual
+/// machine, in the middle of the sort. Nearly free when the threads already run.
+inline void start_threads() {
+#pragma omp parallel
+  {
+    void* volatile first = std::malloc(64);
+    std::free(first);
+  }
+}
 
 /// Runs body(state, i) for i in [0, n) in parallel, with one `State` per thread made by
 /// make_state(). Skips the remaining items once ctx is cancelled and then throws Cancelled.

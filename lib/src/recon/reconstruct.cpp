@@ -1,5 +1,7 @@
 #include "surfrec/recon/reconstruct.hpp"
 
+#include "../core/parallel.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -73,6 +75,7 @@ Reconstruction reconstruct_surface(const ParticleView& input_particles, const Pi
       (pipeline.level_set->needs_neighbor_search() && !pipeline.neighbor_search))
     throw InvalidInput("pipeline is missing a component");
 
+  surfrec::detail::start_threads();
   Reconstruction out;
   ReconstructionStats& stats = out.stats;
   StageClock clock(stats);
