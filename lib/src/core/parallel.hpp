@@ -13,14 +13,19 @@
 
 namespace surfrec::detail {
 
-/// Starts OpenMP's threads and has each of them allocate once, so that its malloc arena exists
-/// before the first stage. Made inside a stage, a new thread's arena (an mmap) waits until the
-/// other threads' page faults let go of the process's memory map: up to 20 ms on a virtual
-/// machine, in the middle of the sort. Nearly free when the threads already run.
+/// Starts OpenMP's threads, each with its malloc arena grown once, before the first stage.
+/// Made inside a stage, a new thread's arena (an mmap) waited until the other thread's page faults
+/// let go of the process's memory map: up to 20 ms on a virtual machine, in the middle of the sort.
+/// A thread's own arena also grows by exactly what each allocation lacks, one mprotect (the same
+/// lock) per page: one allocation of 3 MB (below the CLI's mmap threshold) and its release leave
+/// the arena a free top of glibc's top pad (2 MB in the CLI), so the extraction's small vectors no
+/// longer grow it page by page (hilbert at c = 0.5: 214 mprotect calls, now 2). The pages are not
+/// touched. Nearly free when the threads already run.
 inline void start_threads() {
+  constexpr std::size_t kArenaGrowth = std::size_t{3} << 20;
 #pragma omp parallel
   {
-    void* volatile first = std::malloc(64);
+    void* volatile first = std::malloc(kArenaGrowth);
     std::free(first);
   }
 }
