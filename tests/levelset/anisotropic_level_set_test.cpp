@@ -36,11 +36,13 @@ TEST_CASE("anisotropic level set: every sample equals the direct sum of the elli
   const kernels::KernelTable& table = evaluated->table;
   const levelset::SparseGrid& grid = evaluated->grid;
 
-  // The level set's defaults: the neighbourhood is the support (l = 2 h).
+  // The level set's defaults: the neighbourhood is the support (l = 2 h). The densities are those
+  // the kernels come with (taken where the surface passes moved the particles).
   levelset::detail::AnisotropyParams params;
   params.neighborhood_radius = table.support();
-  const auto kernels = levelset::detail::compute_kernels(particles.positions, *p.neighbor_search, params, null_context());
-  const std::vector<float> rho = levelset::compute_densities(particles.positions, *p.neighbor_search, table, null_context());
+  std::vector<float> rho;
+  const auto kernels =
+      levelset::detail::compute_kernels(particles.positions, *p.neighbor_search, params, null_context(), &table, &rho);
   std::size_t tilted = 0;  // ellipsoids whose axes are not the lattice's
   for (const auto& k : kernels)
     tilted += !k.spherical && std::max({std::abs(k.A[1]), std::abs(k.A[2]), std::abs(k.A[4])}) >

@@ -13,6 +13,7 @@
 
 #include "levelset/anisotropy.hpp"
 #include "surfrec/config/param_reader.hpp"
+#include "surfrec/kernels/kernel.hpp"
 #include "surfrec/neighbors/neighbor_search.hpp"
 
 using namespace surfrec;
@@ -27,6 +28,8 @@ AnisotropyParams params() {
   p.k_s_flat = 1;
   p.flat_stretch = 1;
   p.min_neighbors = 4;
+  p.surface_covariance = 0;  // the surface passes have tests of their own below
+  p.surface_smoothing = 0;
   return p;
 }
 
@@ -318,11 +321,118 @@ TEST_CASE("anisotropy: the smoothing passes give the same kernels over kept list
     p.kept_list_bytes = limit;  // none kept; the first batch kept, the second one too many
     counting.queried = 0;
     const auto queried = compute_kernels(x, counting, p, null_context(), nullptr, nullptr);
-    CHECK(counting.queried == 3 * x.size());  // every pass queries
+    CHECK(counting.queried == 3 * x.size());  // every pass queries: the first and two smoothing passes
     REQUIRE(queried.size() == kept.size());
     bool same = true;
     for (std::size_t i = 0; i < kept.size(); ++i)
       same = same && queried[i].A == kept[i].A && queried[i].det == kept[i].det && queried[i].centre == kept[i].centre;
     CHECK(same);
   }
+}
+
+namespace {
+// A jittered slab of `layers` layers (spacing d, z = 0 … layers − 1), 24 × 24 wide.
+std::vector<Vec3f> jittered_slab(int layers, unsigned seed, float amplitude = 0.25f) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-amplitude, amplitude);
+  std::vector<Vec3f> out;
+  for (int i = 0; i < 24; ++i)
+    for (int j = 0; j < 24; ++j)
+      for (int k = 0; k < layers; ++k) out.push_back({i + u(rng), j + u(rng), k + u(rng)});
+  return out;
+}
+
+// Mean and standard deviation of the centres' z over the particles of layer `k`, away from the edges.
+std::pair<double, double> layer_heights(const std::vector<Vec3f>& x, const std::vector<ParticleKernel>& kernels,
+                                        int k) {
+  double sum = 0, sum2 = 0;
+  int n = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    if (std::abs(x[i].z - k) > 0.5f || x[i].x < 5 || x[i].x > 18 || x[i].y < 5 || x[i].y > 18) continue;
+    const double z = kernels[i].centre.z;
+    sum += z, sum2 += z * z, ++n;
+  }
+  const double mean = sum / n;
+  return {mean, std::sqrt(std::max(sum2 / n - mean * mean, 0.0))};
+}
+
+std::vector<ParticleKernel> kernels_with(const std::vector<Vec3f>& x, const AnisotropyParams& p,
+                                         std::vector<float>* densities = nullptr,
+                                         const kernels::KernelTable* table = nullptr) {
+  auto search = sorted_grid_search();
+  search->build(x, p.neighborhood_radius, null_context());
+  return compute_kernels(x, *search, p, null_context(), table, densities);
+}
+}  // namespace
+
+TEST_CASE("anisotropy: the surface passes level a jittered top face without sinking it") {
+  const auto x = jittered_slab(5, 21);
+  AnisotropyParams off = params(), on = params();
+  on.surface_covariance = 6;
+  on.surface_smoothing = 8;
+  on.surface_max_shift = 0.25;  // half a spacing: the cap is not what is tested here
+  const auto plain = kernels_with(x, off), levelled = kernels_with(x, on);
+  const auto [mean_off, spread_off] = layer_heights(x, plain, 4);
+  const auto [mean_on, spread_on] = layer_heights(x, levelled, 4);
+  MESSAGE("top layer centres: spread " << spread_off << " → " << spread_on << ", mean " << mean_off << " → " << mean_on);
+  CHECK(spread_on < 0.5 * spread_off);
+  CHECK(std::abs(mean_on - mean_off) < 0.06 * d);  // moved along the normal to the layer's mean, not down
+  // The interior (the middle layer) is not a surface: its centres stay where eq. 6 put them.
+  std::size_t moved_inside = 0;
+  for (std::size_t i = 0; i < x.size(); ++i)
+    if (std::abs(x[i].z - 2) < 0.5f && x[i].x > 3 && x[i].x < 20 && x[i].y > 3 && x[i].y < 20)
+      moved_inside += !(levelled[i].centre == plain[i].centre);
+  CHECK(moved_inside == 0);
+}
+
+TEST_CASE("anisotropy: the surface passes keep a two-layer sheet's faces apart and move no centre past the cap") {
+  // Each face's normal points away from the other (turned outwards), so the faces never average
+  // with each other; without that the sheet would close in on its middle.
+  const auto x = jittered_slab(2, 22, 0.1f);
+  AnisotropyParams p = params();
+  p.surface_covariance = 6;
+  p.surface_smoothing = 8;
+  p.surface_max_shift = 0.05;  // a tenth of a spacing with R = 2d
+  const auto plain = kernels_with(x, params()), levelled = kernels_with(x, p);
+  const double gap_off = layer_heights(x, plain, 1).first - layer_heights(x, plain, 0).first;
+  const double gap_on = layer_heights(x, levelled, 1).first - layer_heights(x, levelled, 0).first;
+  MESSAGE("distance between the faces' centres: " << gap_off << " → " << gap_on);
+  CHECK(gap_on > 0.95 * gap_off);
+  double largest = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) largest = std::max(largest, static_cast<double>(norm(levelled[i].centre - plain[i].centre)));
+  CHECK(largest <= p.surface_max_shift * p.neighborhood_radius * (1 + 1e-5) + 1e-6);
+  CHECK(largest > 0);
+}
+
+TEST_CASE("anisotropy: with the surface passes the densities are those of the particles where they moved") {
+  // The kernels' densities against a direct sum at positions moved as the centres were (the
+  // centres move by eq. 6 too; the surface passes' steps are the difference to the kernels
+  // without them, which share eq. 6).
+  const auto x = jittered_slab(4, 23);
+  surfrec::config::ParamReader reader(nlohmann::json::object(), "/kernel/params");
+  const auto kernel = surfrec::kernels::kernel_registry().find("cubic_spline")->factory(reader);
+  const kernels::KernelTable table = kernel->make_table(static_cast<float>(d));
+  AnisotropyParams p = params(), off = params();
+  p.neighborhood_radius = off.neighborhood_radius = table.support();
+  p.surface_covariance = 6;
+  p.surface_smoothing = 8;
+  std::vector<float> rho, rho_off;
+  const auto levelled = kernels_with(x, p, &rho, &table);
+  // Without surface_smoothing the covariance passes still run: the same eq. 6 centres.
+  AnisotropyParams same_centres = p;
+  same_centres.surface_smoothing = 0;
+  const auto plain = kernels_with(x, same_centres, &rho_off, &table);
+  std::vector<Vec3f> moved(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) moved[i] = x[i] + (levelled[i].centre - plain[i].centre);
+  double worst = 0;
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    double direct = 0;
+    for (std::size_t j = 0; j < x.size(); ++j)
+      if (squared_norm(x[j] - x[i]) < table.support() * table.support()) direct += table.value(squared_norm(moved[j] - moved[i]));
+    worst = std::max(worst, std::abs(direct - rho[i]) / direct);
+    differ += rho[i] != rho_off[i];
+  }
+  CHECK(worst < 1e-5);
+  CHECK(differ > 0);
 }

@@ -5,6 +5,7 @@
 // Choices (docs/user_guide.md, "Anisotropic kernels"):
 //  - ρ_j is the isotropic SPH density at the particle's own position (eq. 14), as in the paper, so
 //    the level set is the isotropic one wherever the kernels are spheres of the isotropic size;
+//    where the surface passes moved particles, at the positions moved by the same steps;
 //  - the covariance's eigenvalues are divided by the variance of a full neighbourhood (0.15 R²), so
 //    that k_s is dimensionless and k_s = 1 gives an interior particle the isotropic kernel (the
 //    paper's k_s = 1400 absorbs its scene's units);
@@ -13,7 +14,11 @@
 //    samples are most of the splat's work), surface kernels reach the layer below and average
 //    flat water over more particles;
 //  - semi-axes are capped at max_stretch times the isotropic support, which bounds every
-//    particle's reach and so the blocks a particle can touch.
+//    particle's reach and so the blocks a particle can touch;
+//  - surface passes (not in the paper): surface particles average their covariances, then their
+//    centres' offsets along the normal, over the surface particles around them on the same
+//    surface only (anisotropy.hpp), which levels flat water without sinking it into the layer
+//    below; hence λ = 0.5 rather than the paper's 0.9, and k_r = 5 rather than 4.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -335,7 +340,7 @@ class AnisotropicField final : public Field {
 // kernels; none without smoothing or where the mean alone would not fit.
 std::size_t kept_list_allowance(const detail::AnisotropyParams& params, std::size_t n, double mean_neighbors,
                                 std::uint64_t kernel_bytes, const MemoryBudget* budget) {
-  if (params.covariance_smoothing <= 0) return 0;
+  if (!detail::keeps_neighbourhoods(params)) return 0;
   const auto likely = static_cast<std::size_t>(static_cast<double>(n) * (2 * mean_neighbors + 64) * sizeof(std::uint32_t));
   std::size_t allowance = std::min(params.kept_list_bytes, likely);
   if (budget && budget->limit() != MemoryBudget::unlimited) {
@@ -348,8 +353,8 @@ std::size_t kept_list_allowance(const detail::AnisotropyParams& params, std::siz
 
 class AnisotropicLevelSet final : public LevelSet {
  public:
-  AnisotropicLevelSet(detail::AnisotropyParams params, double radius_in_h, bool simd)
-      : params_(params), radius_in_h_(radius_in_h), simd_(simd) {}
+  AnisotropicLevelSet(detail::AnisotropyParams params, double radius_in_h, double max_shift_in_h, bool simd)
+      : params_(params), radius_in_h_(radius_in_h), max_shift_in_h_(max_shift_in_h), simd_(simd) {}
   std::string name() const override { return "anisotropic"; }
   bool needs_neighbor_search() const override { return true; }
 
@@ -359,6 +364,7 @@ class AnisotropicLevelSet final : public LevelSet {
     detail::AnisotropyParams p = params_;
     // The kernels' support is 2h, so a radius of l·h is l/2 of it; the search reaches the support.
     p.neighborhood_radius = static_cast<float>(radius_in_h_ * H / 2);
+    p.surface_max_shift = radius_in_h_ > 0 ? max_shift_in_h_ / radius_in_h_ : 0.0;  // a share of the radius
     LevelSetResult result;
     auto t = std::chrono::steady_clock::now();
     const double mean_neighbors = check_mean_neighbors(input.positions.size(), *input.search, *input.kernel);
@@ -369,8 +375,9 @@ class AnisotropicLevelSet final : public LevelSet {
     MemoryBudget::Reservation held, lists;
     if (input.budget) {
       held = input.budget->reserve(kernel_bytes, "the anisotropic kernels", "raise memory_budget_mb");
-      lists = input.budget->reserve(p.kept_list_bytes, "the neighbour lists of the covariance smoothing",
-                                    "raise memory_budget_mb or set covariance_smoothing to 0");
+      lists = input.budget->reserve(p.kept_list_bytes, "the neighbour lists of the smoothing passes",
+                                    "raise memory_budget_mb or set covariance_smoothing, surface_covariance and "
+                                    "surface_smoothing to 0");
     }
     const std::vector<detail::ParticleKernel> kernels =
         detail::compute_kernels(input.positions, *input.search, p, ctx, input.kernel, &densities);
@@ -387,7 +394,7 @@ class AnisotropicLevelSet final : public LevelSet {
 
  private:
   detail::AnisotropyParams params_;
-  double radius_in_h_;
+  double radius_in_h_, max_shift_in_h_;
   bool simd_;
 };
 
@@ -401,8 +408,8 @@ std::unique_ptr<levelset::LevelSet> make_anisotropic_level_set(config::ParamRead
                                       "r_i in multiples of h: the neighbours within it shape a particle's kernel "
                                       "(at most the kernel support 2h)",
                                       true);
-  p.k_r = reader.number("k_r", 4.0, 1.0, 100.0,
-                        "largest ratio of a kernel's longest to its shortest axis (the paper's k_r)");
+  p.k_r = reader.number("k_r", 5.0, 1.0, 100.0,
+                        "largest ratio of a kernel's longest to its shortest axis (the paper's k_r, 4 there)");
   p.k_s = reader.number("k_s", 1.0, 0.0, 10.0,
                         "scale of the clamped axes of a particle whose neighbourhood is isotropic (deep in the fluid); "
                         "1 gives about the isotropic kernel (dimensionless: the paper's k_s = 1400 absorbs its units)",
@@ -438,12 +445,38 @@ std::unique_ptr<levelset::LevelSet> make_anisotropic_level_set(config::ParamRead
       "decomposition (not in the paper): steadier kernels, flatter jittered flat surfaces (2, the default: "
       "0.59 of the isotropic height spread of a resting pool against 0.73 without, and no enclosed bubbles "
       "where 0 leaves 7), one neighbour pass each"));
-  p.lambda = reader.number("lambda", 0.9, 0.0, 1.0,
-                           "λ of the centre smoothing: x̄ = (1 − λ) x + λ · (weighted mean of the neighbours)");
+  p.surface_flatness = reader.number(
+      "surface_flatness", 0.3, 0.0, 1.0,
+      "flatness (0: isotropic neighbourhood, 1: smallest eigenvalue at the k_r clamp) from which a particle counts "
+      "as on a surface for the surface passes");
+  p.surface_agreement = reader.number(
+      "surface_agreement", 0.9, 0.0, 1.0,
+      "cosine of the angle within which two surface particles' normals (turned outwards) must agree to be on "
+      "one surface for the surface passes");
+  p.surface_covariance = static_cast<int>(reader.integer(
+      "surface_covariance", 8, 0, 16,
+      "passes, after covariance_smoothing, that replace each surface particle's covariance by the weighted mean "
+      "of those of the surface particles around it on the same surface (not in the paper): surface kernels as "
+      "steady as the surface, not mixed with the layer below"));
+  p.surface_smoothing = static_cast<int>(reader.integer(
+      "surface_smoothing", 12, 0, 32,
+      "passes that move each surface particle's smoothed centre along its normal to the weighted mean offset of "
+      "the surface particles around it on the same surface (not in the paper); volumes are then taken where the "
+      "particles moved. With the defaults a resting jittered pool's top face has 0.33 of the isotropic height "
+      "spread (0.59 without)"));
+  const double max_shift = reader.number(
+      "surface_max_shift", 0.125, 0.0, 1.0,
+      "in multiples of h: how far the surface passes may move a centre in all (thin tubes and sheets would "
+      "otherwise keep closing in on their middle)",
+      true);
+  p.lambda = reader.number("lambda", 0.5, 0.0, 1.0,
+                           "λ of the centre smoothing: x̄ = (1 − λ) x + λ · (weighted mean of the neighbours); the "
+                           "paper's 0.9 sinks a flat top face by half a particle, which the surface passes make "
+                           "unnecessary");
   const bool simd = reader.boolean("simd", true,
                                    "splat eight grid points (and solve four rows' chords) at a time with AVX2 where "
                                    "the processor has it; the values are the same bit for bit either way");
   reader.mark_output_neutral("simd");
-  return std::make_unique<levelset::AnisotropicLevelSet>(p, radius, simd);
+  return std::make_unique<levelset::AnisotropicLevelSet>(p, radius, max_shift, simd);
 }
 }  // namespace surfrec::detail

@@ -267,16 +267,203 @@ void smooth_covariances(std::span<const Vec3f> positions, NeighbourPasses& passe
 }
 }  // namespace
 
+namespace {
+// Which particles are flat, their normals, and whether each normal could be turned outwards.
+struct SurfaceFrame {
+  std::vector<char> flat, oriented;
+  std::vector<Vec3f> normal;
+};
+
+// The frame from the neighbourhoods' covariances. A normal is turned away from the neighbours'
+// mean: x − x̄ = λ (x − mean) points outwards at a surface. Where the particle sits at that mean
+// along the normal (the middle of a one-particle-thick sheet) it stays as it is, not oriented.
+SurfaceFrame surface_frame(std::span<const Vec3f> positions, const std::vector<Neighbourhood>& hoods,
+                           const AnisotropyParams& p) {
+  const std::size_t n = hoods.size();
+  SurfaceFrame f{std::vector<char>(n, 0), std::vector<char>(n, 0), std::vector<Vec3f>(n)};
+  const double R = p.neighborhood_radius;
+#pragma omp parallel for schedule(static)
+  for (std::int64_t q = 0; q < static_cast<std::int64_t>(n); ++q) {
+    const auto i = static_cast<std::size_t>(q);
+    if (hoods[i].empty || hoods[i].others < p.min_neighbors + 1) continue;
+    const SymmetricEigen e = symmetric_eigen(hoods[i].covariance);
+    const double largest = std::max(e.values[0], 0.0);
+    if (!(largest > 1e-12 * R * R)) continue;
+    const double flatness = 1 - clamp_position(std::max(e.values[2], largest / p.k_r), largest, p.k_r);
+    if (flatness < p.surface_flatness) continue;
+    f.flat[i] = 1;
+    Vec3f normal{static_cast<float>(e.vectors[2][0]), static_cast<float>(e.vectors[2][1]),
+                 static_cast<float>(e.vectors[2][2])};
+    const double away = dot(positions[i] - hoods[i].centre, normal);
+    if (std::abs(away) >= 0.05 * p.lambda * R) {
+      f.oriented[i] = 1;
+      if (away < 0) normal = normal * -1.0f;
+    }
+    f.normal[i] = normal;
+  }
+  return f;
+}
+
+// Flat particles i and j lie on one surface: their normals about parallel, and facing the same way
+// where both are oriented (the two faces of a thin sheet face opposite ways).
+bool same_surface(const SurfaceFrame& f, std::size_t i, std::size_t j, double agreement) {
+  if (!f.flat[j]) return false;
+  const double d = dot(f.normal[i], f.normal[j]);
+  return (f.oriented[i] && f.oriented[j] ? d : std::abs(d)) >= agreement;
+}
+
+// Per flat particle, the flat neighbours on its surface (itself included) with their weights: one
+// pass over the neighbour lists, after which the surface passes only sweep these links.
+struct SurfaceLinks {
+  std::vector<std::uint32_t> particle;  // the flat particles, ascending
+  std::vector<std::uint64_t> first;     // links of particle[f]: [first[f], first[f + 1])
+  std::vector<std::uint32_t> neighbour;
+  std::vector<float> weight;
+};
+
+SurfaceLinks surface_links(std::span<const Vec3f> positions, NeighbourPasses& passes, const SurfaceFrame& frame,
+                           const AnisotropyParams& p, Context& ctx) {
+  SurfaceLinks links;
+  links.first.push_back(0);
+  const double R = p.neighborhood_radius;
+  std::vector<std::uint32_t> count;
+  passes.run(ctx, [&](std::size_t first, std::size_t last, const ListView& list) {
+    const auto n = static_cast<std::int64_t>(last - first);
+    count.assign(static_cast<std::size_t>(n) + 1, 0);
+#pragma omp parallel for schedule(dynamic, 256)
+    for (std::int64_t q = 0; q < n; ++q) {
+      const std::size_t i = first + static_cast<std::size_t>(q);
+      if (!frame.flat[i]) continue;
+      std::uint32_t c = 0;
+      for (std::uint64_t k = list.offsets[q]; k < list.offsets[q + 1]; ++k) {
+        const std::uint32_t j = list.indices[k];
+        c += same_surface(frame, i, j, p.surface_agreement) && weight_between(positions[i], positions[j], R) > 0;
+      }
+      count[static_cast<std::size_t>(q) + 1] = c;
+    }
+    // Offsets within the batch, then the links in place.
+    const std::size_t base = links.neighbour.size();
+    for (std::int64_t q = 0; q < n; ++q) count[static_cast<std::size_t>(q) + 1] += count[static_cast<std::size_t>(q)];
+    links.neighbour.resize(base + count.back());
+    links.weight.resize(base + count.back());
+    for (std::int64_t q = 0; q < n; ++q) {
+      const std::size_t i = first + static_cast<std::size_t>(q);
+      if (!frame.flat[i]) continue;
+      links.particle.push_back(static_cast<std::uint32_t>(i));
+      links.first.push_back(base + count[static_cast<std::size_t>(q) + 1]);
+    }
+#pragma omp parallel for schedule(dynamic, 256)
+    for (std::int64_t q = 0; q < n; ++q) {
+      const std::size_t i = first + static_cast<std::size_t>(q);
+      if (!frame.flat[i]) continue;
+      std::size_t at = base + count[static_cast<std::size_t>(q)];
+      for (std::uint64_t k = list.offsets[q]; k < list.offsets[q + 1]; ++k) {
+        const std::uint32_t j = list.indices[k];
+        if (!same_surface(frame, i, j, p.surface_agreement)) continue;
+        const double w = weight_between(positions[i], positions[j], R);
+        if (!(w > 0)) continue;
+        links.neighbour[at] = j;
+        links.weight[at++] = static_cast<float>(w);
+      }
+    }
+  });
+  return links;
+}
+
+// The surface covariance passes (see AnisotropyParams): the frame and links stay those of the first.
+void smooth_surface_covariances(const SurfaceLinks& links, const AnisotropyParams& p, std::vector<Neighbourhood>& hoods,
+                                Context& ctx) {
+  const auto flat = static_cast<std::int64_t>(links.particle.size());
+  std::vector<std::array<double, 6>> smoothed(links.particle.size());
+  for (int pass = 0; pass < p.surface_covariance; ++pass) {
+    ctx.throw_if_cancelled();
+#pragma omp parallel for schedule(dynamic, 256)
+    for (std::int64_t f = 0; f < flat; ++f) {
+      const auto fi = static_cast<std::size_t>(f);
+      std::array<double, 6> sum{};
+      double weight = 0;
+      for (std::uint64_t k = links.first[fi]; k < links.first[fi + 1]; ++k) {
+        const double w = links.weight[k];
+        weight += w;
+        for (std::size_t c = 0; c < 6; ++c) sum[c] += w * hoods[links.neighbour[k]].covariance[c];
+      }
+      smoothed[fi] = hoods[links.particle[fi]].covariance;
+      if (weight > 0)
+        for (std::size_t c = 0; c < 6; ++c) smoothed[fi][c] = sum[c] / weight;
+    }
+    for (std::size_t f = 0; f < links.particle.size(); ++f) hoods[links.particle[f]].covariance = smoothed[f];
+  }
+}
+
+// The surface centre passes (see AnisotropyParams); returns each particle's step in all.
+std::vector<Vec3f> smooth_surface_centres(const SurfaceFrame& frame, const SurfaceLinks& links, const AnisotropyParams& p,
+                                          std::vector<ParticleKernel>& kernels, Context& ctx) {
+  const double cap = p.surface_max_shift * p.neighborhood_radius;
+  const auto flat = static_cast<std::int64_t>(links.particle.size());
+  std::vector<Vec3f> step(kernels.size()), moved(links.particle.size());
+  for (int pass = 0; pass < p.surface_smoothing; ++pass) {
+    ctx.throw_if_cancelled();
+#pragma omp parallel for schedule(dynamic, 256)
+    for (std::int64_t f = 0; f < flat; ++f) {
+      const auto fi = static_cast<std::size_t>(f);
+      const std::size_t i = links.particle[fi];
+      const Vec3f normal = frame.normal[i], centre = kernels[i].centre;
+      double weight = 0, offset = 0;
+      for (std::uint64_t k = links.first[fi]; k < links.first[fi + 1]; ++k) {
+        const double w = links.weight[k];
+        weight += w;
+        offset += w * dot(kernels[links.neighbour[k]].centre - centre, normal);
+      }
+      moved[fi] = centre;
+      if (!(weight > 0)) continue;
+      // The whole move along the normal stays within ±cap (thin tubes and sheets would otherwise
+      // keep closing in on their middle).
+      const double so_far = dot(step[i], normal);
+      const double along = std::clamp(so_far + offset / weight, -cap, cap) - so_far;
+      moved[fi] = centre + normal * static_cast<float>(along);
+    }
+    for (std::size_t f = 0; f < links.particle.size(); ++f) {
+      const std::size_t i = links.particle[f];
+      step[i] += moved[f] - kernels[i].centre;
+      kernels[i].centre = moved[f];
+    }
+  }
+  return step;
+}
+
+// The densities of the particles moved by `step`, over the same lists, summed as compute_kernels()
+// sums them at the positions themselves.
+void densities_moved(std::span<const Vec3f> positions, const std::vector<Vec3f>& step, NeighbourPasses& passes,
+                     const kernels::KernelTable& kernel, std::vector<float>& densities, Context& ctx) {
+  passes.run(ctx, [&](std::size_t first, std::size_t last, const ListView& list) {
+    const auto count = static_cast<std::int64_t>(last - first);
+#pragma omp parallel for schedule(dynamic, 256)
+    for (std::int64_t q = 0; q < count; ++q) {
+      const std::size_t i = first + static_cast<std::size_t>(q);
+      const Vec3f x = positions[i] + step[i];
+      double rho = 0.0;
+      for (std::uint64_t k = list.offsets[q]; k < list.offsets[q + 1]; ++k) {
+        const std::uint32_t j = list.indices[k];
+        rho += kernel.value(squared_norm(positions[j] + step[j] - x));
+      }
+      densities[i] = static_cast<float>(rho);
+    }
+  });
+}
+}  // namespace
+
 std::size_t kernel_bytes_per_particle(const AnisotropyParams& params) {
-  if (params.covariance_smoothing <= 0) return sizeof(ParticleKernel);
-  // The neighbourhoods, plus the larger of a pass's smoothed covariances and the kernels made after.
-  return sizeof(Neighbourhood) + std::max(sizeof(std::array<double, 6>), sizeof(ParticleKernel));
+  if (!keeps_neighbourhoods(params)) return sizeof(ParticleKernel);
+  // The neighbourhoods, plus the largest of a pass's smoothed covariances, and the kernels made
+  // after with the surface passes' frame, steps and moved centres.
+  const std::size_t surface = params.surface_smoothing > 0 ? 3 * sizeof(Vec3f) + 2 : 0;
+  return sizeof(Neighbourhood) + std::max(sizeof(std::array<double, 6>) + surface, sizeof(ParticleKernel) + surface);
 }
 
 std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, const neighbors::NeighborSearch& search,
                                             const AnisotropyParams& params, Context& ctx,
                                             const kernels::KernelTable* density_kernel, std::vector<float>* densities) {
-  const bool smoothing = params.covariance_smoothing > 0;
+  const bool smoothing = keeps_neighbourhoods(params);
   // With smoothing the kernels are made after the passes, when the smoothed copies are gone.
   std::vector<ParticleKernel> out(smoothing ? 0 : positions.size());
   if (densities) densities->assign(positions.size(), 0.0f);
@@ -309,10 +496,23 @@ std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, co
   });
   if (!smoothing) return out;
   for (int pass = 0; pass < params.covariance_smoothing; ++pass) smooth_covariances(positions, passes, params, hoods, ctx);
+  // The surface passes share one frame and its links, from the covariances as the ordinary
+  // smoothing left them.
+  SurfaceFrame frame;
+  SurfaceLinks links;
+  if (params.surface_covariance > 0 || params.surface_smoothing > 0) {
+    frame = surface_frame(positions, hoods, params);
+    links = surface_links(positions, passes, frame, params, ctx);
+  }
+  if (params.surface_covariance > 0) smooth_surface_covariances(links, params, hoods, ctx);
   out.resize(positions.size());
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = 0; i < static_cast<std::int64_t>(hoods.size()); ++i)
     out[static_cast<std::size_t>(i)] = kernel_from(hoods[static_cast<std::size_t>(i)], params);
+  if (params.surface_smoothing > 0) {
+    const std::vector<Vec3f> step = smooth_surface_centres(frame, links, params, out, ctx);
+    if (densities) densities_moved(positions, step, passes, *density_kernel, *densities, ctx);
+  }
   return out;
 }
 

@@ -24,14 +24,14 @@ namespace surfrec::levelset::detail {
 /// \brief The parameters of the paper, with our normalisation (see the level set's description).
 struct AnisotropyParams {
   float neighborhood_radius = 0;  ///< r_i, world units: neighbours within it shape the kernel
-  double k_r = 4;                 ///< largest ratio of the largest to the smallest eigenvalue
+  double k_r = 5;                 ///< largest ratio of the largest to the smallest eigenvalue (4 in the paper)
   double k_s = 1;                 ///< scale of the clamped eigenvalues of an isotropic neighbourhood (1: about the isotropic kernel)
   double k_s_flat = 1.6;          ///< the scale of a flat neighbourhood's (smallest eigenvalue at the k_r clamp)
   double flat_stretch = 1.5;      ///< further factor on a flat kernel's long axes (along the surface)
   double k_n = 0.5;               ///< the sphere of particles with few neighbours, relative to the isotropic kernel
   int min_neighbors = 2;          ///< N_ε: particles with at most this many other neighbours stay spheres
   double max_stretch = 2;         ///< largest semi-axis, relative to the isotropic support (bounds the reach)
-  double lambda = 0.9;            ///< centre smoothing: x̄ = (1 − λ) x + λ · weighted mean of the neighbours
+  double lambda = 0.5;            ///< centre smoothing: x̄ = (1 − λ) x + λ · weighted mean of the neighbours (0.9 in the paper)
   /// Eigenvalues divided by their geometric mean (every kernel keeps the isotropic volume) rather
   /// than by reference_variance() (kernels grow with the spread of their neighbours).
   bool volume_preserving = false;
@@ -39,11 +39,31 @@ struct AnisotropyParams {
   /// covariance by the weighted mean (same weights as the covariance) of its neighbours' (an
   /// addition to the paper; it steadies the kernels of jittered flat surfaces).
   int covariance_smoothing = 2;
+  /// The surface passes (not in the paper; 0 turns each off). A particle is flat where its
+  /// neighbourhood's flatness (as the scale uses it: 1 − the clamp position of its smallest
+  /// eigenvalue) reaches surface_flatness; two flat particles share a surface where their normals
+  /// (the smallest eigenvalue's vectors, turned away from the neighbourhood's mean) agree to
+  /// surface_agreement. First surface_covariance passes replace each flat particle's covariance by
+  /// the weighted mean of those of the flat neighbours on its surface (kernels as steady as the
+  /// surface, not mixed with the layer below); then surface_smoothing passes move each flat
+  /// particle's centre along its normal to the weighted mean offset of those neighbours' centres,
+  /// in all by at most surface_max_shift times neighborhood_radius, and the densities are taken
+  /// again at the particles moved so (see compute_kernels()).
+  int surface_covariance = 8;
+  int surface_smoothing = 12;
+  double surface_flatness = 0.3;
+  double surface_agreement = 0.9;
+  double surface_max_shift = 0.0625;
   /// With covariance smoothing: the most bytes of neighbour lists (indices and offsets) kept from
   /// the first pass for the smoothing passes (beyond it every pass queries the search again). Not a parameter of the
   /// kernels: their values are the same either way.
   std::size_t kept_list_bytes = std::size_t{64} << 20;
 };
+
+/// \brief Whether compute_kernels() keeps the neighbourhoods (covariance smoothing or surface passes).
+inline bool keeps_neighbourhoods(const AnisotropyParams& p) {
+  return p.covariance_smoothing > 0 || p.surface_covariance > 0 || p.surface_smoothing > 0;
+}
 
 /// \brief Eigenvalues (descending) and unit eigenvectors (`vectors[k]` belongs to `values[k]`) of
 /// a symmetric 3×3 matrix given as {xx, xy, xz, yy, yz, zz}, by cyclic Jacobi rotations (accurate
@@ -87,19 +107,22 @@ Neighbourhood neighbourhood_of(Vec3f x, std::span<const Vec3f> neighbours, const
 ParticleKernel kernel_from(const Neighbourhood& hood, const AnisotropyParams& params);
 
 /// \brief kernel_of() for every particle, neighbours from `search` (built over `positions` with a
-/// radius ≥ params.neighborhood_radius), in parallel; with covariance smoothing, every particle's
-/// neighbourhood is kept and smoothed before the decompositions (kernel_bytes_per_particle()),
-/// over the first pass's neighbour lists where they fit in params.kept_list_bytes. If
-/// `densities` is given, the same neighbour lists also give every particle's SPH density
-/// Σ_j W(|x_i − x_j|) under `density_kernel` (the search's radius must then be its support), the
-/// values compute_densities() gives.
+/// radius ≥ params.neighborhood_radius), in parallel; with covariance smoothing or surface passes,
+/// every particle's neighbourhood is kept and smoothed before the decompositions
+/// (kernel_bytes_per_particle()), over the first pass's neighbour lists where they fit in
+/// params.kept_list_bytes. If `densities` is given, the same neighbour lists also give every
+/// particle's SPH density Σ_j W(|x_i − x_j|) under `density_kernel` (the search's radius must then
+/// be its support), the values compute_densities() gives; where surface_smoothing moved centres,
+/// the densities are those of the positions moved by the same steps (without eq. 6's smoothing),
+/// so that a particle's volume matches where its kernel now sits.
 std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, const neighbors::NeighborSearch& search,
                                             const AnisotropyParams& params, Context& ctx,
                                             const kernels::KernelTable* density_kernel = nullptr,
                                             std::vector<float>* densities = nullptr);
 
 /// \brief The most compute_kernels() holds per particle at once: the kernels, and with covariance
-/// smoothing the neighbourhoods and a pass's smoothed covariances.
+/// smoothing or surface passes the neighbourhoods and a pass's smoothed covariances (or the
+/// surface passes' normals and steps).
 std::size_t kernel_bytes_per_particle(const AnisotropyParams& params);
 
 /// \brief The per-axis variance of neighbours spread uniformly over a ball of radius R under the
