@@ -402,6 +402,14 @@ class AnisotropicLevelSet final : public LevelSet {
 }  // namespace surfrec::levelset
 
 namespace surfrec::detail {
+namespace {
+// A count of smoothing passes, 0 … most.
+int passes(config::ParamReader& reader, const std::string& key, int default_passes, int most,
+           const std::string& description) {
+  return static_cast<int>(reader.integer(key, default_passes, 0, most, description));
+}
+}  // namespace
+
 std::unique_ptr<levelset::LevelSet> make_anisotropic_level_set(config::ParamReader& reader) {
   levelset::detail::AnisotropyParams p;
   const double radius = reader.number("neighborhood_radius", 2.0, 0.0, 2.0,
@@ -439,12 +447,12 @@ std::unique_ptr<levelset::LevelSet> make_anisotropic_level_set(config::ParamRead
                                       "neighbourhood (\"reference\": kernels grow where neighbours are far apart) or "
                                       "by their geometric mean (\"volume\": every kernel keeps the isotropic volume)") ==
                         "volume";
-  p.covariance_smoothing = static_cast<int>(reader.integer(
-      "covariance_smoothing", 2, 0, 8,
+  p.covariance_smoothing = passes(
+      reader, "covariance_smoothing", 2, 8,
       "passes that replace each particle's covariance by the weighted mean of its neighbours' before the "
-      "decomposition (not in the paper): steadier kernels, flatter jittered flat surfaces (2, the default: "
-      "0.59 of the isotropic height spread of a resting pool against 0.73 without, and no enclosed bubbles "
-      "where 0 leaves 7), one neighbour pass each"));
+      "decomposition (not in the paper): steadier kernels, flatter jittered flat surfaces (with the other "
+      "defaults a resting pool's top face has 0.33 of the isotropic height spread, 0.40 with 0 passes, and "
+      "0 leaves enclosed bubbles: 8 components instead of 1), one neighbour pass each");
   p.surface_flatness = reader.number(
       "surface_flatness", 0.3, 0.0, 1.0,
       "flatness (0: isotropic neighbourhood, 1: smallest eigenvalue at the k_r clamp) from which a particle counts "
@@ -453,17 +461,17 @@ std::unique_ptr<levelset::LevelSet> make_anisotropic_level_set(config::ParamRead
       "surface_agreement", 0.9, 0.0, 1.0,
       "cosine of the angle within which two surface particles' normals (turned outwards) must agree to be on "
       "one surface for the surface passes");
-  p.surface_covariance = static_cast<int>(reader.integer(
-      "surface_covariance", 8, 0, 16,
+  p.surface_covariance = passes(
+      reader, "surface_covariance", 8, 16,
       "passes, after covariance_smoothing, that replace each surface particle's covariance by the weighted mean "
       "of those of the surface particles around it on the same surface (not in the paper): surface kernels as "
-      "steady as the surface, not mixed with the layer below"));
-  p.surface_smoothing = static_cast<int>(reader.integer(
-      "surface_smoothing", 12, 0, 32,
+      "steady as the surface, not mixed with the layer below");
+  p.surface_smoothing = passes(
+      reader, "surface_smoothing", 12, 32,
       "passes that move each surface particle's smoothed centre along its normal to the weighted mean offset of "
       "the surface particles around it on the same surface (not in the paper); volumes are then taken where the "
       "particles moved. With the defaults a resting jittered pool's top face has 0.33 of the isotropic height "
-      "spread (0.59 without)"));
+      "spread (0.62 with 0 passes)");
   const double max_shift = reader.number(
       "surface_max_shift", 0.125, 0.0, 1.0,
       "in multiples of h: how far the surface passes may move a centre in all (thin tubes and sheets would "
