@@ -436,3 +436,19 @@ TEST_CASE("anisotropy: with the surface passes the densities are those of the pa
   CHECK(worst < 1e-5);
   CHECK(differ > 0);
 }
+
+TEST_CASE("anisotropy: with λ = 0 (no mean to orient the normals by) the surface passes still level a sheet") {
+  // One layer: every particle sits at its neighbours' mean along the normal, so no normal is
+  // oriented and neighbours count by |n_i · n_j|; a wrong sign taken as an orientation would
+  // leave about half of each particle's neighbours out.
+  const auto x = jittered_slab(1, 24);
+  AnisotropyParams off = params(), on = params();
+  off.lambda = on.lambda = 0;
+  on.surface_smoothing = 8;
+  on.surface_max_shift = 0.25;
+  const auto [mean_off, spread_off] = layer_heights(x, kernels_with(x, off), 0);
+  const auto [mean_on, spread_on] = layer_heights(x, kernels_with(x, on), 0);
+  MESSAGE("one-layer sheet, λ = 0: spread " << spread_off << " → " << spread_on);
+  CHECK(spread_on < 0.5 * spread_off);
+  CHECK(std::abs(mean_on - mean_off) < 0.05 * d);
+}

@@ -276,7 +276,8 @@ struct SurfaceFrame {
 
 // The frame from the neighbourhoods' covariances. A normal is turned away from the neighbours'
 // mean: x − x̄ = λ (x − mean) points outwards at a surface. Where the particle sits at that mean
-// along the normal (the middle of a one-particle-thick sheet) it stays as it is, not oriented.
+// along the normal (the middle of a one-particle-thick sheet), or with λ = 0 (no mean to tell),
+// it stays as it is, not oriented.
 SurfaceFrame surface_frame(std::span<const Vec3f> positions, const std::vector<Neighbourhood>& hoods,
                            const AnisotropyParams& p) {
   const std::size_t n = hoods.size();
@@ -294,8 +295,8 @@ SurfaceFrame surface_frame(std::span<const Vec3f> positions, const std::vector<N
     f.flat[i] = 1;
     Vec3f normal{static_cast<float>(e.vectors[2][0]), static_cast<float>(e.vectors[2][1]),
                  static_cast<float>(e.vectors[2][2])};
-    const double away = dot(positions[i] - hoods[i].centre, normal);
-    if (std::abs(away) >= 0.05 * p.lambda * R) {
+    const double away = dot(positions[i] - hoods[i].centre, normal);  // 0 for every particle when λ = 0
+    if (p.lambda > 0 && std::abs(away) >= 0.05 * p.lambda * R) {
       f.oriented[i] = 1;
       if (away < 0) normal = normal * -1.0f;
     }
