@@ -86,12 +86,18 @@ double clamp_position(double clamped, double largest, double k_r) {
 // eigenvalue at the clamp), by its flatness f = 1 − clamp_position(λ₃); a flat kernel's long axes
 // are stretched further by 1 + (flat_stretch − 1)·f·clamp_position(λ_k) (along the surface of a
 // plane, along a filament's line, not along its normal).
+// Flatness of eigenvalues (descending): 1 − clamp_position of the smallest after the clamp.
+double flatness_of(const std::array<double, 3>& lambda, const AnisotropyParams& p) {
+  const double largest = std::max(lambda[0], 0.0);
+  return 1 - clamp_position(std::max(lambda[2], largest / p.k_r), largest, p.k_r);
+}
+
 std::array<double, 3> clamped_axes(const std::array<double, 3>& lambda, double reference, const AnisotropyParams& p) {
   const double largest = std::max(lambda[0], 0.0);
   std::array<double, 3> clamped{};
   for (int k = 0; k < 3; ++k) clamped[static_cast<std::size_t>(k)] = std::max(lambda[k], largest / p.k_r);
   const double scale = p.volume_preserving ? std::cbrt(clamped[0] * clamped[1] * clamped[2]) : reference;
-  const double flatness = 1 - clamp_position(clamped[2], largest, p.k_r);
+  const double flatness = flatness_of(lambda, p);
   const double k_s = p.k_s + (p.k_s_flat - p.k_s) * flatness;
   std::array<double, 3> axes{};
   for (std::size_t k = 0; k < 3; ++k) {
@@ -290,8 +296,7 @@ SurfaceFrame surface_frame(std::span<const Vec3f> positions, const std::vector<N
     const SymmetricEigen e = symmetric_eigen(hoods[i].covariance);
     const double largest = std::max(e.values[0], 0.0);
     if (!(largest > 1e-12 * R * R)) continue;
-    const double flatness = 1 - clamp_position(std::max(e.values[2], largest / p.k_r), largest, p.k_r);
-    if (flatness < p.surface_flatness) continue;
+    if (flatness_of(e.values, p) < p.surface_flatness) continue;
     f.flat[i] = 1;
     Vec3f normal{static_cast<float>(e.vectors[2][0]), static_cast<float>(e.vectors[2][1]),
                  static_cast<float>(e.vectors[2][2])};
@@ -468,6 +473,8 @@ std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, co
   // With smoothing the kernels are made after the passes, when the smoothed copies are gone.
   std::vector<ParticleKernel> out(smoothing ? 0 : positions.size());
   if (densities) densities->assign(positions.size(), 0.0f);
+  // Where the surface passes move centres, every density is taken afterwards (densities_moved()).
+  const bool moves_centres = params.surface_smoothing > 0;
   ctx.begin_stage("anisotropy", positions.size());
   std::vector<Neighbourhood> hoods(smoothing ? positions.size() : 0);
   NeighbourPasses passes(positions.size(), search, smoothing ? params.kept_list_bytes : 0);
@@ -481,7 +488,7 @@ std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, co
         near.clear();
         for (std::uint64_t k = list.offsets[q]; k < list.offsets[q + 1]; ++k) near.push_back(positions[list.indices[k]]);
         const std::size_t i = first + static_cast<std::size_t>(q);
-        if (densities) {  // as compute_densities() sums them: in double, in list order
+        if (densities && !moves_centres) {  // as compute_densities() sums them: in double, in list order
           double rho = 0.0;
           for (const Vec3f& y : near) rho += density_kernel->value(squared_norm(y - positions[i]));
           (*densities)[i] = static_cast<float>(rho);
@@ -510,7 +517,7 @@ std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, co
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = 0; i < static_cast<std::int64_t>(hoods.size()); ++i)
     out[static_cast<std::size_t>(i)] = kernel_from(hoods[static_cast<std::size_t>(i)], params);
-  if (params.surface_smoothing > 0) {
+  if (moves_centres) {
     const std::vector<Vec3f> step = smooth_surface_centres(frame, links, params, out, ctx);
     if (densities) densities_moved(positions, step, passes, *density_kernel, *densities, ctx);
   }
