@@ -13,6 +13,8 @@
 
 #include "levelset/anisotropy.hpp"
 #include "surfrec/config/param_reader.hpp"
+#include "surfrec/core/error.hpp"
+#include "surfrec/core/memory_budget.hpp"
 #include "surfrec/kernels/kernel.hpp"
 #include "surfrec/neighbors/neighbor_search.hpp"
 
@@ -451,4 +453,31 @@ TEST_CASE("anisotropy: with λ = 0 (no mean to orient the normals by) the surfac
   MESSAGE("one-layer sheet, λ = 0: spread " << spread_off << " → " << spread_on);
   CHECK(spread_on < 0.5 * spread_off);
   CHECK(std::abs(mean_on - mean_off) < 0.05 * d);
+}
+
+TEST_CASE("anisotropy: the surface passes' links are reserved in the memory budget") {
+  // A one-layer sheet: every particle is flat, with about a dozen same-surface neighbours. The
+  // kernels fit; the links (8 bytes each) are what a tight budget refuses, by name.
+  const auto x = jittered_slab(1, 25);
+  AnisotropyParams p = params();
+  p.surface_smoothing = 4;
+  auto search = sorted_grid_search();
+  search->build(x, p.neighborhood_radius, null_context());
+  MemoryBudget roomy;
+  const auto kernels = compute_kernels(x, *search, p, null_context(), nullptr, nullptr, &roomy);
+  CHECK(kernels.size() == x.size());
+  CHECK(roomy.in_use() == 0);  // given back with the links
+  const std::uint64_t least = x.size() * (4 + 8 + 4 * (4 + 4));  // each flat particle links at least 4
+  MESSAGE("links reserved at the peak: " << roomy.peak() << " bytes for " << x.size() << " flat particles");
+  CHECK(roomy.peak() >= least);
+  MemoryBudget tight(roomy.peak() - 1);
+  try {
+    compute_kernels(x, *search, p, null_context(), nullptr, nullptr, &tight);
+    FAIL("expected the budget to refuse the links");
+  } catch (const InvalidInput& e) {
+    const std::string message = e.what();
+    CHECK(message.find("surface passes' links") != std::string::npos);
+    CHECK(message.find("surface_smoothing") != std::string::npos);
+  }
+  CHECK(tight.in_use() == 0);
 }

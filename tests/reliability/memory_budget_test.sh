@@ -2,7 +2,8 @@
 # The memory budget holds for the whole frame: the common mistakes (a particle radius 10 or 100
 # times too large, smoothing_length 30, tiny cube sizes, small budgets) on a large generated frame
 # (a 200 x 40 x 200 pool, 1.6 million particles), each under a hard address-space limit, end either
-# in a clear error naming the parameter, quickly, or in success with the working set within the budget.
+# in a clear error naming the parameter, quickly, or in success with the working set within the budget;
+# for the isotropic and the anisotropic level set.
 #   memory_budget_test.sh SURFREC_BINARY SCRATCH_DIR
 set -uo pipefail
 surfrec=$1; work=$2
@@ -63,4 +64,8 @@ run "cube size 0.1 in 300 MB" either cube_size 300 --set cube_size=0.1
 run "cube size 0.25 in 300 MB" either cube_size 300 --set cube_size=0.25
 run "default parameters in 40 MB" either memory_budget_mb 40
 run "default parameters in 400 MB" either memory_budget_mb 400
+# The anisotropic level set holds more per particle (neighbourhoods, the surface passes' links).
+run "anisotropic, radius x10" error particle_radius 2000 --set level_set.type=anisotropic --set particle_radius=0.1
+run "anisotropic in 60 MB" either memory_budget_mb 60 --set level_set.type=anisotropic
+run "anisotropic in 1000 MB" either memory_budget_mb 1000 --set level_set.type=anisotropic
 echo "memory budget: every case failed clearly or stayed within its budget"

@@ -380,7 +380,7 @@ class AnisotropicLevelSet final : public LevelSet {
                                     "surface_smoothing to 0");
     }
     const std::vector<detail::ParticleKernel> kernels =
-        detail::compute_kernels(input.positions, *input.search, p, ctx, input.kernel, &densities);
+        detail::compute_kernels(input.positions, *input.search, p, ctx, input.kernel, &densities, input.budget);
     lists.release();  // freed by compute_kernels()
     float reach = 0;
     for (const auto& k : kernels) reach = std::max({reach, k.reach[0], k.reach[1], k.reach[2]});

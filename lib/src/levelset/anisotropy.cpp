@@ -2,6 +2,7 @@
 #include "anisotropy.hpp"
 
 #include <algorithm>
+#include <string>
 #include <cmath>
 
 #include <omp.h>
@@ -327,8 +328,15 @@ struct SurfaceLinks {
   std::vector<float> weight;
 };
 
+// The bytes `links` holds once it has `flat` particles and `count` links.
+std::uint64_t link_bytes(std::uint64_t flat, std::uint64_t count) {
+  return flat * (sizeof(std::uint32_t) + sizeof(std::uint64_t)) + count * (sizeof(std::uint32_t) + sizeof(float));
+}
+
+// `held` (if there is a budget) covers the links as they grow, batch by batch.
 SurfaceLinks surface_links(std::span<const Vec3f> positions, NeighbourPasses& passes, const SurfaceFrame& frame,
-                           const AnisotropyParams& p, Context& ctx) {
+                           const AnisotropyParams& p, MemoryBudget* budget, MemoryBudget::Reservation& held,
+                           Context& ctx) {
   SurfaceLinks links;
   links.first.push_back(0);
   const double R = p.neighborhood_radius;
@@ -349,7 +357,17 @@ SurfaceLinks surface_links(std::span<const Vec3f> positions, NeighbourPasses& pa
     }
     // Offsets within the batch, then the links in place.
     const std::size_t base = links.neighbour.size();
-    for (std::int64_t q = 0; q < n; ++q) count[static_cast<std::size_t>(q) + 1] += count[static_cast<std::size_t>(q)];
+    std::uint64_t flat = links.particle.size();
+    for (std::int64_t q = 0; q < n; ++q) {
+      flat += frame.flat[first + static_cast<std::size_t>(q)] != 0;
+      count[static_cast<std::size_t>(q) + 1] += count[static_cast<std::size_t>(q)];
+    }
+    if (budget) {
+      held.release();
+      held = budget->reserve(link_bytes(flat, base + count.back()),
+                             "the surface passes' links between " + std::to_string(flat) + " flat particles",
+                             "raise memory_budget_mb or set surface_covariance and surface_smoothing to 0");
+    }
     links.neighbour.resize(base + count.back());
     links.weight.resize(base + count.back());
     for (std::int64_t q = 0; q < n; ++q) {
@@ -468,7 +486,8 @@ std::size_t kernel_bytes_per_particle(const AnisotropyParams& params) {
 
 std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, const neighbors::NeighborSearch& search,
                                             const AnisotropyParams& params, Context& ctx,
-                                            const kernels::KernelTable* density_kernel, std::vector<float>* densities) {
+                                            const kernels::KernelTable* density_kernel, std::vector<float>* densities,
+                                            MemoryBudget* budget) {
   const bool smoothing = keeps_neighbourhoods(params);
   // With smoothing the kernels are made after the passes, when the smoothed copies are gone.
   std::vector<ParticleKernel> out(smoothing ? 0 : positions.size());
@@ -507,10 +526,11 @@ std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, co
   // The surface passes share one frame and its links, from the covariances as the ordinary
   // smoothing left them.
   SurfaceFrame frame;
+  MemoryBudget::Reservation links_held;  // outlives the links
   SurfaceLinks links;
   if (params.surface_covariance > 0 || params.surface_smoothing > 0) {
     frame = surface_frame(positions, hoods, params);
-    links = surface_links(positions, passes, frame, params, ctx);
+    links = surface_links(positions, passes, frame, params, budget, links_held, ctx);
   }
   if (params.surface_covariance > 0) smooth_surface_covariances(links, params, hoods, ctx);
   out.resize(positions.size());

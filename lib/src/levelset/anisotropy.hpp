@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "surfrec/core/context.hpp"
+#include "surfrec/core/memory_budget.hpp"
 #include "surfrec/core/types.hpp"
 #include "surfrec/kernels/kernel.hpp"
 #include "surfrec/neighbors/neighbor_search.hpp"
@@ -114,11 +115,13 @@ ParticleKernel kernel_from(const Neighbourhood& hood, const AnisotropyParams& pa
 /// particle's SPH density Σ_j W(|x_i − x_j|) under `density_kernel` (the search's radius must then
 /// be its support), the values compute_densities() gives; where surface_smoothing moved centres,
 /// the densities are those of the positions moved by the same steps (without eq. 6's smoothing),
-/// so that a particle's volume matches where its kernel now sits.
+/// so that a particle's volume matches where its kernel now sits. The surface passes' links (8
+/// bytes per same-surface neighbour of each flat particle, counted before they are made) are
+/// reserved in `budget` if given, which throws InvalidInput naming them when they do not fit.
 std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, const neighbors::NeighborSearch& search,
                                             const AnisotropyParams& params, Context& ctx,
                                             const kernels::KernelTable* density_kernel = nullptr,
-                                            std::vector<float>* densities = nullptr);
+                                            std::vector<float>* densities = nullptr, MemoryBudget* budget = nullptr);
 
 /// \brief The most compute_kernels() holds per particle at once: the kernels, and with covariance
 /// smoothing or surface passes the neighbourhoods and a pass's smoothed covariances (or the
