@@ -1,9 +1,13 @@
 #include <doctest/doctest.h>
 
+#include <algorithm>
+#include <cstdint>
 #include <cstdlib>
 #include <fstream>
 #include <string>
+#include <vector>
 
+#include "core/parallel.hpp"
 #include "surfrec/core/platform.hpp"
 
 using namespace surfrec;
@@ -85,3 +89,23 @@ TEST_CASE("restart_with_tuned_allocator returns and leaves the environment alone
   CHECK(std::string(after ? after : "(unset)") == saved);
 }
 #endif
+
+TEST_CASE("populate_pages backs a buffer without changing it; prefaulted_vector is zero-filled") {
+  std::vector<std::uint32_t> buffer;
+  buffer.reserve(std::size_t{4} << 20);  // 16 MB, a mapping of its own: fresh pages
+  buffer.resize(1000);
+  for (std::uint32_t i = 0; i < buffer.size(); ++i) buffer[i] = i * 2654435761u;
+  const bool populated = platform::populate_pages(buffer.data(), buffer.capacity() * sizeof(std::uint32_t));
+#if defined(__linux__)
+  CHECK(populated);  // MADV_POPULATE_WRITE: Linux 5.14 and later
+#else
+  CHECK_FALSE(populated);
+#endif
+  for (std::uint32_t i = 0; i < buffer.size(); ++i) REQUIRE(buffer[i] == i * 2654435761u);
+  CHECK(platform::populate_pages(buffer.data(), 0) == populated);
+
+  const auto zeros = surfrec::detail::prefaulted_vector<std::vector<float>>(std::size_t{3} << 20);  // 12 MB
+  REQUIRE(zeros.size() == std::size_t{3} << 20);
+  CHECK(std::all_of(zeros.begin(), zeros.end(), [](float v) { return v == 0.0f; }));
+  CHECK(surfrec::detail::prefaulted_vector<std::vector<float>>(0).empty());
+}

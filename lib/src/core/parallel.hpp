@@ -10,6 +10,7 @@
 #include <cstdlib>
 
 #include "surfrec/core/context.hpp"
+#include "surfrec/core/platform.hpp"
 
 namespace surfrec::detail {
 
@@ -28,6 +29,38 @@ inline void start_threads() {
     void* volatile first = std::malloc(kArenaGrowth);
     std::free(first);
   }
+}
+
+/// Buffers from this size on are worth prefault().
+constexpr std::size_t kPrefaultBytes = std::size_t{8} << 20;
+
+/// Has every OpenMP thread populate a share of a large fresh buffer (platform::populate_pages, in
+/// 2 MB pieces on 2 MB boundaries, one huge page each) before one thread fills it: the page
+/// faults, mostly the kernel clearing pages, are then shared instead of all falling on the filling
+/// thread (positions of 4M particles: 48 MB, 66 ms of clearing at 1 thread). Does nothing below
+/// kPrefaultBytes, with one thread, or inside a parallel region.
+inline void prefault(void* start, std::size_t bytes) {
+  if (bytes < kPrefaultBytes || omp_get_max_threads() < 2 || omp_in_parallel()) return;
+  constexpr std::uintptr_t kPiece = std::uintptr_t{2} << 20;
+  const auto begin = reinterpret_cast<std::uintptr_t>(start), end = begin + bytes;
+  const std::uintptr_t first_boundary = (begin + kPiece - 1) & ~(kPiece - 1);
+  const auto pieces = static_cast<std::int64_t>((end - first_boundary + kPiece - 1) / kPiece) + 1;
+#pragma omp parallel for schedule(dynamic, 1)
+  for (std::int64_t k = 0; k < pieces; ++k) {  // piece 0: up to the first boundary
+    const std::uintptr_t from = k == 0 ? begin : first_boundary + static_cast<std::uintptr_t>(k - 1) * kPiece;
+    const std::uintptr_t to = std::min(k == 0 ? first_boundary : from + kPiece, end);
+    if (to > from) platform::populate_pages(reinterpret_cast<void*>(from), to - from);
+  }
+}
+
+/// A vector of n value-initialised elements whose pages prefault() populated first.
+template <class Vector>
+Vector prefaulted_vector(std::size_t n) {
+  Vector v;
+  v.reserve(n);
+  prefault(v.data(), n * sizeof(typename Vector::value_type));
+  v.resize(n);
+  return v;
 }
 
 /// Runs body(state, i) for i in [0, n) in parallel, with one `State` per thread made by

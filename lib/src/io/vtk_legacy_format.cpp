@@ -29,6 +29,7 @@
 #include <utility>
 #include <vector>
 
+#include "../core/parallel.hpp"
 #include "formats.hpp"
 #include "surfrec/io/file_util.hpp"
 
@@ -798,7 +799,7 @@ class Parser {
     const std::optional<std::uint64_t> values = multiply(n, 3);
     if (!values) fail("POINTS claims " + std::to_string(n) + " points, far more than any file holds");
     begin_block(*values, type, "POINTS claims " + std::to_string(n) + " points of " + std::string(type.name));
-    std::vector<Vec3f> points(static_cast<std::size_t>(n));
+    auto points = surfrec::detail::prefaulted_vector<std::vector<Vec3f>>(static_cast<std::size_t>(n));
     float* out = points.empty() ? nullptr : &points[0].x;
     static_assert(sizeof(Vec3f) == 3 * sizeof(float), "Vec3f must be three packed floats");
     read_values(type, *values, "the POINTS block", [&](std::uint64_t k, auto v) {

@@ -52,6 +52,13 @@ void discard_pages(void* start, std::size_t bytes);
 /// memory rather than a mapping of its own), later allocations there get huge pages too.
 void advise_huge_pages(void* start, std::size_t bytes);
 
+/// \brief Backs the whole pages within [start, start + bytes) with memory now, as writing them
+/// would (Linux 5.14+: `madvise(MADV_POPULATE_WRITE)`; the contents stay as they are, zero for
+/// fresh memory); false where the system cannot (elsewhere: always). For a large buffer about to
+/// be filled by one thread: several threads populating parts of it first share the page faults,
+/// which a virtual machine makes costly (the kernel clears every page it hands out).
+bool populate_pages(void* start, std::size_t bytes);
+
 /// \brief Restarts the program once with the C allocator tuned for a reconstruction's large,
 /// short-lived buffers, if that helps on this system; returns if it does not.
 ///
