@@ -35,6 +35,8 @@ add_library(surfrec_core
   src/levelset/block_index.cpp
   src/levelset/particle_blocks.cpp
   src/levelset/interior_bound.cpp
+  src/levelset/proof_targets.cpp
+  src/levelset/ellipsoid_bound.cpp
   src/levelset/field.cpp
   src/levelset/sph_level_set.cpp
   src/levelset/zhu_bridson_level_set.cpp

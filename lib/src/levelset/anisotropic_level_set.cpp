@@ -28,7 +28,9 @@
 #include "../core/stopwatch.hpp"
 #include "../kernels/value_pairs.hpp"
 #include "anisotropy.hpp"
+#include "ellipsoid_bound.hpp"
 #include "particle_blocks.hpp"
+#include "proof_targets.hpp"
 #include "surfrec/config/param_reader.hpp"
 #include "surfrec/core/error.hpp"
 #include "surfrec/levelset/density.hpp"
@@ -39,11 +41,7 @@ namespace {
 using surfrec::detail::seconds_since;
 
 // A particle's kernel in sorted order, with its weight det(A) / ρ folded in.
-struct SortedKernel {
-  std::array<float, 6> A;
-  float weight;
-  std::array<float, 3> reach;  // half extents of the support box, world units
-};
+using SortedKernel = detail::EllipsoidKernel;
 
 // The kernel table as the row loops read it.
 struct RowTable {
@@ -230,7 +228,8 @@ class AnisotropicField final : public Field {
         iso_(input.iso_value),
         centres_(centres_of(kernels)),
         blocks_(centres_, input.cube_size, reach, detail::block_size_for(reach, input.cube_size), input.budget, ctx),
-        densities_(std::move(densities)) {
+        densities_(std::move(densities)),
+        simd_(simd) {
     std::vector<Vec3f>().swap(centres_);  // ParticleBlocks keeps its own sorted copy
     const float H = W_.support();
     sorted_.resize(kernels.size());
@@ -246,17 +245,41 @@ class AnisotropicField final : public Field {
   int block_size() const override { return blocks_.block_size(); }
   float background() const override { return -iso_; }
   const std::vector<BlockCoord>& blocks() const override { return blocks_.candidates(); }
-  Sign sign(std::size_t) const override { return Sign::unknown; }
+  Sign sign(std::size_t index) const override { return signs_.empty() ? Sign::unknown : signs_[index]; }
+  FieldStats stats() const override { return stats_; }
+
+  // Proves blocks deep inside the fluid (EllipsoidBound): the extractor then evaluates none of the
+  // blocks whose surroundings are all proven, and the rest only where a neighbour needs them.
+  void classify(Context& ctx) {
+    const auto start = std::chrono::steady_clock::now();
+    const detail::EllipsoidBound bound(blocks_, sorted_, W_, iso_, simd_);
+    const auto& candidates = blocks_.candidates();
+    signs_.assign(candidates.size(), Sign::unknown);
+    stats_.blocks = candidates.size();
+    if (!bound.usable()) return;
+    const std::vector<char> surrounded = detail::surrounded_blocks(blocks_);
+    std::vector<std::uint32_t> tried;
+    std::vector<BlockCoord> targets;
+    for (std::uint32_t b : detail::blocks_worth_proving(blocks_, surrounded))
+      if (surrounded[b]) tried.push_back(b), targets.push_back(candidates[b]);
+    ctx.begin_stage("classification", 0);
+    const std::vector<char> inside = bound.prove_inside(targets, ctx);
+    for (std::size_t t = 0; t < tried.size(); ++t)
+      if (inside[t]) signs_[tried[t]] = Sign::inside, ++stats_.proven_inside;
+    stats_.classification_seconds = seconds_since(start);
+  }
   std::uint64_t memory_bytes() const override {
     return blocks_.memory_bytes() + sorted_.capacity() * sizeof(SortedKernel) + densities_.capacity() * sizeof(float);
   }
   std::vector<float> particle_densities() const override { return densities_; }
 
-  void evaluate(std::size_t index, float* values) const override {
-    const BlockFrame block(blocks_.candidates()[index], blocks_.block_size(), blocks_.cube_size());
-    const int B = blocks_.block_size();
-    std::fill(values, values + static_cast<std::size_t>(B) * B * B, -iso_);
-    blocks_.for_each_source_particle(block.coord, [&](std::uint32_t s) { splat(block, s, values); });
+  void evaluate(std::size_t index, float* values) const override { splat_block(index, nullptr, values); }
+  // A block proven inside: only the rows (y, z) within two steps of a neighbour not proven inside
+  // are splatted; the others are set to 1 (the block's sign, all evaluate_near promises for them).
+  void evaluate_near(std::size_t index, std::uint32_t exact, float* values) const override {
+    std::uint64_t rows[64] = {};
+    const bool every_row = detail::exact_rows(block_size(), exact, rows);
+    splat_block(index, every_row ? nullptr : rows, values);
   }
 
  private:
@@ -281,12 +304,25 @@ class AnisotropicField final : public Field {
     double from[3], to[3];
   };
 
-  // Adds particle s's kernel to the points of `block` within its support ellipsoid. Rows (y, z)
+  // Φ of block `index` in the rows `rows` flags (bit y of rows[z]; all if null), 1 elsewhere.
+  void splat_block(std::size_t index, const std::uint64_t* rows, float* values) const {
+    const BlockFrame block(blocks_.candidates()[index], blocks_.block_size(), blocks_.cube_size());
+    const int B = blocks_.block_size();
+    std::fill(values, values + static_cast<std::size_t>(B) * B * B, -iso_);
+    blocks_.for_each_source_particle(block.coord, [&](std::uint32_t s) { splat(block, s, rows, values); });
+    if (!rows) return;
+    for (int z = 0; z < B; ++z)
+      for (int y = 0; y < B; ++y)
+        if (!((rows[z] >> y) & 1)) std::fill_n(values + (static_cast<std::size_t>(z) * B + y) * B, B, 1.0f);
+  }
+
+  // Adds particle s's kernel to the points of `block` within its support ellipsoid (in the rows
+  // `rows` flags, all if null). Rows (y, z)
   // are cut to the ellipsoid's chord along x (solved in double for a support whose square is
   // 10⁻⁴ wider than H², far more than float rounding moves q²), and the test q² < H² stays in the
   // loop: the same samples get the same terms as when every point of the support box was tested,
   // bit for bit.
-  void splat(const BlockFrame& block, std::uint32_t s, float* values) const {
+  void splat(const BlockFrame& block, std::uint32_t s, const std::uint64_t* rows, float* values) const {
     const SortedKernel& k = sorted_[s];
     const Vec3f x = blocks_.sorted_positions()[s];
     for (int a = 0; a < 3; ++a)  // most particles the bins hand over miss the block: rejected first
@@ -312,11 +348,13 @@ class AnisotropicField final : public Field {
     std::fill(dy + hi[1] + 1, dy + hi[1] + 4, 0.0f);
     int first[64 + 4], last[64 + 4];
     for (int lz = lo[2]; lz <= hi[2]; ++lz) {
+      if (rows && rows[lz] == 0) continue;  // no row of this plane is needed
       const auto dz = static_cast<float>(static_cast<double>(block.base[2] + lz) * c - x.z);
       rows_.spans(chords, dy + lo[1], hi[1] - lo[1] + 1, dz, window, first, last);  // branch-free, all rows at once
       for (int ly = lo[1]; ly <= hi[1]; ++ly) {
         const int r = ly - lo[1];
         if (last[r] < first[r]) continue;  // the row misses the ellipsoid (or the block)
+        if (rows && !((rows[lz] >> ly) & 1)) continue;
         float* row = values + (static_cast<std::size_t>(lz) * B + static_cast<std::size_t>(ly)) * B;
         rows_.add(k.A, k.weight, dy[ly], dz, dx + first[r], last[r] - first[r] + 1, row + first[r], table_);
       }
@@ -332,6 +370,9 @@ class AnisotropicField final : public Field {
   detail::ParticleBlocks blocks_;
   std::vector<float> densities_;  // input order
   std::vector<SortedKernel> sorted_;
+  bool simd_;                // the bound's AVX2 rows too
+  std::vector<Sign> signs_;  // per candidate block, once classify() ran
+  FieldStats stats_;
 };
 
 // The bytes of neighbour lists (with their offsets) compute_kernels() may keep for the smoothing
@@ -353,8 +394,8 @@ std::size_t kept_list_allowance(const detail::AnisotropyParams& params, std::siz
 
 class AnisotropicLevelSet final : public LevelSet {
  public:
-  AnisotropicLevelSet(detail::AnisotropyParams params, double radius_in_h, double max_shift_in_h, bool simd)
-      : params_(params), radius_in_h_(radius_in_h), max_shift_in_h_(max_shift_in_h), simd_(simd) {}
+  AnisotropicLevelSet(detail::AnisotropyParams params, double radius_in_h, double max_shift_in_h, bool simd, bool skip)
+      : params_(params), radius_in_h_(radius_in_h), max_shift_in_h_(max_shift_in_h), simd_(simd), skip_(skip) {}
   std::string name() const override { return "anisotropic"; }
   bool needs_neighbor_search() const override { return true; }
 
@@ -386,16 +427,22 @@ class AnisotropicLevelSet final : public LevelSet {
     for (const auto& k : kernels) reach = std::max({reach, k.reach[0], k.reach[1], k.reach[2]});
     result.timings.emplace_back("densities and anisotropy", seconds_since(t));
     t = std::chrono::steady_clock::now();
-    result.field =
+    auto field =
         std::make_unique<AnisotropicField>(input, kernels, std::move(densities), std::max(reach, 1e-3f) * H, simd_, ctx);
     result.timings.emplace_back("sorting", seconds_since(t));
+    if (skip_) {
+      t = std::chrono::steady_clock::now();
+      field->classify(ctx);
+      result.timings.emplace_back("classification", seconds_since(t));
+    }
+    result.field = std::move(field);
     return result;
   }
 
  private:
   detail::AnisotropyParams params_;
   double radius_in_h_, max_shift_in_h_;
-  bool simd_;
+  bool simd_, skip_;
 };
 
 }  // namespace
@@ -484,7 +531,11 @@ std::unique_ptr<levelset::LevelSet> make_anisotropic_level_set(config::ParamRead
   const bool simd = reader.boolean("simd", true,
                                    "splat eight grid points (and solve four rows' chords) at a time with AVX2 where "
                                    "the processor has it; the values are the same bit for bit either way");
-  reader.mark_output_neutral("simd");
-  return std::make_unique<levelset::AnisotropicLevelSet>(p, radius, max_shift, simd);
+  const bool skip = reader.boolean("skip_interior", true,
+                                   "classify blocks deep inside the fluid by a proven bound on Φ (each kernel's "
+                                   "ellipsoid taken into account) instead of evaluating their samples; the mesh is "
+                                   "the same bit for bit either way");
+  for (const char* key : {"simd", "skip_interior"}) reader.mark_output_neutral(key);
+  return std::make_unique<levelset::AnisotropicLevelSet>(p, radius, max_shift, simd, skip);
 }
 }  // namespace surfrec::detail

@@ -9,10 +9,7 @@
 
 namespace surfrec::levelset::detail {
 
-namespace {
-
-// Convex, non-negative, zero at the end: the tangent bound holds for this table.
-bool table_is_convex(const kernels::KernelTable& kernel) {
+bool tangent_bound_holds(const kernels::KernelTable& kernel) {
   const float* t = kernel.samples();
   const std::size_t n = kernel.size();
   if (n < 3 || t[n - 1] != 0.0f) return false;
@@ -26,7 +23,6 @@ bool table_is_convex(const kernels::KernelTable& kernel) {
   return true;
 }
 
-// Largest brick (in samples per edge, at least 2, at most the block size) whose edge is at most h/2.
 int brick_size_for(int block_size, double cube_size, double support) {
   const double h = 0.5 * support;
   int k = 2;
@@ -61,9 +57,14 @@ double reach_share(const kernels::KernelTable& kernel) {
   return share;
 }
 
-}  // namespace
 
-double InteriorBound::Table::value(double u, double* slope) const {
+TableTangents::TableTangents(const kernels::KernelTable& kernel)
+    : samples(kernel.samples()),
+      inverse_step(kernel.inverse_step()),
+      size(kernel.size()),
+      support_squared(static_cast<double>(kernel.support_squared())) {}
+
+double TableTangents::value(double u, double* slope) const {
   const double x = std::min(u * inverse_step, static_cast<double>(size - 1));
   const auto j = std::min(static_cast<std::size_t>(x), size - 2);
   const double a = samples[j], b = samples[j + 1];
@@ -75,14 +76,14 @@ InteriorBound::InteriorBound(const ParticleBlocks& blocks, std::span<const float
                              const kernels::KernelTable& kernel, float iso, bool simd)
     : blocks_(blocks),
       volumes_(volumes),
-      table_{kernel.samples(), kernel.inverse_step(), kernel.size(), static_cast<double>(kernel.support_squared())},
+      table_(kernel),
       table_pairs_(kernels::detail::value_pairs(kernel)),
       last_table_index_(std::nextafter(static_cast<float>(kernel.size() - 1), 0.0f)),
       iso_(iso),
       brick_(brick_size_for(blocks.block_size(), blocks.cube_size(), blocks.support())),
       bricks_((blocks.block_size() + brick_ - 1) / brick_),
       row_(bricks_ <= 4 ? 4 : bricks_),
-      usable_(table_is_convex(kernel)) {
+      usable_(tangent_bound_holds(kernel)) {
   support_ = static_cast<float>(blocks.support());
   reach_ = support_ * static_cast<float>(reach_share(kernel));
 #ifdef SURFREC_AVX2

@@ -38,6 +38,30 @@
 
 namespace surfrec::levelset::detail {
 
+/// A kernel table T(u), u = r², read in double as the piecewise linear function it is, with the
+/// slope of each piece (the tangent bound's s).
+struct TableTangents {
+  explicit TableTangents(const kernels::KernelTable& kernel);
+  /// T(u) (u ≥ 0; beyond the support the last piece, 0 there), and the slope of its piece in *slope if given.
+  double value(double u, double* slope) const;
+  const float* samples;
+  double inverse_step;
+  std::size_t size;
+  double support_squared;
+};
+
+/// True if the tangent bound holds for `kernel`'s table: convex in u, non-negative, zero at the support.
+bool tangent_bound_holds(const kernels::KernelTable& kernel);
+
+/// The smallest share f of the support (steps of 0.05) beyond which the kernel's volume integral
+/// holds at most 1 % of the whole (the cubic spline: 0.85): the particles farther than f·H from an
+/// anchor can be left out of a first try at little loss.
+double reach_share(const kernels::KernelTable& kernel);
+
+/// Largest brick (samples per edge, at least 2, at most the block size) whose edge is at most h/2
+/// (h = support / 2).
+int brick_size_for(int block_size, double cube_size, double support);
+
 class InteriorBound {
  public:
   /// `volumes` per sorted particle of `blocks`; `iso` is c. usable() is false (and nothing is
@@ -72,13 +96,7 @@ class InteriorBound {
   static constexpr double kRetryBelow = 0.05;
 
  private:
-  struct Table {
-    double value(double u, double* slope) const;
-    const float* samples;
-    double inverse_step;
-    std::size_t size;
-    double support_squared;
-  };
+  using Table = TableTangents;
   /// One block's sums at its brick centres (anchors): F, S, M_x, M_y, M_z (see above, with
   /// G = 2 (a·S − M) for anchor a), each field row_ × row_ × bricks_ floats, anchor (ix, iy, iz) at
   /// (iz·row_ + iy)·row_ + ix. Rows are padded to four anchors when bricks_ ≤ 4 (for eight-lane
