@@ -531,11 +531,19 @@ std::unique_ptr<levelset::LevelSet> make_anisotropic_level_set(config::ParamRead
   const bool simd = reader.boolean("simd", true,
                                    "splat eight grid points (and solve four rows' chords) at a time with AVX2 where "
                                    "the processor has it; the values are the same bit for bit either way");
+  p.kept_list_bytes = static_cast<std::size_t>(reader.number(
+                          "kept_lists_mb", 512.0, 0.0, 1048576.0,
+                          "memory (MB) for the neighbour lists the smoothing passes share: a frame whose lists "
+                          "fit (4 bytes per neighbour, about 40 a particle: up to some 3 million particles with "
+                          "the default) searches its neighbours once instead of once per pass (a 1.6M-particle "
+                          "pool: 3.5 s and 510 MB against 5.2 s and 325 MB with 64); larger frames search again "
+                          "each pass. At most a quarter of the memory budget left; the kernels are the same "
+                          "either way")) << 20;
   const bool skip = reader.boolean("skip_interior", true,
                                    "classify blocks deep inside the fluid by a proven bound on Φ (each kernel's "
                                    "ellipsoid taken into account) instead of evaluating their samples; the mesh is "
                                    "the same bit for bit either way");
-  for (const char* key : {"simd", "skip_interior"}) reader.mark_output_neutral(key);
+  for (const char* key : {"simd", "skip_interior", "kept_lists_mb"}) reader.mark_output_neutral(key);
   return std::make_unique<levelset::AnisotropicLevelSet>(p, radius, max_shift, simd, skip);
 }
 }  // namespace surfrec::detail

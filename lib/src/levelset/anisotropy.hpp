@@ -58,7 +58,7 @@ struct AnisotropyParams {
   /// With covariance smoothing: the most bytes of neighbour lists (indices and offsets) kept from
   /// the first pass for the smoothing passes (beyond it every pass queries the search again). Not a parameter of the
   /// kernels: their values are the same either way.
-  std::size_t kept_list_bytes = std::size_t{64} << 20;
+  std::size_t kept_list_bytes = std::size_t{512} << 20;
 };
 
 /// \brief Whether compute_kernels() keeps the neighbourhoods (covariance smoothing or surface passes).
