@@ -481,3 +481,27 @@ TEST_CASE("anisotropy: the surface passes' links are reserved in the memory budg
   }
   CHECK(tight.in_use() == 0);
 }
+
+TEST_CASE("anisotropy: the Gershgorin shortcut only ever skips neighbourhoods the decomposition calls not flat") {
+  // Random covariances around the isotropic one, from nearly diagonal to strongly coupled: whenever
+  // surely_not_flat() says so, the eigenvalues give a flatness below surface_flatness.
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> diagonal(0.5, 1.5), coupling(-1.0, 1.0);
+  AnisotropyParams p = params();
+  std::size_t skipped = 0, total = 0;
+  for (const double spread : {0.02, 0.1, 0.3})
+    for (const double flat : {0.1, 0.3, 0.6})
+      for (int n = 0; n < 3000; ++n, ++total) {
+        p.surface_flatness = flat;
+        const std::array<double, 6> m{diagonal(rng), spread * coupling(rng), spread * coupling(rng),
+                                      diagonal(rng), spread * coupling(rng), diagonal(rng)};
+        if (!surely_not_flat(m, p)) continue;
+        ++skipped;
+        const auto lambda = symmetric_eigen(m).values;  // descending
+        const double kr = p.k_r, clamped = std::max(lambda[2], lambda[0] / kr);
+        const double flatness = 1 - std::clamp((clamped / lambda[0] - 1 / kr) / (1 - 1 / kr), 0.0, 1.0);
+        REQUIRE(flatness < flat);
+      }
+  MESSAGE(skipped << " of " << total << " covariances skipped");
+  CHECK(skipped > total / 10);
+}

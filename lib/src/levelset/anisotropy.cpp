@@ -294,6 +294,7 @@ SurfaceFrame surface_frame(std::span<const Vec3f> positions, const std::vector<N
   for (std::int64_t q = 0; q < static_cast<std::int64_t>(n); ++q) {
     const auto i = static_cast<std::size_t>(q);
     if (hoods[i].empty || hoods[i].others < p.min_neighbors + 1) continue;
+    if (surely_not_flat(hoods[i].covariance, p)) continue;  // most particles: no decomposition
     const SymmetricEigen e = symmetric_eigen(hoods[i].covariance);
     const double largest = std::max(e.values[0], 0.0);
     if (!(largest > 1e-12 * R * R)) continue;
@@ -475,6 +476,16 @@ void densities_moved(std::span<const Vec3f> positions, const std::vector<Vec3f>&
   });
 }
 }  // namespace
+
+bool surely_not_flat(const std::array<double, 6>& m, const AnisotropyParams& p) {
+  if (!(p.k_r > 1)) return false;
+  const double r0 = std::abs(m[1]) + std::abs(m[2]), r1 = std::abs(m[1]) + std::abs(m[4]),
+               r2 = std::abs(m[2]) + std::abs(m[4]);
+  const double lowest = std::min({m[0] - r0, m[3] - r1, m[5] - r2}), highest = std::max({m[0] + r0, m[3] + r1, m[5] + r2});
+  if (!(lowest > 0)) return false;
+  const double ratio = 1 / p.k_r + (1 - p.surface_flatness) * (1 - 1 / p.k_r);
+  return lowest > highest * (ratio + 1e-9);
+}
 
 std::size_t kernel_bytes_per_particle(const AnisotropyParams& params) {
   if (!keeps_neighbourhoods(params)) return sizeof(ParticleKernel);

@@ -123,6 +123,13 @@ std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, co
                                             const kernels::KernelTable* density_kernel = nullptr,
                                             std::vector<float>* densities = nullptr, MemoryBudget* budget = nullptr);
 
+/// \brief True if the flatness of covariance `m` is certainly below params.surface_flatness, from
+/// Gershgorin's discs alone (every eigenvalue lies within [a_ii − r_i, a_ii + r_i], r_i the rest of
+/// row i): the surface passes then need no decomposition of it. flatness < f exactly when
+/// λ_min / λ_max > 1/k_r + (1 − f)(1 − 1/k_r); a margin keeps the decision that of the decomposed
+/// eigenvalues.
+bool surely_not_flat(const std::array<double, 6>& m, const AnisotropyParams& params);
+
 /// \brief The most compute_kernels() holds per particle at once: the kernels, and with covariance
 /// smoothing or surface passes the neighbourhoods and a pass's smoothed covariances (or the
 /// surface passes' normals and steps).
