@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cstdint>
 #include <cstdlib>
+#include <vector>
 
 #include "surfrec/core/context.hpp"
 #include "surfrec/core/platform.hpp"
@@ -91,6 +92,57 @@ void parallel_for(std::int64_t n, Context& ctx, MakeState&& make_state, Body&& b
       }
     }
     (void)pending;
+  }
+  ctx.throw_if_cancelled();
+  if (n > reported) ctx.advance(static_cast<std::uint64_t>(n - reported));
+}
+
+/// parallel_for() where items next to each other share data: each thread starts on its own
+/// contiguous share of [0, n) (thread t: the t-th of equal parts) and takes its items in order,
+/// then helps with the others' remaining items, from their fronts. So a thread mostly reads what
+/// it wrote for the neighbouring items (in its own cache), and no thread idles while items are
+/// left. `grain` items are taken at a time.
+template <class MakeState, class Body>
+void parallel_for_contiguous(std::int64_t n, Context& ctx, MakeState&& make_state, Body&& body, int grain = 1) {
+  const int threads = std::max(1, std::min<int>(omp_get_max_threads(), static_cast<int>(std::min<std::int64_t>(n, 64))));
+  if (threads < 2 || omp_in_parallel()) return parallel_for(n, ctx, make_state, body, grain);
+  struct alignas(64) Share {  // one cache line each: the counters are taken from by every thread
+    std::atomic<std::int64_t> next;
+    std::int64_t end;
+  };
+  std::vector<Share> shares(static_cast<std::size_t>(threads));
+  for (int t = 0; t < threads; ++t) {
+    shares[static_cast<std::size_t>(t)].next.store(n * t / threads, std::memory_order_relaxed);
+    shares[static_cast<std::size_t>(t)].end = n * (t + 1) / threads;
+  }
+  const std::int64_t publish = std::clamp<std::int64_t>(n / (16 * std::int64_t{threads}), 1, 64);
+  std::atomic<std::int64_t> finished{0};
+  std::int64_t reported = 0;
+#pragma omp parallel num_threads(threads)
+  {
+    auto state = make_state();
+    const int me = omp_get_thread_num();
+    std::int64_t pending = 0;
+    for (int k = 0; k < threads; ++k) {
+      Share& share = shares[static_cast<std::size_t>((me + k) % threads)];
+      for (;;) {
+        const std::int64_t first = share.next.fetch_add(grain, std::memory_order_relaxed);
+        if (first >= share.end) break;
+        const std::int64_t last = std::min(first + grain, share.end);
+        for (std::int64_t i = first; i < last; ++i) {
+          if (ctx.cancelled()) continue;
+          body(state, i);
+          ++pending;
+        }
+        if (pending < publish) continue;
+        const std::int64_t done = finished.fetch_add(pending, std::memory_order_relaxed) + pending;
+        pending = 0;
+        if (me == 0 && done - reported >= publish) {
+          ctx.advance(static_cast<std::uint64_t>(done - reported));
+          reported = done;
+        }
+      }
+    }
   }
   ctx.throw_if_cancelled();
   if (n > reported) ctx.advance(static_cast<std::uint64_t>(n - reported));

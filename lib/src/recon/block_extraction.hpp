@@ -258,7 +258,7 @@ class StreamedExtraction {
     arena.touched = std::max(arena.touched, list.size() * floats);
     for (std::size_t k = 0; k < list.size(); ++k) values_[list[k]] = arena.pages.data() + k * floats;
     timed(evaluate_seconds_, [&] {
-      surfrec::detail::parallel_for(
+      surfrec::detail::parallel_for_contiguous(
           static_cast<std::int64_t>(list.size()), ctx_, [] { return 0; },
           [&](int&, std::int64_t k) {
             const std::uint32_t i = list[static_cast<std::size_t>(k)];
@@ -318,7 +318,8 @@ class StreamedExtraction {
     slab.first = first;
     slab.works.resize(last - first);
     for (std::size_t i = first; i < last; ++i) slab.works[i - first].coord = cells_[i];
-    surfrec::detail::parallel_for(
+    // Neighbouring cell blocks read each other's samples and vertex tables: contiguous shares.
+    surfrec::detail::parallel_for_contiguous(
         static_cast<std::int64_t>(last - first), ctx_, [] { return Scratch(); },
         [&](Scratch& scratch, std::int64_t k) { find_block_vertices(slab.works[static_cast<std::size_t>(k)], scratch); },
         1);
@@ -516,7 +517,7 @@ class StreamedExtraction {
     if (it == cell_slabs_.end()) return;
     const std::size_t first = it->second.first, last = it->second.second;
     const std::size_t dense_size = static_cast<std::size_t>(B_) * B_ * B_ * D;
-    surfrec::detail::parallel_for(
+    surfrec::detail::parallel_for_contiguous(
         static_cast<std::int64_t>(last - first), ctx_, [&] { return std::vector<std::int32_t>(dense_size, -1); },
         [&](std::vector<std::int32_t>& own, std::int64_t k) {
           make_block_triangles(work(first + static_cast<std::size_t>(k)), own);
