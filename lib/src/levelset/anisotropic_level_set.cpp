@@ -230,6 +230,7 @@ class AnisotropicField final : public Field {
         blocks_(centres_, input.cube_size, reach, detail::block_size_for(reach, input.cube_size), input.budget, ctx),
         densities_(std::move(densities)),
         simd_(simd) {
+    stats_.blocks = blocks_.candidates().size();
     std::vector<Vec3f>().swap(centres_);  // ParticleBlocks keeps its own sorted copy
     const float H = W_.support();
     sorted_.resize(kernels.size());
@@ -255,7 +256,6 @@ class AnisotropicField final : public Field {
     const detail::EllipsoidBound bound(blocks_, sorted_, W_, iso_, simd_);
     const auto& candidates = blocks_.candidates();
     signs_.assign(candidates.size(), Sign::unknown);
-    stats_.blocks = candidates.size();
     if (!bound.usable()) return;
     const std::vector<char> surrounded = detail::surrounded_blocks(blocks_);
     std::vector<std::uint32_t> tried;
