@@ -1,11 +1,14 @@
 // Yu & Turk 2013, §4: covariance, clamped eigenvalues, kernel shape, smoothed centres.
 #include "anisotropy.hpp"
 
-#include <algorithm>
-#include <string>
-#include <cmath>
-
 #include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <string>
+
+#include "../core/page_buffer.hpp"
 
 namespace surfrec::levelset::detail {
 
@@ -217,22 +220,34 @@ class NeighbourPasses {
  private:
   static constexpr std::size_t kBatch = 1 << 14;
 
+  // Appends a batch's lists to the kept ones. The arrays are allocated once at their most and
+  // written in parallel: their pages (hundreds of MB on large frames) are first touched by every
+  // thread instead of one.
   void keep(const neighbors::NeighborList& list) {
-    if (kept_offsets_.empty()) {  // address space for all of it at once: no copies while growing
-      kept_offsets_.reserve(n_ + 1);
-      kept_indices_.reserve(keep_bytes_ / sizeof(std::uint32_t));
+    if (kept_offsets_.empty()) {  // address space for all of it at once, untouched
+      kept_offsets_ = surfrec::detail::PageBuffer<std::uint64_t>(n_ + 1);
+      kept_indices_ = surfrec::detail::PageBuffer<std::uint32_t>(keep_bytes_ / sizeof(std::uint32_t));
+      kept_offsets_[0] = 0;
     }
-    const std::size_t indices = kept_indices_.size() + list.indices.size();
-    if (indices * sizeof(std::uint32_t) + (n_ + 1) * sizeof(std::uint64_t) > keep_bytes_) {
+    const std::size_t base = kept_count_, added = list.indices.size();
+    if ((base + added) * sizeof(std::uint32_t) + (n_ + 1) * sizeof(std::uint64_t) > keep_bytes_) {
       keeping_ = false;  // too many: every pass queries
-      std::vector<std::uint32_t>().swap(kept_indices_);
-      std::vector<std::uint64_t>().swap(kept_offsets_);
+      kept_indices_ = {};
+      kept_offsets_ = {};
       return;
     }
-    if (kept_offsets_.empty()) kept_offsets_.push_back(0);
-    const std::uint64_t base = kept_indices_.size();
-    kept_indices_.insert(kept_indices_.end(), list.indices.begin(), list.indices.end());
-    for (std::size_t q = 1; q < list.offsets.size(); ++q) kept_offsets_.push_back(base + list.offsets[q]);
+    const std::uint32_t* from = list.indices.data();
+    std::uint32_t* to = kept_indices_.data() + base;
+    constexpr std::int64_t kPiece = std::int64_t{1} << 16;
+    const auto pieces = static_cast<std::int64_t>((added + kPiece - 1) / kPiece);
+#pragma omp parallel for schedule(static)
+    for (std::int64_t k = 0; k < pieces; ++k) {
+      const auto a = static_cast<std::size_t>(k * kPiece);
+      std::copy(from + a, from + std::min(added, a + static_cast<std::size_t>(kPiece)), to + a);
+    }
+    for (std::size_t q = 1; q < list.offsets.size(); ++q) kept_offsets_[kept_queries_ + q] = base + list.offsets[q];
+    kept_queries_ += list.offsets.size() - 1;
+    kept_count_ = base + added;
   }
 
   std::size_t n_;
@@ -240,8 +255,9 @@ class NeighbourPasses {
   std::size_t keep_bytes_;
   bool keeping_;
   bool kept_ = false;
-  std::vector<std::uint64_t> kept_offsets_;
-  std::vector<std::uint32_t> kept_indices_;
+  surfrec::detail::PageBuffer<std::uint64_t> kept_offsets_;  // n + 1 once keeping, the first kept_queries_ + 1 set
+  surfrec::detail::PageBuffer<std::uint32_t> kept_indices_;  // the first kept_count_ set
+  std::size_t kept_queries_ = 0, kept_count_ = 0;
 };
 
 // One pass of covariance smoothing: each covariance becomes the weighted mean of those of its
