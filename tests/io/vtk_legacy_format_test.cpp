@@ -905,6 +905,31 @@ TEST_CASE("vtk_legacy: binary details (NaN, string arrays, missing newlines, 64-
   CHECK(contains(message, "\"big\" holds 18446744073709551615 at point 0"));
 }
 
+TEST_CASE("vtk_legacy: a binary particle file's cells are skipped unread; a mesh still checks them") {
+  auto be32 = [](std::uint32_t u) {
+    std::string s;
+    for (int k = 3; k >= 0; --k) s += static_cast<char>((u >> (8 * k)) & 0xff);
+    return s;
+  };
+  auto bef = [&](float f) {
+    std::uint32_t u;
+    std::memcpy(&u, &f, 4);
+    return be32(u);
+  };
+  const std::string points = "# vtk DataFile Version 3.0\nt\nBINARY\nDATASET UNSTRUCTURED_GRID\nPOINTS 2 float\n" +
+                             bef(1) + bef(2) + bef(3) + bef(4) + bef(5) + bef(6);
+  // Two vertex cells whose counts are wrong (9 points each in a block of 4 integers), and cell
+  // types out of range: nothing a particle reads, so a particle read goes past them.
+  const std::string cells = "\nCELLS 2 4\n" + be32(9) + be32(0) + be32(9) + be32(1) + "\nCELL_TYPES 2\n" + be32(999) +
+                            be32(999) + "\nPOINT_DATA 2\nSCALARS s float\nLOOKUP_TABLE default\n" + bef(7) + bef(8) + "\n";
+  const ParticleSet read = parse_particles(points + cells);
+  REQUIRE(read.positions.size() == 2);
+  CHECK(read.positions[1] == Vec3f{4, 5, 6});
+  REQUIRE(read.attributes.size() == 1);
+  CHECK(read.attributes[0].floats[1] == 8.0f);
+  CHECK_THROWS_AS(parse_mesh(points + cells), IoError);  // a mesh reads its cells, and they are wrong
+}
+
 TEST_CASE("vtk_legacy: meshes written by the legacy writer read back") {
   const fs::path dir = surfrec::test::scratch_dir("vtk_legacy_roundtrip");
   TriangleMesh mesh;

@@ -890,6 +890,11 @@ class Parser {
     } else {
       // Count-prefixed records: `first` cells "n i1 ... in", `second` integers in all.
       begin_block(second, kInt32, what + " claims " + std::to_string(second) + " integers");
+      if (!keep && binary_) {  // particles: the cells are not read (4M vertex cells took 30 ms to check)
+        skip_values(kInt32, second, what);
+        cells_read_ += first;
+        return;
+      }
       std::uint64_t cells = 0, left_in_cell = 0;
       bool in_cell = false;
       // Filled by index, grown by doubling (so memory follows what was read, not what the header
@@ -942,6 +947,8 @@ class Parser {
   void read_cell_types() {
     const std::uint64_t n = count_word("the number of cells after CELL_TYPES");
     begin_block(n, kInt32, "CELL_TYPES claims " + std::to_string(n) + " cells");
+    content_.has_cell_types = true;
+    if (!for_mesh_ && binary_) return skip_values(kInt32, n, "the CELL_TYPES block");  // particles: unread
     std::vector<std::int32_t> types;
     if (for_mesh_) types.reserve(static_cast<std::size_t>(n));
     const std::size_t start = pos_;
@@ -953,7 +960,6 @@ class Parser {
       }
     });
     content_.cell_types = std::move(types);
-    content_.has_cell_types = true;
   }
 
   // --- data sections ----------------------------------------------------------------------------
