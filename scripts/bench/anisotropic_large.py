@@ -19,6 +19,9 @@ import subprocess
 import sys
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_common import ensure_generated  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[2]
 SHARED = ROOT.parent / "shared"
 DATA = ROOT / "build" / "bench-data"
@@ -32,17 +35,6 @@ CONFIGS = [
      ["--set", "level_set.type=anisotropic", "--set", "level_set.params.kept_lists_mb=64"]),
     ("anisotropic, defaults (skip_interior on, kept_lists_mb 512)", ["--set", "level_set.type=anisotropic"]),
 ]
-
-
-def ensure_pool(path):
-    if path.exists():
-        return
-    path.parent.mkdir(parents=True, exist_ok=True)
-    stem = path.with_suffix("")
-    subprocess.run(["/usr/bin/python3", str(SHARED / "peers" / "make_particles.py"), "pool", "--counts", "200,40,200",
-                    "--r", "0.01", "--formats", "vtk", "--out", str(stem) + ".partial"], check=True,
-                   stdout=subprocess.DEVNULL)
-    Path(str(stem) + ".partial.vtk").replace(path)
 
 
 def run(surfrec, pool, extra, out, threads):
@@ -60,7 +52,7 @@ def main():
     ap.add_argument("--threads", type=int, default=2)
     args = ap.parse_args()
     pool = DATA / "pool40.vtk"
-    ensure_pool(pool)
+    ensure_generated(pool, ["pool", "--counts", "200,40,200", "--r", "0.01"], SHARED)
     results = {name: [] for name, _ in CONFIGS}
     for _ in range(args.repeat):
         for k, (name, extra) in enumerate(CONFIGS):

@@ -19,6 +19,9 @@ import sys
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_common import ensure_generated  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[2]
 SHARED = ROOT.parent / "shared"
 DATA = ROOT / "build" / "bench-data"
@@ -32,14 +35,7 @@ def cases():
 
 
 def ensure_dam1m(path):
-    if path.exists():
-        return
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".partial")
-    subprocess.run(["/usr/bin/python3", str(SHARED / "peers" / "make_particles.py"), "dam", "--n", "1000000",
-                    "--r", "0.025", "--formats", "vtk", "--out", str(tmp)], check=True, stdout=subprocess.DEVNULL)
-    Path(str(tmp) + ".json").replace(path.with_suffix(".json"))
-    Path(str(tmp) + ".vtk").replace(path)
+    ensure_generated(path, ["dam", "--n", "1000000", "--r", "0.025"], SHARED)
 
 
 def main():

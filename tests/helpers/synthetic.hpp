@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <random>
+#include <vector>
 
 #include "surfrec/core/particle_set.hpp"
 #include "surfrec/core/triangle_mesh.hpp"
@@ -24,6 +25,23 @@ inline ParticleSet jittered_sphere(float R, float r, Vec3f centre = {}, float ji
         if (squared_norm(p) <= R * R) set.positions.push_back(centre + p + Vec3f{u(rng), u(rng), u(rng)});
       }
   return set;
+}
+
+/// Jittered lattice of spacing 2r filling a box of nx × ny × nz particles from the origin, minus
+/// those at the lattice indices (i, j, k) where drop(i, j, k) is true.
+template <class Drop>
+std::vector<Vec3f> jittered_box(int nx, int ny, int nz, float r, float jitter, unsigned seed, Drop drop) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-jitter * r, jitter * r);
+  std::vector<Vec3f> out;
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i)
+        if (!drop(i, j, k)) out.push_back({(2 * i + 1) * r + u(rng), (2 * j + 1) * r + u(rng), (2 * k + 1) * r + u(rng)});
+  return out;
+}
+inline std::vector<Vec3f> jittered_box(int nx, int ny, int nz, float r, float jitter, unsigned seed) {
+  return jittered_box(nx, ny, nz, r, jitter, seed, [](int, int, int) { return false; });
 }
 
 /// A regular octahedron of "radius" 1 (closed, outward oriented), with normals.

@@ -854,17 +854,21 @@ TEST_CASE("vtk_legacy: hand-written files agree with VTK") {
   CHECK(mesh_format().read(dir / "empty_mesh.vtk").vertices.empty());
 }
 
+namespace {
+// Big-endian bytes of a 32-bit integer and of a float, for hand-made binary files.
+std::string be32(std::uint32_t u) {
+  std::string s;
+  for (int k = 3; k >= 0; --k) s += static_cast<char>((u >> (8 * k)) & 0xff);
+  return s;
+}
+std::string bef(float f) {
+  std::uint32_t u;
+  std::memcpy(&u, &f, 4);
+  return be32(u);
+}
+}  // namespace
+
 TEST_CASE("vtk_legacy: binary details (NaN, string arrays, missing newlines, 64-bit types)") {
-  auto be32 = [](std::uint32_t u) {
-    std::string s;
-    for (int k = 3; k >= 0; --k) s += static_cast<char>((u >> (8 * k)) & 0xff);
-    return s;
-  };
-  auto bef = [&](float f) {
-    std::uint32_t u;
-    std::memcpy(&u, &f, 4);
-    return be32(u);
-  };
   const std::string head =
       "# vtk DataFile Version 3.0\nt\nBINARY\nDATASET POLYDATA\nPOINTS 1 float\n" + bef(1) + bef(2) + bef(3);
   // NaN is data (read_particles rejects NaN positions later, not the reader).
@@ -906,16 +910,6 @@ TEST_CASE("vtk_legacy: binary details (NaN, string arrays, missing newlines, 64-
 }
 
 TEST_CASE("vtk_legacy: a binary particle file's cells are skipped unread; a mesh still checks them") {
-  auto be32 = [](std::uint32_t u) {
-    std::string s;
-    for (int k = 3; k >= 0; --k) s += static_cast<char>((u >> (8 * k)) & 0xff);
-    return s;
-  };
-  auto bef = [&](float f) {
-    std::uint32_t u;
-    std::memcpy(&u, &f, 4);
-    return be32(u);
-  };
   const std::string points = "# vtk DataFile Version 3.0\nt\nBINARY\nDATASET UNSTRUCTURED_GRID\nPOINTS 2 float\n" +
                              bef(1) + bef(2) + bef(3) + bef(4) + bef(5) + bef(6);
   // Two vertex cells whose counts are wrong (9 points each in a block of 4 integers), and cell

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "helpers/level_set_grid.hpp"
+#include "helpers/synthetic.hpp"
 #include "levelset/ellipsoid_bound.hpp"
 #include "levelset/particle_blocks.hpp"
 #include "surfrec/config/config.hpp"
@@ -21,17 +22,9 @@ using json = nlohmann::json;
 
 namespace {
 
-// Jittered lattice of spacing 2r, nx × ny × nz, minus the particles `drop` says.
 template <class Drop>
 std::vector<Vec3f> lattice(int nx, int ny, int nz, float r, float jitter, unsigned seed, Drop drop) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> u(-jitter * r, jitter * r);
-  std::vector<Vec3f> out;
-  for (int k = 0; k < nz; ++k)
-    for (int j = 0; j < ny; ++j)
-      for (int i = 0; i < nx; ++i)
-        if (!drop(i, j, k)) out.push_back({(2 * i + 1) * r + u(rng), (2 * j + 1) * r + u(rng), (2 * k + 1) * r + u(rng)});
-  return out;
+  return test::jittered_box(nx, ny, nz, r, jitter, seed, drop);
 }
 const auto none = [](int, int, int) { return false; };
 
