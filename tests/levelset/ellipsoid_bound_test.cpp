@@ -164,10 +164,12 @@ TEST_CASE("ellipsoid bound: no block of the anisotropic level set is proven insi
     sets.emplace_back("two lattices", two);
   }
   std::size_t proven = 0;
-  for (const auto& [name, positions] : sets)
+  for (const auto& set : sets)
     for (const double cube : {1.0, 0.5})
       for (const double iso : {0.3, 0.6, 0.85}) {
         if (cube == 0.5 && iso != 0.6) continue;
+        const std::string& name = set.first;  // not a structured binding: CAPTURE's lambda reads it
+        const std::vector<Vec3f>& positions = set.second;
         CAPTURE(name);
         CAPTURE(cube);
         CAPTURE(iso);
