@@ -31,7 +31,6 @@ EllipsoidBound::EllipsoidBound(const ParticleBlocks& blocks, std::span<const Ell
       share_(reach_share(kernel)),
       row_((bricks_ + 3) / 4 * 4),
       step_(brick_ * blocks.cube_size()),
-      first_(0.5 * (brick_ - 1) * blocks.cube_size()),
       usable_(tangent_bound_holds(kernel) && kernels.size() == blocks.sorted_positions().size()) {
 #ifdef SURFREC_AVX2
   use_avx2_ = simd && surfrec::detail::cpu_has_avx2();
@@ -40,7 +39,7 @@ EllipsoidBound::EllipsoidBound(const ParticleBlocks& blocks, std::span<const Ell
 #endif
 }
 
-// Anchor i of an axis (brick centre) is at first + i·step from the block's first lattice point.
+// Anchor i of an axis (brick centre) is at half_ + i·step_ from the block's first lattice point.
 bool EllipsoidBound::rows_of(std::uint32_t p, const double (&origin)[3], std::vector<AnchorRow>& rows) const {
   rows.clear();
   const EllipsoidKernel& k = kernels_[p];
@@ -49,27 +48,27 @@ bool EllipsoidBound::rows_of(std::uint32_t p, const double (&origin)[3], std::ve
   const Vec3f x = blocks_.sorted_positions()[p];
   double rel[3];
   // Most particles the bins hand over reach none of the block's anchors: rejected before dividing.
-  const double last = first_ + (n - 1) * step_;
+  const double last = half_ + (n - 1) * step_;
   for (int a = 0; a < 3; ++a) {
     rel[a] = static_cast<double>(x[a]) - origin[a];
     const double reach = share_ * k.reach[a];
-    if (rel[a] + reach < first_ || rel[a] - reach > last) return false;
+    if (rel[a] + reach < half_ || rel[a] - reach > last) return false;
   }
   int lo[3], hi[3];
   for (int a = 0; a < 3; ++a) {
     const double reach = share_ * k.reach[a];  // the box of |q| < share·H
-    lo[a] = std::max(0, static_cast<int>(std::ceil((rel[a] - reach - first_) / step_)));
-    hi[a] = std::min(n - 1, static_cast<int>(std::floor((rel[a] + reach - first_) / step_)));
+    lo[a] = std::max(0, static_cast<int>(std::ceil((rel[a] - reach - half_) / step_)));
+    hi[a] = std::min(n - 1, static_cast<int>(std::floor((rel[a] + reach - half_) / step_)));
     if (lo[a] > hi[a]) return false;
   }
   const double a01 = k.A[1], a02 = k.A[2], a11 = k.A[3], a12 = k.A[4], a22 = k.A[5];
   for (int iz = lo[2]; iz <= hi[2]; ++iz) {
-    const double dz = first_ + iz * step_ - rel[2];
+    const double dz = half_ + iz * step_ - rel[2];
     for (int iy = lo[1]; iy <= hi[1]; ++iy) {
-      const double dy = first_ + iy * step_ - rel[1];
+      const double dy = half_ + iy * step_ - rel[1];
       // q = A·(anchor − x̄) is linear in the anchor's x: its part from y and z here.
       rows.push_back({static_cast<std::size_t>(iz * n + iy) * static_cast<std::size_t>(row_), lo[0], hi[0],
-                      first_ - rel[0], {a01 * dy + a02 * dz, a11 * dy + a12 * dz, a12 * dy + a22 * dz}});
+                      half_ - rel[0], {a01 * dy + a02 * dz, a11 * dy + a12 * dz, a12 * dy + a22 * dz}});
     }
   }
   return true;

@@ -94,11 +94,10 @@ class EllipsoidBound {
   TableTangents table_;
   double iso_;
   int brick_, bricks_;
-  double half_;   // half a brick edge, (brick − 1)·c / 2
+  double half_;   // half a brick edge, (brick − 1)·c / 2; also the first anchor's offset from the block's first point
   double share_;  // reach_share(): the particles within share·H (in q) of an anchor are summed
   int row_;       // anchors per row in the sums: bricks_ rounded up to four
   double step_;   // between anchors, brick·c
-  double first_;  // the first anchor from the block's first lattice point, (brick − 1)·c / 2
   bool usable_;
 };
 
