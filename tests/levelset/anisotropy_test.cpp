@@ -439,6 +439,39 @@ TEST_CASE("anisotropy: with the surface passes the densities are those of the pa
   CHECK(differ > 0);
 }
 
+TEST_CASE("anisotropy: kernels and densities made in the search's storage order are those of the particles' own") {
+  // The sorted grid hands compute_kernels() its spatial order (every pass then reads neighbours
+  // near in memory); the same search without it (CountingSearch forwards no order) works in the
+  // particles' order. Every pass sums the same terms in the same order: identical bits.
+  const auto x = jittered_slab(6, 29);
+  std::vector<Vec3f> shuffled = x;
+  std::shuffle(shuffled.begin(), shuffled.end(), std::mt19937(3));
+  surfrec::config::ParamReader reader(nlohmann::json::object(), "/kernel/params");
+  const auto kernel = surfrec::kernels::kernel_registry().find("cubic_spline")->factory(reader);
+  const kernels::KernelTable table = kernel->make_table(static_cast<float>(d));
+  for (const bool surface : {false, true}) {
+    CAPTURE(surface);
+    AnisotropyParams p = params();
+    p.neighborhood_radius = table.support();
+    p.covariance_smoothing = 2;
+    p.surface_covariance = surface ? 4 : 0;
+    p.surface_smoothing = surface ? 6 : 0;
+    auto search = sorted_grid_search();
+    search->build(shuffled, p.neighborhood_radius, null_context());
+    REQUIRE(search->storage_order().size() == shuffled.size());
+    std::vector<float> rho_stored, rho_own;
+    const auto stored = compute_kernels(shuffled, *search, p, null_context(), &table, &rho_stored);
+    const CountingSearch own_order(*search);
+    const auto own = compute_kernels(shuffled, own_order, p, null_context(), &table, &rho_own);
+    REQUIRE(stored.size() == own.size());
+    bool same = rho_stored == rho_own;
+    for (std::size_t i = 0; i < own.size(); ++i)
+      same = same && stored[i].A == own[i].A && stored[i].det == own[i].det && stored[i].centre == own[i].centre &&
+             stored[i].reach == own[i].reach && stored[i].spherical == own[i].spherical;
+    CHECK(same);
+  }
+}
+
 TEST_CASE("anisotropy: with λ = 0 (no mean to orient the normals by) the surface passes still level a sheet") {
   // One layer: every particle sits at its neighbours' mean along the normal, so no normal is
   // oriented and neighbours count by |n_i · n_j|; a wrong sign taken as an orientation would

@@ -205,6 +205,50 @@ TEST_CASE("every search is exact for query ranges that do not start at 0") {
   }
 }
 
+TEST_CASE("query_stored gives query()'s lists in the search's storage order, neighbour for neighbour") {
+  const auto p = uniform_points(5000, 41, Vec3f{-0.4f, 0.1f, 2.0f}, 1.0f);
+  const float radius = 0.11f;
+  for (const auto& name : neighbor_search_registry().names()) {
+    CAPTURE(name);
+    auto search = make(name);
+    search->build(p, radius, surfrec::null_context());
+    const auto order = search->storage_order();
+    const auto stored = search->stored_positions();
+    REQUIRE(order.size() == stored.size());
+    // Without an order of its own the stored numbering is the particles' own.
+    std::vector<std::uint32_t> identity(p.size());
+    for (std::size_t i = 0; i < p.size(); ++i) identity[i] = static_cast<std::uint32_t>(i);
+    const std::span<const std::uint32_t> to_particle = order.empty() ? std::span<const std::uint32_t>(identity) : order;
+    if (!order.empty()) {
+      REQUIRE(order.size() == p.size());
+      std::vector<std::uint32_t> sorted(order.begin(), order.end());
+      std::sort(sorted.begin(), sorted.end());
+      CHECK(sorted == identity);  // a permutation
+      bool same_positions = true;
+      for (std::size_t k = 0; k < p.size(); ++k) same_positions = same_positions && stored[k] == p[order[k]];
+      CHECK(same_positions);
+    }
+    for (const auto& range : {std::pair<std::size_t, std::size_t>{0, p.size()}, {1234, 3210}}) {
+      const std::size_t first = range.first, last = range.second;
+      CAPTURE(first);
+      NeighborList in_stored;
+      search->query_stored(first, last, in_stored);
+      REQUIRE(in_stored.size() == last - first);
+      bool same = true;
+      for (std::size_t q = 0; q < in_stored.size(); ++q) {
+        NeighborList direct;
+        const std::size_t particle = to_particle[first + q];
+        search->query(particle, particle + 1, direct);
+        const std::size_t count = in_stored.offsets[q + 1] - in_stored.offsets[q];
+        same = same && count == direct.indices.size();
+        for (std::size_t k = 0; same && k < count; ++k)
+          same = to_particle[in_stored.indices[in_stored.offsets[q] + k]] == direct.indices[k];
+      }
+      CHECK(same);
+    }
+  }
+}
+
 TEST_CASE("the sorted grid is exact when the domain spans more than 2^21 cells per axis") {
   // Two clusters 1e6 apart with radius 0.05: 2e7 cells along x, beyond the 21-bit Morton range.
   auto p = uniform_points(1500, 31, Vec3f{-5e5f, 0, 0}, 0.3f);

@@ -195,8 +195,9 @@ struct ListView {
 // passes query again batch by batch (bounded memory).
 class NeighbourPasses {
  public:
-  NeighbourPasses(std::size_t n, const neighbors::NeighborSearch& search, std::size_t keep_bytes)
-      : n_(n), search_(search), keep_bytes_(keep_bytes), keeping_(keep_bytes > 0) {}
+  /// `stored`: the particles are numbered as the search stores them (query_stored()).
+  NeighbourPasses(std::size_t n, const neighbors::NeighborSearch& search, bool stored, std::size_t keep_bytes)
+      : n_(n), search_(search), stored_(stored), keep_bytes_(keep_bytes), keeping_(keep_bytes > 0) {}
 
   template <class F>
   void run(Context& ctx, F&& f) {
@@ -209,7 +210,10 @@ class NeighbourPasses {
         f(first, last, ListView{kept_offsets_.data() + first, kept_indices_.data()});
         continue;
       }
-      search_.query(first, last, list);
+      if (stored_)
+        search_.query_stored(first, last, list);
+      else
+        search_.query(first, last, list);
       f(first, last, ListView{list.offsets.data(), list.indices.data()});
       if (keeping_) keep(list);
     }
@@ -252,6 +256,7 @@ class NeighbourPasses {
 
   std::size_t n_;
   const neighbors::NeighborSearch& search_;
+  bool stored_;
   std::size_t keep_bytes_;
   bool keeping_;
   bool kept_ = false;
@@ -511,10 +516,14 @@ std::size_t kernel_bytes_per_particle(const AnisotropyParams& params) {
   return sizeof(Neighbourhood) + std::max(sizeof(std::array<double, 6>) + surface, sizeof(ParticleKernel) + surface);
 }
 
-std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, const neighbors::NeighborSearch& search,
-                                            const AnisotropyParams& params, Context& ctx,
-                                            const kernels::KernelTable* density_kernel, std::vector<float>* densities,
-                                            MemoryBudget* budget) {
+namespace {
+
+// compute_kernels() with the particles numbered as `positions` and the search's lists number
+// them: the particles' own numbering, or with `stored` the search's storage order.
+std::vector<ParticleKernel> kernels_in_numbering(std::span<const Vec3f> positions, const neighbors::NeighborSearch& search,
+                                                 bool stored, const AnisotropyParams& params, Context& ctx,
+                                                 const kernels::KernelTable* density_kernel,
+                                                 std::vector<float>* densities, MemoryBudget* budget) {
   const bool smoothing = keeps_neighbourhoods(params);
   // With smoothing the kernels are made after the passes, when the smoothed copies are gone.
   std::vector<ParticleKernel> out(smoothing ? 0 : positions.size());
@@ -523,7 +532,7 @@ std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, co
   const bool moves_centres = params.surface_smoothing > 0;
   ctx.begin_stage("anisotropy", positions.size());
   std::vector<Neighbourhood> hoods(smoothing ? positions.size() : 0);
-  NeighbourPasses passes(positions.size(), search, smoothing ? params.kept_list_bytes : 0);
+  NeighbourPasses passes(positions.size(), search, stored, smoothing ? params.kept_list_bytes : 0);
   passes.run(ctx, [&](std::size_t first, std::size_t last, const ListView& list) {
     const auto count = static_cast<std::int64_t>(last - first);
 #pragma omp parallel
@@ -569,6 +578,35 @@ std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, co
     if (densities) densities_moved(positions, step, passes, *density_kernel, *densities, ctx);
   }
   return out;
+}
+
+// `values` (in storage order) put in the particles' own: values[k] belongs to particle order[k].
+template <class T>
+std::vector<T> in_particle_order(const std::vector<T>& values, std::span<const std::uint32_t> order) {
+  std::vector<T> out(values.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t k = 0; k < static_cast<std::int64_t>(values.size()); ++k)
+    out[order[static_cast<std::size_t>(k)]] = values[static_cast<std::size_t>(k)];
+  return out;
+}
+
+}  // namespace
+
+std::vector<ParticleKernel> compute_kernels(std::span<const Vec3f> positions, const neighbors::NeighborSearch& search,
+                                            const AnisotropyParams& params, Context& ctx,
+                                            const kernels::KernelTable* density_kernel, std::vector<float>* densities,
+                                            MemoryBudget* budget) {
+  const std::span<const std::uint32_t> order = search.storage_order();
+  if (order.size() != positions.size() || search.stored_positions().size() != positions.size())
+    return kernels_in_numbering(positions, search, false, params, ctx, density_kernel, densities, budget);
+  // In the search's (spatial) order, every pass finds a particle's neighbours close to it in
+  // memory; the lists hold the same neighbours in the same order, so every sum is the same.
+  std::vector<float> stored_densities;
+  std::vector<ParticleKernel> kernels =
+      kernels_in_numbering(search.stored_positions(), search, true, params, ctx, density_kernel,
+                           densities ? &stored_densities : nullptr, budget);
+  if (densities) *densities = in_particle_order(stored_densities, order);
+  return in_particle_order(kernels, order);
 }
 
 }  // namespace surfrec::levelset::detail

@@ -159,6 +159,18 @@ inline void scan_candidates(const Vec3f* pos, const std::uint32_t* index, std::u
   buffer.size += used;
 }
 
+/// scan_candidates() storing each candidate's own number k (its place in `pos`) instead of an index.
+inline void scan_stored_candidates(const Vec3f* pos, std::uint32_t begin, std::uint32_t end, Vec3f p,
+                                   float radius_squared, IndexBuffer& buffer) {
+  std::uint32_t* out = buffer.reserve_more(end - begin);
+  std::size_t used = 0;
+  for (std::uint32_t k = begin; k < end; ++k) {
+    out[used] = k;
+    used += squared_distance(pos[k], p) < radius_squared ? 1 : 0;
+  }
+  buffer.size += used;
+}
+
 /// State a visitor may keep from one query to the next within a chunk (e.g. the last cell).
 struct NoState {};
 

@@ -149,21 +149,30 @@ class SortedGridSearch final : public NeighborSearch {
     detail::fill_neighbor_list<CellCache>(
         first, last, out, order, [this](std::size_t i, detail::IndexBuffer& buffer, CellCache& cache) {
           const Vec3f p = sorted_positions_[rank_[i]];
-          const detail::Cell c = detail::cell_of(p, inverse_cell_);
-          if (!cache.valid || !(cache.cell == c)) {
-            if (morton_) {
-              collect_morton(c, cache);
-            } else {
-              collect_hashed(c, cache);
-            }
-            cache.cell = c;
-            cache.valid = true;
-          }
+          const CellCache& cells = candidate_cells(p, cache);
           const Vec3f* pos = sorted_positions_.data();
           const std::uint32_t* index = sorted_index_.data();
-          for (int r = 0; r < cache.count; ++r) {
-            const Range range = cache.ranges[static_cast<std::size_t>(r)];
+          for (int r = 0; r < cells.count; ++r) {
+            const Range range = cells.ranges[static_cast<std::size_t>(r)];
             detail::scan_candidates(pos, index, range.begin, range.end, p, radius_squared_, buffer);
+          }
+        });
+  }
+
+  std::span<const std::uint32_t> storage_order() const override { return sorted_index_; }
+  std::span<const Vec3f> stored_positions() const override { return sorted_positions_; }
+
+  // The queries are in sorted order already; each candidate is stored as its sorted number, and
+  // the candidates come in the order query() scans them.
+  void query_stored(std::size_t first, std::size_t last, NeighborList& out) const override {
+    detail::check_query_range(first, last, positions_.size(), "sorted_grid");
+    detail::fill_neighbor_list<CellCache>(
+        first, last, out, {}, [this](std::size_t k, detail::IndexBuffer& buffer, CellCache& cache) {
+          const Vec3f p = sorted_positions_[k];
+          const CellCache& cells = candidate_cells(p, cache);
+          for (int r = 0; r < cells.count; ++r) {
+            const Range range = cells.ranges[static_cast<std::size_t>(r)];
+            detail::scan_stored_candidates(sorted_positions_.data(), range.begin, range.end, p, radius_squared_, buffer);
           }
         });
   }
@@ -183,6 +192,21 @@ class SortedGridSearch final : public NeighborSearch {
     std::array<Range, 27> ranges;
     int count = 0;
   };
+
+  /// The candidate ranges around position p: the cache's, refreshed when p is in another cell.
+  const CellCache& candidate_cells(Vec3f p, CellCache& cache) const {
+    const detail::Cell c = detail::cell_of(p, inverse_cell_);
+    if (!cache.valid || !(cache.cell == c)) {
+      if (morton_) {
+        collect_morton(c, cache);
+      } else {
+        collect_hashed(c, cache);
+      }
+      cache.cell = c;
+      cache.valid = true;
+    }
+    return cache;
+  }
 
   std::uint64_t cell_key(const detail::Cell& c) const {
     if (morton_)

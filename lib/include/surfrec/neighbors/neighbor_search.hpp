@@ -41,6 +41,18 @@ class NeighborSearch {
   /// \brief Neighbours (distance < radius, self included) of particles first … last−1, into `out`
   /// (cleared first; out.size() == last − first afterwards).
   virtual void query(std::size_t first, std::size_t last, NeighborList& out) const = 0;
+
+  /// \brief The order the search stores the particles in, if it keeps them in one of its own
+  /// (spatially coherent: the stored particle k is particle storage_order()[k]); empty if it
+  /// keeps none, and then the stored numbering is the particles' own.
+  virtual std::span<const std::uint32_t> storage_order() const { return {}; }
+  /// \brief The positions in storage order (empty when storage_order() is).
+  virtual std::span<const Vec3f> stored_positions() const { return {}; }
+  /// \brief query() in the stored numbering, for the queries first … last−1 and the neighbours
+  /// returned alike: for stored particle k, the neighbours query() gives for particle
+  /// storage_order()[k], in the same order, each as its stored number. Passes over every particle's
+  /// neighbours then read memory in spatial order.
+  virtual void query_stored(std::size_t first, std::size_t last, NeighborList& out) const { query(first, last, out); }
 };
 
 /// \brief Registry: "spatial_hash" (spec §2.2), "sorted_grid" (z-curve sorted cells), "brute_force" (tests).
