@@ -187,7 +187,8 @@ TEST_CASE("every search is exact for query ranges that do not start at 0") {
     auto search = make(name);
     search->build(p, radius, surfrec::null_context());
     const std::pair<std::size_t, std::size_t> ranges[] = {{1, 2}, {17, 1500}, {1234, 4000}, {3999, 4000}, {2000, 2000}};
-    for (const auto& [first, last] : ranges) {
+    for (const auto& range : ranges) {
+      const std::size_t first = range.first, last = range.second;
       CAPTURE(first);
       const Sets got = query_sets(*search, first, last);
       for (std::size_t q = 0; q < got.size(); ++q) REQUIRE(got[q] == all[first + q]);
