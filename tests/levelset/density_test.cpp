@@ -29,6 +29,20 @@ std::unique_ptr<surfrec::kernels::Kernel> make_kernel(const std::string& name) {
   return kernel;
 }
 
+// A search's query() alone: no storage order of its own, so that callers work in particle order.
+class OwnOrder final : public surfrec::neighbors::NeighborSearch {
+ public:
+  explicit OwnOrder(const surfrec::neighbors::NeighborSearch& inner) : inner_(inner) {}
+  std::string name() const override { return "own_order"; }
+  void build(std::span<const Vec3f>, float, surfrec::Context&) override {}
+  void query(std::size_t first, std::size_t last, surfrec::neighbors::NeighborList& out) const override {
+    inner_.query(first, last, out);
+  }
+
+ private:
+  const surfrec::neighbors::NeighborSearch& inner_;
+};
+
 std::unique_ptr<surfrec::neighbors::NeighborSearch> make_search(const std::string& name) {
   const auto* entry = surfrec::neighbors::neighbor_search_registry().find(name);
   REQUIRE(entry != nullptr);
@@ -182,6 +196,11 @@ TEST_CASE("densities are computed in several batches with progress, and honour c
   for (std::size_t i = 0; i < p.size(); ++i)
     max_diff = std::max(max_diff, std::abs(static_cast<double>(rho_hash[i] - rho[i])) / rho[i]);
   CHECK(max_diff < 1e-6);
+
+  // The sorted grid hands over its storage order; the same search without it gives the same bits.
+  REQUIRE(search->storage_order().size() == p.size());
+  const OwnOrder own_order(*search);
+  CHECK(surfrec::levelset::compute_densities(p, own_order, table, surfrec::null_context()) == rho);
 
   RecordingContext cancelled;
   cancelled.request_cancel();

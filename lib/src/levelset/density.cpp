@@ -64,11 +64,19 @@ std::vector<float> compute_densities(std::span<const Vec3f> positions, const nei
     held = budget->reserve(batch_size * per_query, "the neighbour lists of the densities",
                            "use a smaller smoothing_length or raise memory_budget_mb");
   std::vector<float> density(n, 0.0f);
+  // In the search's own (spatial) order where it has one: the neighbours' positions are then near
+  // in memory; the same terms in the same order either way.
+  const std::span<const std::uint32_t> order = search.storage_order();
+  const bool stored = order.size() == n && search.stored_positions().size() == n;
+  const std::span<const Vec3f> at = stored ? search.stored_positions() : positions;
   neighbors::NeighborList list;
   for (std::size_t first = 0; first < n; first += batch_size) {
     ctx.throw_if_cancelled();
     const std::size_t last = std::min(n, first + batch_size);
-    search.query(first, last, list);
+    if (stored)
+      search.query_stored(first, last, list);
+    else
+      search.query(first, last, list);
     if (list.size() != last - first)
       throw InvalidInput("densities: the neighbour search returned " + std::to_string(list.size()) + " lists for " +
                          std::to_string(last - first) + " particles");
@@ -76,13 +84,13 @@ std::vector<float> compute_densities(std::span<const Vec3f> positions, const nei
 #pragma omp parallel for schedule(static)
     for (std::ptrdiff_t q = 0; q < count; ++q) {
       const auto uq = static_cast<std::size_t>(q);
-      const Vec3f p = positions[first + uq];
+      const Vec3f p = at[first + uq];
       double sum = 0.0;
       for (std::uint64_t k = list.offsets[uq]; k < list.offsets[uq + 1]; ++k) {
-        const Vec3f d = positions[list.indices[k]] - p;
+        const Vec3f d = at[list.indices[k]] - p;
         sum += kernel.value(squared_norm(d));
       }
-      density[first + uq] = static_cast<float>(sum);
+      density[stored ? order[first + uq] : first + uq] = static_cast<float>(sum);
     }
     ctx.advance(last - first);
   }
